@@ -1,0 +1,1 @@
+//! kirchhoff-model
