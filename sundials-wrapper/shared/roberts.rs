@@ -195,6 +195,8 @@ pub fn run_quiet(ida: &mut Ida) -> Result<f64, Error> {
 /// computed with rtol 1e-8, atol 1e-14, weights rtol*|ref| + 10*atol. Returns
 /// the error (the C program passes when it is < 1).
 pub fn check_ans(y: &[f64]) -> f64 {
+    // Digits exactly as in the C source.
+    #[allow(clippy::excessive_precision)]
     const REF: [f64; NEQ] = [
         5.2083474251394888e-08,
         2.0833390772616859e-13,

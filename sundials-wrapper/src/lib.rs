@@ -342,6 +342,14 @@ pub struct Ida {
     ctx: Context,
     n: usize,
     stop: StopTime,
+    /// `calc_ic` or `solve` ran since the last `IDAInit`/`IDAReInit`, so IDA's
+    /// one-time setup (linear solver `linit`, root-function initial check) is
+    /// done and will not run again until `IDAReInit`.
+    started: bool,
+    /// Set when the linear solver or the root functions were changed while
+    /// `started`: IDA would use them without their setup, so `solve` and
+    /// `calc_ic` refuse until `reinit`.
+    restart_required: Option<&'static str>,
 }
 
 impl std::fmt::Debug for Ida {
@@ -430,6 +438,8 @@ impl Ida {
             ctx,
             n,
             stop: StopTime::Unset,
+            started: false,
+            restart_required: None,
         };
         let ud = ida.user_data.ptr().cast();
         // SAFETY: `mem` is live; `ud` is the stable address of the boxed user
@@ -575,6 +585,9 @@ impl Ida {
         };
         // On failure `sys_new` is dropped here; IDA keeps no reference to it.
         self.check_ls("IDASetLinearSolver", flag)?;
+        if self.started {
+            self.restart_required = Some("the linear solver was replaced");
+        }
         // IDA's previous interface memory was released by the call above, so
         // the previous solver and matrix can be freed now.
         self.linear = Some(sys_new);
@@ -604,6 +617,11 @@ impl Ida {
 
     /// Dense direct solver; `None` = IDA's internal difference-quotient
     /// Jacobian. Replaces (and frees) any previous linear solver.
+    ///
+    /// IDA initialises its linear solver only once, before the first step
+    /// after `IDAInit`/`IDAReInit`; a solver replaced after `calc_ic`/`solve`
+    /// would be used uninitialised, so `solve`/`calc_ic` then return
+    /// [`Error::Invalid`] until [`Ida::reinit`] is called.
     pub fn set_dense_solver(&mut self, jac: Option<DenseJacFn>) -> Result<(), Error> {
         self.clear_slots();
         let system = self.new_dense_system()?;
@@ -755,7 +773,10 @@ impl Ida {
     /// `IDARootInit`: find roots of the `nroots` functions g(t, y, yp, gout).
     /// `nroots = 0` disables root finding. Root functions cannot ask for a
     /// retry: [`CallbackError::Recoverable`] ends the integration with
-    /// [`Error::Callback`], like `Fatal`. Resets root directions to "both".
+    /// [`Error::Callback`], like `Fatal`. Changing the number of root
+    /// functions resets the directions to "both". Changing the root functions
+    /// after `calc_ic`/`solve` requires [`Ida::reinit`] before solving again
+    /// (IDA only initialises root finding on its first step).
     pub fn set_roots<G>(&mut self, nroots: usize, g: G) -> Result<(), Error>
     where
         G: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
@@ -777,6 +798,9 @@ impl Ida {
         };
         // SAFETY: `mem` is live; the trampoline matches `G`.
         let flag = unsafe { sys::IDARootInit(self.mem.raw(), nrt, g_fn) };
+        if self.started {
+            self.restart_required = Some("the root functions were changed");
+        }
         self.check("IDARootInit", flag)?;
         if nroots > 0 {
             // SAFETY: no callback runs here.
@@ -898,18 +922,25 @@ impl Ida {
         self.check("IDASetMaxOrd", flag)
     }
 
-    fn require_linear_solver(&self) -> Result<(), Error> {
+    /// Checks before a call that runs IDA's one-time setup or steps.
+    fn ready_to_run(&mut self) -> Result<(), Error> {
         if self.linear.is_none() {
             return Err(Error::Invalid(
                 "no linear solver: call set_dense_solver or set_klu_solver first".into(),
             ));
         }
+        if let Some(why) = self.restart_required {
+            return Err(Error::Invalid(format!(
+                "{why} after the integration started; call reinit first"
+            )));
+        }
+        self.started = true;
         Ok(())
     }
 
     /// `IDACalcIC`, then copies `IDAGetConsistentIC` into `y()`/`yp()`.
     pub fn calc_ic(&mut self, mode: IcMode, tout1: f64) -> Result<(), Error> {
-        self.require_linear_solver()?;
+        self.ready_to_run()?;
         self.clear_slots();
         let icopt = match mode {
             IcMode::YaYdp => sys::IDA_YA_YDP_INIT,
@@ -930,7 +961,7 @@ impl Ida {
     /// `IDASolve` towards `tout`. Afterwards `y()`/`yp()` hold the solution at
     /// `step.t`.
     pub fn solve(&mut self, tout: f64, task: Task) -> Result<Step, Error> {
-        self.require_linear_solver()?;
+        self.ready_to_run()?;
         self.neutralise_stop_time(tout)?;
         self.clear_slots();
         let itask = match task {
@@ -1020,7 +1051,10 @@ impl Ida {
         self.yp.as_mut_slice().copy_from_slice(yp0);
         // SAFETY: `mem` is live; IDA copies the vectors.
         let flag = unsafe { sys::IDAReInit(self.mem.raw(), t0, self.yy.raw(), self.yp.raw()) };
-        self.check("IDAReInit", flag)
+        self.check("IDAReInit", flag)?;
+        self.started = false;
+        self.restart_required = None;
+        Ok(())
     }
 
     /// `IDAGetErrWeights`.
@@ -1111,7 +1145,9 @@ impl Ida {
 
     /// The text `IDAPrintAllStats` prints (table or CSV), as a string.
     pub fn print_all_stats(&self, format: StatsFormat) -> Result<String, Error> {
-        self.require_linear_solver()?;
+        if self.linear.is_none() {
+            return Err(Error::Invalid("no linear solver attached".into()));
+        }
         self.clear_slots();
         let fmt = match format {
             StatsFormat::Table => sys::SUNOutputFormat_SUN_OUTPUTFORMAT_TABLE,
