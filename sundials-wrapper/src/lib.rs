@@ -2,7 +2,7 @@
 //! linear solver) for Kirchhoff. This is the only crate of the workspace with
 //! `unsafe` code.
 //!
-//! ```no_run
+//! ```
 //! use sundials_wrapper::{Atol, Ida, Task};
 //! // y' = -y, y(0) = 1
 //! let mut ida = Ida::new(0.0, &[1.0], &[-1.0], |_t, y, yp, r| {
@@ -36,6 +36,14 @@
 //! # SUNDIALS version
 //! Written against SUNDIALS 6.4.1 (Debian bookworm). That release has no
 //! `IDAClearStopTime`; [`Ida::clear_stop_time`] emulates it (see there).
+//!
+//! # Restarts
+//! IDA initialises its linear solver and root finding only before the first
+//! step after `IDAInit`/`IDAReInit`. Replacing the linear solver or the root
+//! functions after [`Ida::calc_ic`]/[`Ida::solve`] therefore makes the next
+//! `solve`/`calc_ic` return [`Error::Invalid`] until [`Ida::reinit`] is
+//! called (otherwise IDA would use an unfactored matrix: undefined
+//! behaviour in C).
 
 mod callbacks;
 mod error;
@@ -489,7 +497,8 @@ impl Ida {
     }
 
     /// The last message IDA sent to its error handler (errors and warnings,
-    /// e.g. the inactive-root warning), if any since the last wrapper call.
+    /// e.g. the inactive-root warning) during the most recent wrapper call
+    /// (every call that reaches IDA clears it first).
     pub fn last_ida_message(&self) -> Option<String> {
         // SAFETY: no IDA call is running, so nothing writes the user data.
         let ud = unsafe { &*self.ud() };

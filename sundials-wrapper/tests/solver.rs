@@ -444,3 +444,32 @@ fn bad_arguments_are_rejected() {
     assert!(good.validate().is_ok());
     ida.set_klu_solver(good, jac).unwrap();
 }
+
+#[test]
+fn root_functions_changed_mid_run_need_reinit() {
+    let mut ida = decay(1.0, 1e-10);
+    ida.solve(0.5, Task::Normal).unwrap();
+    // exp(-t) = 0.3 at t = ln(1/0.3).
+    ida.set_roots(1, |_t, y, _yp, g| {
+        g[0] = y[0] - 0.3;
+        Ok(())
+    })
+    .unwrap();
+    match ida.solve(2.0, Task::Normal) {
+        Err(Error::Invalid(m)) => assert!(m.contains("call reinit"), "{m}"),
+        other => panic!("expected Error::Invalid, got {other:?}"),
+    }
+    restart(&mut ida, 0.5);
+    let step = ida.solve(2.0, Task::Normal).unwrap();
+    assert_eq!(step.kind, StepKind::Root);
+    let exact = (1.0f64 / 0.3).ln();
+    assert!(
+        (step.t - exact).abs() < 1e-7,
+        "root at {} vs {exact}",
+        step.t
+    );
+    assert!((ida.y()[0] - 0.3).abs() < 1e-8);
+    let mut found = [0];
+    ida.roots_found(&mut found).unwrap();
+    assert_eq!(found, [-1]);
+}
