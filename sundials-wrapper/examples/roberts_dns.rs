@@ -17,9 +17,7 @@ use sundials_wrapper::StatsFormat;
 fn main() -> Result<ExitCode, Box<dyn std::error::Error>> {
     let csv_path = {
         let args: Vec<String> = std::env::args().collect();
-        args.iter()
-            .position(|a| a == "--csv")
-            .and_then(|i| args.get(i + 1).cloned())
+        args.iter().position(|a| a == "--csv").and_then(|i| args.get(i + 1).cloned())
     };
 
     print!("{}", roberts::header("dns"));
@@ -39,10 +37,7 @@ fn main() -> Result<ExitCode, Box<dyn std::error::Error>> {
     if err < 1.0 {
         Ok(ExitCode::SUCCESS)
     } else {
-        println!(
-            "\nSUNDIALS_WARNING: check_ans error={}\n",
-            roberts::c_g(err, 6)
-        );
+        println!("\nSUNDIALS_WARNING: check_ans error={}\n", roberts::c_g(err, 6));
         Ok(ExitCode::FAILURE)
     }
 }

@@ -30,18 +30,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("Number of residual evaluations     = {}", s.residual_evals);
     println!("Number of Jacobian evaluations     = {}", s.jacobian_evals);
     println!("Number of nonlinear iterations     = {}", s.nonlinear_iters);
-    println!(
-        "Number of error test failures      = {}",
-        s.error_test_fails
-    );
-    println!(
-        "Number of nonlinear conv. failures = {}",
-        s.nonlinear_conv_fails
-    );
-    println!(
-        "Number of step solver failures     = {}",
-        s.step_solve_fails
-    );
+    println!("Number of error test failures      = {}", s.error_test_fails);
+    println!("Number of nonlinear conv. failures = {}", s.nonlinear_conv_fails);
+    println!("Number of step solver failures     = {}", s.step_solve_fails);
     println!("Number of root fn. evaluations     = {}", s.root_evals);
     Ok(())
 }

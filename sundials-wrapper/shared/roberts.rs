@@ -10,8 +10,7 @@
 //! on 0 <= t <= 4e10, y(0) = (1, 0, 0), with roots at y1 = 1e-4 and y3 = 0.01.
 
 use sundials_wrapper::{
-    Atol, CallbackResult, DenseMatrixMut, Error, Ida, JacArgs, SparseFormat, SparsePattern,
-    StepKind, Task,
+    Atol, CallbackResult, DenseMatrixMut, Error, Ida, JacArgs, SparseFormat, SparsePattern, StepKind, Task,
 };
 
 /// Number of equations.
@@ -116,12 +115,8 @@ pub fn build(solver: Solver) -> Result<Ida, Error> {
     ida.set_roots(2, grob)?;
     match solver {
         Solver::Dense => ida.set_dense_solver(Some(Box::new(jacrob)))?,
-        Solver::KluCsr => {
-            ida.set_klu_solver_with_format(pattern(), SparseFormat::Csr, jacrob_csr)?
-        }
-        Solver::KluCsc => {
-            ida.set_klu_solver_with_format(pattern(), SparseFormat::Csc, jacrob_csc)?
-        }
+        Solver::KluCsr => ida.set_klu_solver_with_format(pattern(), SparseFormat::Csr, jacrob_csr)?,
+        Solver::KluCsc => ida.set_klu_solver_with_format(pattern(), SparseFormat::Csc, jacrob_csc)?,
     }
     Ok(ida)
 }
@@ -197,11 +192,7 @@ pub fn run_quiet(ida: &mut Ida) -> Result<f64, Error> {
 pub fn check_ans(y: &[f64]) -> f64 {
     // Digits exactly as in the C source.
     #[allow(clippy::excessive_precision)]
-    const REF: [f64; NEQ] = [
-        5.2083474251394888e-08,
-        2.0833390772616859e-13,
-        9.9999994791631752e-01,
-    ];
+    const REF: [f64; NEQ] = [5.2083474251394888e-08, 2.0833390772616859e-13, 9.9999994791631752e-01];
     let mut sum = 0.0;
     for i in 0..NEQ {
         let ewt = 1.0 / (RTOL * REF[i].abs() + 10.0 * ATOL[i]);
@@ -272,12 +263,7 @@ pub fn header(name: &str) -> String {
         c_g(ATOL[1], 6),
         c_g(ATOL[2], 6)
     ));
-    s.push_str(&format!(
-        "Initial conditions y0 = ({} {} {})\n",
-        c_g(Y0[0], 6),
-        c_g(Y0[1], 6),
-        c_g(Y0[2], 6)
-    ));
+    s.push_str(&format!("Initial conditions y0 = ({} {} {})\n", c_g(Y0[0], 6), c_g(Y0[1], 6), c_g(Y0[2], 6)));
     s.push_str("Constraints and id not used.\n\n");
     s.push_str("-----------------------------------------------------------------------\n");
     s.push_str("  t             y1           y2           y3");
@@ -333,138 +319,47 @@ type Line = (f64, f64, f64, f64, i64, i32, f64, Option<[i32; 2]>);
 fn published(lines: &[Line]) -> Vec<Published> {
     lines
         .iter()
-        .map(|&(t, y1, y2, y3, nst, k, h, roots)| Published {
-            t,
-            y: [y1, y2, y3],
-            nst,
-            k,
-            h,
-            roots,
-        })
+        .map(|&(t, y1, y2, y3, nst, k, h, roots)| Published { t, y: [y1, y2, y3], nst, k, h, roots })
         .collect()
 }
 
 /// The table of `idaRoberts_dns.out`.
 pub fn published_dns() -> Vec<Published> {
     published(&[
-        (
-            2.6402e-01,
-            9.8997e-01,
-            3.4706e-05,
-            1.0000e-02,
-            27,
-            2,
-            4.4012e-02,
-            Some([0, 1]),
-        ),
-        (
-            4.0000e-01, 9.8517e-01, 3.3864e-05, 1.4794e-02, 29, 3, 8.8024e-02, None,
-        ),
-        (
-            4.0000e+00, 9.0553e-01, 2.2406e-05, 9.4452e-02, 43, 4, 6.3377e-01, None,
-        ),
-        (
-            4.0000e+01, 7.1579e-01, 9.1838e-06, 2.8420e-01, 68, 4, 3.1932e+00, None,
-        ),
-        (
-            4.0000e+02, 4.5044e-01, 3.2218e-06, 5.4956e-01, 95, 4, 3.3201e+01, None,
-        ),
-        (
-            4.0000e+03, 1.8320e-01, 8.9444e-07, 8.1680e-01, 126, 3, 3.1458e+02, None,
-        ),
-        (
-            4.0000e+04, 3.8992e-02, 1.6221e-07, 9.6101e-01, 161, 5, 2.5058e+03, None,
-        ),
-        (
-            4.0000e+05, 4.9369e-03, 1.9842e-08, 9.9506e-01, 202, 3, 2.6371e+04, None,
-        ),
-        (
-            4.0000e+06, 5.1674e-04, 2.0684e-09, 9.9948e-01, 250, 3, 1.7187e+05, None,
-        ),
-        (
-            2.0788e+07,
-            1.0000e-04,
-            4.0004e-10,
-            9.9990e-01,
-            280,
-            5,
-            1.0513e+06,
-            Some([-1, 0]),
-        ),
-        (
-            4.0000e+07, 5.2009e-05, 2.0805e-10, 9.9995e-01, 293, 4, 2.3655e+06, None,
-        ),
-        (
-            4.0000e+08, 5.2012e-06, 2.0805e-11, 9.9999e-01, 325, 4, 2.6808e+07, None,
-        ),
-        (
-            4.0000e+09, 5.1850e-07, 2.0740e-12, 1.0000e+00, 348, 3, 7.4305e+08, None,
-        ),
-        (
-            4.0000e+10, 4.8641e-08, 1.9456e-13, 1.0000e+00, 362, 2, 7.5480e+09, None,
-        ),
+        (2.6402e-01, 9.8997e-01, 3.4706e-05, 1.0000e-02, 27, 2, 4.4012e-02, Some([0, 1])),
+        (4.0000e-01, 9.8517e-01, 3.3864e-05, 1.4794e-02, 29, 3, 8.8024e-02, None),
+        (4.0000e+00, 9.0553e-01, 2.2406e-05, 9.4452e-02, 43, 4, 6.3377e-01, None),
+        (4.0000e+01, 7.1579e-01, 9.1838e-06, 2.8420e-01, 68, 4, 3.1932e+00, None),
+        (4.0000e+02, 4.5044e-01, 3.2218e-06, 5.4956e-01, 95, 4, 3.3201e+01, None),
+        (4.0000e+03, 1.8320e-01, 8.9444e-07, 8.1680e-01, 126, 3, 3.1458e+02, None),
+        (4.0000e+04, 3.8992e-02, 1.6221e-07, 9.6101e-01, 161, 5, 2.5058e+03, None),
+        (4.0000e+05, 4.9369e-03, 1.9842e-08, 9.9506e-01, 202, 3, 2.6371e+04, None),
+        (4.0000e+06, 5.1674e-04, 2.0684e-09, 9.9948e-01, 250, 3, 1.7187e+05, None),
+        (2.0788e+07, 1.0000e-04, 4.0004e-10, 9.9990e-01, 280, 5, 1.0513e+06, Some([-1, 0])),
+        (4.0000e+07, 5.2009e-05, 2.0805e-10, 9.9995e-01, 293, 4, 2.3655e+06, None),
+        (4.0000e+08, 5.2012e-06, 2.0805e-11, 9.9999e-01, 325, 4, 2.6808e+07, None),
+        (4.0000e+09, 5.1850e-07, 2.0740e-12, 1.0000e+00, 348, 3, 7.4305e+08, None),
+        (4.0000e+10, 4.8641e-08, 1.9456e-13, 1.0000e+00, 362, 2, 7.5480e+09, None),
     ])
 }
 
 /// The table of `idaRoberts_klu.out`.
 pub fn published_klu() -> Vec<Published> {
     published(&[
-        (
-            2.6402e-01,
-            9.8997e-01,
-            3.4706e-05,
-            1.0000e-02,
-            27,
-            2,
-            4.4012e-02,
-            Some([0, 1]),
-        ),
-        (
-            4.0000e-01, 9.8517e-01, 3.3864e-05, 1.4794e-02, 29, 3, 8.8024e-02, None,
-        ),
-        (
-            4.0000e+00, 9.0553e-01, 2.2406e-05, 9.4452e-02, 43, 4, 6.3377e-01, None,
-        ),
-        (
-            4.0000e+01, 7.1579e-01, 9.1838e-06, 2.8420e-01, 68, 4, 3.1932e+00, None,
-        ),
-        (
-            4.0000e+02, 4.5044e-01, 3.2218e-06, 5.4956e-01, 95, 4, 3.3201e+01, None,
-        ),
-        (
-            4.0000e+03, 1.8320e-01, 8.9444e-07, 8.1680e-01, 126, 3, 3.1458e+02, None,
-        ),
-        (
-            4.0000e+04, 3.8992e-02, 1.6221e-07, 9.6101e-01, 161, 5, 2.5058e+03, None,
-        ),
-        (
-            4.0000e+05, 4.9369e-03, 1.9842e-08, 9.9506e-01, 202, 3, 2.6371e+04, None,
-        ),
-        (
-            4.0000e+06, 5.1693e-04, 2.0688e-09, 9.9948e-01, 252, 5, 2.5583e+05, None,
-        ),
-        (
-            2.0801e+07,
-            1.0000e-04,
-            4.0004e-10,
-            9.9990e-01,
-            291,
-            4,
-            1.1781e+06,
-            Some([-1, 0]),
-        ),
-        (
-            4.0000e+07, 5.2043e-05, 2.0818e-10, 9.9995e-01, 303, 5, 2.3562e+06, None,
-        ),
-        (
-            4.0000e+08, 5.2113e-06, 2.0845e-11, 9.9999e-01, 336, 4, 3.7885e+07, None,
-        ),
-        (
-            4.0000e+09, 5.2515e-07, 2.1006e-12, 1.0000e+00, 359, 3, 5.4083e+08, None,
-        ),
-        (
-            4.0000e+10, 5.1251e-08, 2.0500e-13, 1.0000e+00, 375, 3, 8.6533e+09, None,
-        ),
+        (2.6402e-01, 9.8997e-01, 3.4706e-05, 1.0000e-02, 27, 2, 4.4012e-02, Some([0, 1])),
+        (4.0000e-01, 9.8517e-01, 3.3864e-05, 1.4794e-02, 29, 3, 8.8024e-02, None),
+        (4.0000e+00, 9.0553e-01, 2.2406e-05, 9.4452e-02, 43, 4, 6.3377e-01, None),
+        (4.0000e+01, 7.1579e-01, 9.1838e-06, 2.8420e-01, 68, 4, 3.1932e+00, None),
+        (4.0000e+02, 4.5044e-01, 3.2218e-06, 5.4956e-01, 95, 4, 3.3201e+01, None),
+        (4.0000e+03, 1.8320e-01, 8.9444e-07, 8.1680e-01, 126, 3, 3.1458e+02, None),
+        (4.0000e+04, 3.8992e-02, 1.6221e-07, 9.6101e-01, 161, 5, 2.5058e+03, None),
+        (4.0000e+05, 4.9369e-03, 1.9842e-08, 9.9506e-01, 202, 3, 2.6371e+04, None),
+        (4.0000e+06, 5.1693e-04, 2.0688e-09, 9.9948e-01, 252, 5, 2.5583e+05, None),
+        (2.0801e+07, 1.0000e-04, 4.0004e-10, 9.9990e-01, 291, 4, 1.1781e+06, Some([-1, 0])),
+        (4.0000e+07, 5.2043e-05, 2.0818e-10, 9.9995e-01, 303, 5, 2.3562e+06, None),
+        (4.0000e+08, 5.2113e-06, 2.0845e-11, 9.9999e-01, 336, 4, 3.7885e+07, None),
+        (4.0000e+09, 5.2515e-07, 2.1006e-12, 1.0000e+00, 359, 3, 5.4083e+08, None),
+        (4.0000e+10, 5.1251e-08, 2.0500e-13, 1.0000e+00, 375, 3, 8.6533e+09, None),
     ])
 }
 
@@ -477,10 +372,7 @@ pub fn parse_out(text: &str) -> Vec<Published> {
     for line in text.lines() {
         let line = line.trim();
         if let Some(rest) = line.strip_prefix("rootsfound[] =") {
-            let v: Vec<i32> = rest
-                .split_whitespace()
-                .map(|x| x.parse().expect("rootsfound value"))
-                .collect();
+            let v: Vec<i32> = rest.split_whitespace().map(|x| x.parse().expect("rootsfound value")).collect();
             if let Some(last) = rows.last_mut() {
                 last.roots = Some([v[0], v[1]]);
             }
@@ -489,10 +381,7 @@ pub fn parse_out(text: &str) -> Vec<Published> {
         let Some((left, right)) = line.split_once('|') else {
             continue;
         };
-        let l: Vec<f64> = match left
-            .split_whitespace()
-            .map(str::parse::<f64>)
-            .collect::<Result<Vec<_>, _>>()
+        let l: Vec<f64> = match left.split_whitespace().map(str::parse::<f64>).collect::<Result<Vec<_>, _>>()
         {
             Ok(v) if v.len() == 4 => v,
             _ => continue, // the column titles
@@ -521,9 +410,7 @@ pub fn matches_printed(value: f64, printed: f64) -> bool {
         return value.abs() < 5e-5;
     }
     let sci = format!("{printed:e}");
-    let exp: i32 = sci[sci.find('e').expect("exponent") + 1..]
-        .parse()
-        .expect("exponent");
+    let exp: i32 = sci[sci.find('e').expect("exponent") + 1..].parse().expect("exponent");
     let half_ulp = 0.5 * 10f64.powi(exp - 4);
     (value - printed).abs() <= half_ulp * (1.0 + 1e-9) + 1e-12 * printed.abs()
 }

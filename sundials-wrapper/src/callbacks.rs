@@ -38,10 +38,7 @@ unsafe fn drop_boxed<F>(p: *mut c_void) {
 
 impl Erased {
     pub(crate) fn new<F: 'static>(f: F) -> Self {
-        Erased {
-            ptr: Box::into_raw(Box::new(f)).cast(),
-            drop_fn: drop_boxed::<F>,
-        }
+        Erased { ptr: Box::into_raw(Box::new(f)).cast(), drop_fn: drop_boxed::<F> }
     }
 }
 
@@ -56,15 +53,8 @@ impl Drop for Erased {
 /// What a callback reported before IDA was told to stop.
 #[derive(Debug)]
 pub(crate) enum Failure {
-    Fatal {
-        callback: &'static str,
-        message: String,
-        t: f64,
-    },
-    Panic {
-        callback: &'static str,
-        message: String,
-    },
+    Fatal { callback: &'static str, message: String, t: f64 },
+    Panic { callback: &'static str, message: String },
 }
 
 /// The sparsity pattern, in SUNDIALS' index type, copied into the matrix
@@ -118,15 +108,10 @@ unsafe fn guarded(
         Ok(Err(CallbackError::Recoverable)) if recoverable_allowed => return 1,
         Ok(Err(CallbackError::Recoverable)) => Failure::Fatal {
             callback,
-            message: "returned CallbackError::Recoverable, which IDA cannot recover from here"
-                .to_owned(),
+            message: "returned CallbackError::Recoverable, which IDA cannot recover from here".to_owned(),
             t,
         },
-        Ok(Err(CallbackError::Fatal(message))) => Failure::Fatal {
-            callback,
-            message,
-            t,
-        },
+        Ok(Err(CallbackError::Fatal(message))) => Failure::Fatal { callback, message, t },
         Err(payload) => {
             let message = panic_message(payload.as_ref());
             // Dropping a payload can itself panic; never let that reach C.
@@ -233,11 +218,8 @@ where
         let g = &mut *erased.ptr.cast::<G>();
         let y = slice(yy, n);
         let ypv = slice(yp, n);
-        let out: &mut [f64] = if nroots == 0 {
-            &mut []
-        } else {
-            std::slice::from_raw_parts_mut(gout, nroots)
-        };
+        let out: &mut [f64] =
+            if nroots == 0 { &mut [] } else { std::slice::from_raw_parts_mut(gout, nroots) };
         guarded(ud, "roots", t, false, || g(t, y, ypv, out))
     }
 }
@@ -279,13 +261,7 @@ where
             std::slice::from_raw_parts_mut(sys::SUNDenseMatrix_Data(jac), n * n)
         };
         data.fill(0.0);
-        let args = JacArgs {
-            t,
-            cj,
-            y: slice(yy, n),
-            yp: slice(yp, n),
-            r: slice(rr, n),
-        };
+        let args = JacArgs { t, cj, y: slice(yy, n), yp: slice(yp, n), r: slice(rr, n) };
         let mut m = DenseMatrixMut { data, n };
         guarded(ud, "jacobian", t, true, || f(&args, &mut m))
     }
@@ -332,21 +308,11 @@ where
         let values: &mut [f64] = if nnz == 0 {
             &mut []
         } else {
-            std::ptr::copy_nonoverlapping(
-                sp.idx.as_ptr(),
-                sys::SUNSparseMatrix_IndexValues(jac),
-                nnz,
-            );
+            std::ptr::copy_nonoverlapping(sp.idx.as_ptr(), sys::SUNSparseMatrix_IndexValues(jac), nnz);
             std::slice::from_raw_parts_mut(sys::SUNSparseMatrix_Data(jac), nnz)
         };
         values.fill(0.0);
-        let args = JacArgs {
-            t,
-            cj,
-            y: slice(yy, n),
-            yp: slice(yp, n),
-            r: slice(rr, n),
-        };
+        let args = JacArgs { t, cj, y: slice(yy, n), yp: slice(yp, n), r: slice(rr, n) };
         guarded(ud, "jacobian", t, true, || f(&args, values))
     }
 }
@@ -379,15 +345,8 @@ pub(crate) unsafe extern "C" fn error_handler(
         // other reference into `UserData` is alive.
         let ud = unsafe { &mut *ud };
         ud.last_message.clear();
-        let kind = if error_code == sys::IDA_WARNING {
-            "warning"
-        } else {
-            "error"
-        };
-        let _ = write!(
-            ud.last_message,
-            "[{module} {kind} {error_code} in {function}] {msg}"
-        );
+        let kind = if error_code == sys::IDA_WARNING { "warning" } else { "error" };
+        let _ = write!(ud.last_message, "[{module} {kind} {error_code} in {function}] {msg}");
         ud.has_message = true;
     }));
 }

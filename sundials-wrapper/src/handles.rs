@@ -56,15 +56,12 @@ pub(crate) struct NVector {
 
 impl NVector {
     pub(crate) fn new(len: usize, ctx: &Context) -> Result<Self, Error> {
-        let n = sys::sunindextype::try_from(len).map_err(|_| {
-            Error::Invalid(format!("vector length {len} does not fit sunindextype"))
-        })?;
+        let n = sys::sunindextype::try_from(len)
+            .map_err(|_| Error::Invalid(format!("vector length {len} does not fit sunindextype")))?;
         // SAFETY: `ctx` is a live context; `n` is a non-negative length.
         let raw = unsafe { sys::N_VNew_Serial(n, ctx.raw()) };
         if raw.is_null() {
-            return Err(Error::Null {
-                function: "N_VNew_Serial",
-            });
+            return Err(Error::Null { function: "N_VNew_Serial" });
         }
         let v = NVector { raw, len };
         v.as_mut_slice_unchecked().fill(0.0);
@@ -118,9 +115,7 @@ pub(crate) struct Matrix(NonNull<sys::_generic_SUNMatrix>);
 
 impl Matrix {
     pub(crate) fn from_raw(raw: sys::SUNMatrix, function: &'static str) -> Result<Self, Error> {
-        NonNull::new(raw)
-            .map(Matrix)
-            .ok_or(Error::Null { function })
+        NonNull::new(raw).map(Matrix).ok_or(Error::Null { function })
     }
     pub(crate) fn raw(&self) -> sys::SUNMatrix {
         self.0.as_ptr()
@@ -140,13 +135,8 @@ impl Drop for Matrix {
 pub(crate) struct LinearSolver(NonNull<sys::_generic_SUNLinearSolver>);
 
 impl LinearSolver {
-    pub(crate) fn from_raw(
-        raw: sys::SUNLinearSolver,
-        function: &'static str,
-    ) -> Result<Self, Error> {
-        NonNull::new(raw)
-            .map(LinearSolver)
-            .ok_or(Error::Null { function })
+    pub(crate) fn from_raw(raw: sys::SUNLinearSolver, function: &'static str) -> Result<Self, Error> {
+        NonNull::new(raw).map(LinearSolver).ok_or(Error::Null { function })
     }
     pub(crate) fn raw(&self) -> sys::SUNLinearSolver {
         self.0.as_ptr()
@@ -179,9 +169,7 @@ impl IdaMem {
     pub(crate) fn new(ctx: &Context) -> Result<Self, Error> {
         // SAFETY: `ctx` is a live context.
         let raw = unsafe { sys::IDACreate(ctx.raw()) };
-        NonNull::new(raw).map(IdaMem).ok_or(Error::Null {
-            function: "IDACreate",
-        })
+        NonNull::new(raw).map(IdaMem).ok_or(Error::Null { function: "IDACreate" })
     }
     pub(crate) fn raw(&self) -> *mut c_void {
         self.0.as_ptr()

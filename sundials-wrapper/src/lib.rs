@@ -396,9 +396,7 @@ fn check_len(what: &str, got: usize, expected: usize) -> Result<(), Error> {
     if got == expected {
         Ok(())
     } else {
-        Err(Error::Invalid(format!(
-            "{what} has length {got}, expected {expected}"
-        )))
+        Err(Error::Invalid(format!("{what} has length {got}, expected {expected}")))
     }
 }
 
@@ -453,8 +451,7 @@ impl Ida {
         // SAFETY: `mem` is live; `ud` is the stable address of the boxed user
         // data, which outlives the IDA memory (field order); the handler only
         // touches that block.
-        let flag =
-            unsafe { sys::IDASetErrHandlerFn(ida.mem.raw(), Some(callbacks::error_handler), ud) };
+        let flag = unsafe { sys::IDASetErrHandlerFn(ida.mem.raw(), Some(callbacks::error_handler), ud) };
         ida.check("IDASetErrHandlerFn", flag)?;
         // SAFETY: as above; the residual trampoline is instantiated with the
         // closure type stored in `user_data.residual`, and the vectors are
@@ -520,12 +517,7 @@ impl Ida {
         if let Some(t) = self.current_time_raw() {
             message.push_str(&format!(" (IDA current time t = {t:e})"));
         }
-        Error::Ida {
-            function,
-            flag,
-            flag_name: flag_name(flag, linear),
-            message,
-        }
+        Error::Ida { function, flag, flag_name: flag_name(flag, linear), message }
     }
 
     /// Error for a failed call that may have run callbacks: a stored callback
@@ -534,15 +526,7 @@ impl Ida {
         // SAFETY: the IDA call has returned; nothing else borrows the slot.
         let failure = unsafe { (*self.ud()).failure.take() };
         match failure {
-            Some(Failure::Fatal {
-                callback,
-                message,
-                t,
-            }) => Error::Callback {
-                callback,
-                message,
-                t,
-            },
+            Some(Failure::Fatal { callback, message, t }) => Error::Callback { callback, message, t },
             Some(Failure::Panic { callback, message }) => Error::Panic { callback, message },
             None => self.make_ida_error(function, flag, false),
         }
@@ -577,8 +561,7 @@ impl Ida {
                 check_len("atol", v.len(), self.n)?;
                 self.scratch.as_mut_slice().copy_from_slice(&v);
                 // SAFETY: `mem` is live; IDA copies the vector's contents.
-                let flag =
-                    unsafe { sys::IDASVtolerances(self.mem.raw(), rtol, self.scratch.raw()) };
+                let flag = unsafe { sys::IDASVtolerances(self.mem.raw(), rtol, self.scratch.raw()) };
                 self.check("IDASVtolerances", flag)
             }
         }
@@ -589,9 +572,8 @@ impl Ida {
         // SAFETY: `mem`, the solver and the matrix are live; the solver and
         // matrix stay alive (owned by `self.linear`) until IDA is freed or
         // they are replaced by another successful call.
-        let flag = unsafe {
-            sys::IDASetLinearSolver(self.mem.raw(), sys_new.solver.raw(), sys_new.matrix.raw())
-        };
+        let flag =
+            unsafe { sys::IDASetLinearSolver(self.mem.raw(), sys_new.solver.raw(), sys_new.matrix.raw()) };
         // On failure `sys_new` is dropped here; IDA keeps no reference to it.
         self.check_ls("IDASetLinearSolver", flag)?;
         if self.started {
@@ -612,10 +594,8 @@ impl Ida {
     fn new_dense_system(&self) -> Result<LinearSystem, Error> {
         let n = self.n as sys::sunindextype;
         // SAFETY: `ctx` is live; n > 0.
-        let matrix = Matrix::from_raw(
-            unsafe { sys::SUNDenseMatrix(n, n, self.ctx.raw()) },
-            "SUNDenseMatrix",
-        )?;
+        let matrix =
+            Matrix::from_raw(unsafe { sys::SUNDenseMatrix(n, n, self.ctx.raw()) }, "SUNDenseMatrix")?;
         // SAFETY: `yy` and `matrix` are live and compatible (n x n, serial).
         let solver = LinearSolver::from_raw(
             unsafe { sys::SUNLinSol_Dense(self.yy.raw(), matrix.raw(), self.ctx.raw()) },
@@ -661,8 +641,7 @@ impl Ida {
         // trampoline is instantiated with `J`, and the slot is empty (reset by
         // `attach_linear_system`) until the registration succeeded, so IDA
         // never calls the trampoline with a closure of another type.
-        let flag =
-            unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::dense_jac_trampoline::<J>)) };
+        let flag = unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::dense_jac_trampoline::<J>)) };
         self.check_ls("IDASetJacFn", flag)?;
         // SAFETY: no callback runs here.
         unsafe { (*self.ud()).jac = Some(Erased::new(jac)) };
@@ -708,10 +687,7 @@ impl Ida {
                 })
                 .collect()
         };
-        let index = SparseIndex {
-            ptrs: to_idx(&pattern.col_ptr)?,
-            idx: to_idx(&pattern.row_idx)?,
-        };
+        let index = SparseIndex { ptrs: to_idx(&pattern.col_ptr)?, idx: to_idx(&pattern.row_idx)? };
         let n = self.n as sys::sunindextype;
         let kind = match format {
             SparseFormat::Csc => sys::CSC_MAT,
@@ -730,11 +706,7 @@ impl Ida {
                 sys::SUNSparseMatrix_IndexPointers(matrix.raw()),
                 index.ptrs.len(),
             );
-            ptr::copy_nonoverlapping(
-                index.idx.as_ptr(),
-                sys::SUNSparseMatrix_IndexValues(matrix.raw()),
-                nnz,
-            );
+            ptr::copy_nonoverlapping(index.idx.as_ptr(), sys::SUNSparseMatrix_IndexValues(matrix.raw()), nnz);
         }
         // SAFETY: `yy` and `matrix` are live and compatible (serial, n x n
         // sparse).
@@ -749,9 +721,7 @@ impl Ida {
         // SAFETY: `mem` is live with the sparse matrix attached; the
         // trampoline is instantiated with `J`, and the Jacobian slot stays
         // empty until the registration succeeded.
-        let flag = unsafe {
-            sys::IDASetJacFn(self.mem.raw(), Some(callbacks::sparse_jac_trampoline::<J>))
-        };
+        let flag = unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::sparse_jac_trampoline::<J>)) };
         self.check_ls("IDASetJacFn", flag)?;
         // SAFETY: no callback runs here.
         unsafe { (*self.ud()).jac = Some(Erased::new(jac)) };
@@ -800,11 +770,7 @@ impl Ida {
             (*self.ud()).roots = None;
             (*self.ud()).nroots = 0;
         }
-        let g_fn: sys::IDARootFn = if nroots == 0 {
-            None
-        } else {
-            Some(callbacks::root_trampoline::<G>)
-        };
+        let g_fn: sys::IDARootFn = if nroots == 0 { None } else { Some(callbacks::root_trampoline::<G>) };
         // SAFETY: `mem` is live; the trampoline matches `G`.
         let flag = unsafe { sys::IDARootInit(self.mem.raw(), nrt, g_fn) };
         if self.started {
@@ -890,9 +856,7 @@ impl Ida {
             // SAFETY: `mem` is live.
             let flag = unsafe { sys::IDASetStopTime(self.mem.raw(), sign * f64::MAX) };
             self.check("IDASetStopTime", flag)?;
-            self.stop = StopTime::Cleared {
-                applied: Some(sign),
-            };
+            self.stop = StopTime::Cleared { applied: Some(sign) };
         }
         Ok(())
     }
@@ -939,9 +903,7 @@ impl Ida {
             ));
         }
         if let Some(why) = self.restart_required {
-            return Err(Error::Invalid(format!(
-                "{why} after the integration started; call reinit first"
-            )));
+            return Err(Error::Invalid(format!("{why} after the integration started; call reinit first")));
         }
         self.started = true;
         Ok(())
@@ -981,16 +943,8 @@ impl Ida {
         // SAFETY: `mem` is live and initialised; `yy`/`yp` are live serial
         // vectors of length n that IDA writes the solution into; callbacks
         // get the user data registered in `new`.
-        let flag = unsafe {
-            sys::IDASolve(
-                self.mem.raw(),
-                tout,
-                &mut tret,
-                self.yy.raw(),
-                self.yp.raw(),
-                itask,
-            )
-        };
+        let flag =
+            unsafe { sys::IDASolve(self.mem.raw(), tout, &mut tret, self.yy.raw(), self.yp.raw(), itask) };
         let kind = match flag {
             sys::IDA_SUCCESS => StepKind::Reached,
             sys::IDA_ROOT_RETURN => StepKind::Root,
@@ -1125,11 +1079,7 @@ impl Ida {
         Ok(Stats {
             steps: long("IDAGetNumSteps", sys::IDAGetNumSteps)?,
             residual_evals: long("IDAGetNumResEvals", sys::IDAGetNumResEvals)?,
-            jacobian_evals: if has_ls {
-                long("IDAGetNumJacEvals", sys::IDAGetNumJacEvals)?
-            } else {
-                0
-            },
+            jacobian_evals: if has_ls { long("IDAGetNumJacEvals", sys::IDAGetNumJacEvals)? } else { 0 },
             residual_evals_for_fd_jacobian: if has_ls {
                 long("IDAGetNumLinResEvals", sys::IDAGetNumLinResEvals)?
             } else {
@@ -1137,10 +1087,7 @@ impl Ida {
             },
             linear_setups: long("IDAGetNumLinSolvSetups", sys::IDAGetNumLinSolvSetups)?,
             nonlinear_iters: long("IDAGetNumNonlinSolvIters", sys::IDAGetNumNonlinSolvIters)?,
-            nonlinear_conv_fails: long(
-                "IDAGetNumNonlinSolvConvFails",
-                sys::IDAGetNumNonlinSolvConvFails,
-            )?,
+            nonlinear_conv_fails: long("IDAGetNumNonlinSolvConvFails", sys::IDAGetNumNonlinSolvConvFails)?,
             error_test_fails: long("IDAGetNumErrTestFails", sys::IDAGetNumErrTestFails)?,
             root_evals: long("IDAGetNumGEvals", sys::IDAGetNumGEvals)?,
             last_step: real("IDAGetLastStep", sys::IDAGetLastStep)?,
@@ -1168,9 +1115,7 @@ impl Ida {
         // updated until `fclose`.
         let file = unsafe { sys::open_memstream(&mut buf, &mut size) };
         if file.is_null() {
-            return Err(Error::Null {
-                function: "open_memstream",
-            });
+            return Err(Error::Null { function: "open_memstream" });
         }
         // SAFETY: `mem` is live; `file` is an open stream.
         let flag = unsafe { sys::IDAPrintAllStats(self.mem.raw(), file, fmt) };

@@ -57,9 +57,7 @@ fn recoverable_residual_error_makes_ida_cut_the_step() {
 fn fatal_residual_error_comes_back_as_callback_error() {
     let mut ida = Ida::new(0.0, &[1.0], &[-1.0], |t, y, yp, r| {
         if t > 0.5 {
-            return Err(CallbackError::Fatal(format!(
-                "model undefined beyond 0.5 (asked {t:.3})"
-            )));
+            return Err(CallbackError::Fatal(format!("model undefined beyond 0.5 (asked {t:.3})")));
         }
         r[0] = yp[0] + y[0];
         Ok(())
@@ -68,17 +66,10 @@ fn fatal_residual_error_comes_back_as_callback_error() {
     ida.set_tolerances(1e-6, Atol::Scalar(1e-8)).unwrap();
     ida.set_dense_solver(None).unwrap();
     match ida.solve(1.0, Task::Normal) {
-        Err(Error::Callback {
-            callback,
-            message,
-            t,
-        }) => {
+        Err(Error::Callback { callback, message, t }) => {
             assert_eq!(callback, "residual");
             assert!(t > 0.5 && t <= 1.0 + 1e-9, "t = {t}");
-            assert_eq!(
-                message,
-                format!("model undefined beyond 0.5 (asked {t:.3})")
-            );
+            assert_eq!(message, format!("model undefined beyond 0.5 (asked {t:.3})"));
         }
         other => panic!("expected Error::Callback, got {other:?}"),
     }
@@ -151,10 +142,7 @@ fn panic_in_jacobian_is_caught() {
 fn root_function_failures_stop_with_callback_error() {
     for (recoverable, expected) in [
         (false, "root trouble"),
-        (
-            true,
-            "returned CallbackError::Recoverable, which IDA cannot recover from here",
-        ),
+        (true, "returned CallbackError::Recoverable, which IDA cannot recover from here"),
     ] {
         let mut ida = decay(1e-6);
         ida.set_roots(1, move |t, y, _yp, g| {
@@ -170,11 +158,7 @@ fn root_function_failures_stop_with_callback_error() {
         })
         .unwrap();
         match ida.solve(1.0, Task::Normal) {
-            Err(Error::Callback {
-                callback,
-                message,
-                t,
-            }) => {
+            Err(Error::Callback { callback, message, t }) => {
                 assert_eq!(callback, "roots");
                 assert_eq!(message, expected);
                 assert!(t > 0.25, "t = {t}");
@@ -189,31 +173,18 @@ fn ida_failure_flag_carries_name_and_captured_message() {
     let mut ida = decay(1e-8);
     ida.set_max_num_steps(5).unwrap();
     match ida.solve(100.0, Task::Normal) {
-        Err(Error::Ida {
-            function,
-            flag,
-            flag_name,
-            message,
-        }) => {
+        Err(Error::Ida { function, flag, flag_name, message }) => {
             assert_eq!(function, "IDASolve");
             assert_eq!(flag, -1);
             assert_eq!(flag_name, "IDA_TOO_MUCH_WORK");
-            assert!(
-                message.contains("mxstep steps taken before reaching tout"),
-                "{message}"
-            );
+            assert!(message.contains("mxstep steps taken before reaching tout"), "{message}");
             assert!(message.contains("IDA current time t = "), "{message}");
         }
         other => panic!("expected Error::Ida, got {other:?}"),
     }
     // Setters report IDA's input checks the same way.
     match ida.set_max_order(0) {
-        Err(Error::Ida {
-            function,
-            flag,
-            flag_name,
-            message,
-        }) => {
+        Err(Error::Ida { function, flag, flag_name, message }) => {
             assert_eq!(function, "IDASetMaxOrd");
             assert_eq!(flag, -22);
             assert_eq!(flag_name, "IDA_ILL_INPUT");

@@ -15,12 +15,7 @@ use roberts::{Published, Row, Solver};
 fn compare(rows: &[Row], published: &[Published], what: &str) {
     assert_eq!(rows.len(), published.len(), "{what}: number of lines");
     for (i, (r, p)) in rows.iter().zip(published).enumerate() {
-        assert!(
-            roberts::matches_printed(r.t, p.t),
-            "{what} line {i}: t = {:e}, published {:e}",
-            r.t,
-            p.t
-        );
+        assert!(roberts::matches_printed(r.t, p.t), "{what} line {i}: t = {:e}, published {:e}", r.t, p.t);
         for c in 0..3 {
             assert!(
                 roberts::matches_printed(r.y[c], p.y[c]),
@@ -39,12 +34,7 @@ fn compare(rows: &[Row], published: &[Published], what: &str) {
             let e: i32 = sci[sci.find('e').unwrap() + 1..].parse().unwrap();
             10f64.powi(e - 4)
         };
-        assert!(
-            (r.h - p.h).abs() <= 1.5 * unit,
-            "{what} line {i}: h = {:e}, published {:e}",
-            r.h,
-            p.h
-        );
+        assert!((r.h - p.h).abs() <= 1.5 * unit, "{what} line {i}: h = {:e}, published {:e}", r.h, p.h);
     }
 }
 
@@ -56,10 +46,9 @@ fn read_out(name: &str) -> Option<String> {
 fn embedded_tables_equal_debian_out_files_when_installed() {
     // Guards the embedded copies against typos; skipped (nothing to compare
     // with) only when the doc files are absent.
-    for (file, embedded) in [
-        ("idaRoberts_dns.out", roberts::published_dns()),
-        ("idaRoberts_klu.out", roberts::published_klu()),
-    ] {
+    for (file, embedded) in
+        [("idaRoberts_dns.out", roberts::published_dns()), ("idaRoberts_klu.out", roberts::published_klu())]
+    {
         if let Some(text) = read_out(file) {
             assert_eq!(roberts::parse_out(&text), embedded, "{file}");
         }
@@ -76,10 +65,7 @@ fn dense_matches_published_idaroberts_dns_out() {
     }
     // The two roots: y3 = 0.01 at t = 0.26402 (g1 rising), y1 = 1e-4 at
     // t = 2.0788e7 (g0 falling).
-    let roots: Vec<(f64, [i32; 2])> = rows
-        .iter()
-        .filter_map(|r| r.roots.map(|g| (r.t, g)))
-        .collect();
+    let roots: Vec<(f64, [i32; 2])> = rows.iter().filter_map(|r| r.roots.map(|g| (r.t, g))).collect();
     assert_eq!(roots.len(), 2);
     assert!(roberts::matches_printed(roots[0].0, 2.6402e-01));
     assert_eq!(roots[0].1, [0, 1]);
@@ -116,17 +102,9 @@ fn dense_final_counters_match_published_statistics() {
     assert!((s.last_step / 7548045540.281308 - 1.0).abs() < 1e-12);
     assert!((s.current_step / 7548045540.281308 - 1.0).abs() < 1e-12);
     // The whole table printed by IDAPrintAllStats is the published one.
-    let table = ida
-        .print_all_stats(sundials_wrapper::StatsFormat::Table)
-        .unwrap();
-    assert!(
-        table.contains("Steps                        = 362\n"),
-        "{table}"
-    );
-    assert!(
-        table.contains("Root fn evals                = 404"),
-        "{table}"
-    );
+    let table = ida.print_all_stats(sundials_wrapper::StatsFormat::Table).unwrap();
+    assert!(table.contains("Steps                        = 362\n"), "{table}");
+    assert!(table.contains("Root fn evals                = 404"), "{table}");
     if let Some(text) = read_out("idaRoberts_dns.out") {
         let published = text.split("Final Statistics:\n").nth(1).unwrap();
         assert_eq!(table.trim_end(), published.trim_end());
@@ -141,11 +119,7 @@ fn klu_csr_matches_published_idaroberts_klu_out() {
     if let Some(text) = read_out("idaRoberts_klu.out") {
         compare(&rows, &roberts::parse_out(&text), "idaRoberts_klu.out");
     }
-    let roots: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.roots.is_some())
-        .map(|r| r.t)
-        .collect();
+    let roots: Vec<f64> = rows.iter().filter(|r| r.roots.is_some()).map(|r| r.t).collect();
     assert_eq!(roots.len(), 2);
     assert!(roberts::matches_printed(roots[0], 2.6402e-01));
     assert!(roberts::matches_printed(roots[1], 2.0801e+07));
@@ -171,12 +145,7 @@ fn klu_csc_agrees_with_published_values() {
     let published = roberts::published_klu();
     assert_eq!(rows.len(), published.len());
     for (r, p) in rows.iter().zip(&published) {
-        assert!(
-            roberts::matches_printed(r.t, p.t),
-            "t {:e} vs {:e}",
-            r.t,
-            p.t
-        );
+        assert!(roberts::matches_printed(r.t, p.t), "t {:e} vs {:e}", r.t, p.t);
         for c in 0..3 {
             assert!(
                 roberts::matches_printed(r.y[c], p.y[c]),

@@ -1,9 +1,7 @@
 //! Solver behaviour against closed forms: moves, dense vs KLU, interpolated
 //! output, stop times, consistent initial conditions, argument checks.
 
-use sundials_wrapper::{
-    Atol, DenseMatrixMut, Error, IcMode, Ida, JacArgs, SparsePattern, StepKind, Task,
-};
+use sundials_wrapper::{Atol, DenseMatrixMut, Error, IcMode, Ida, JacArgs, SparsePattern, StepKind, Task};
 
 fn rel_err(a: f64, b: f64) -> f64 {
     ((a - b) / b).abs()
@@ -18,12 +16,10 @@ fn decay(k: f64, rtol: f64) -> Ida {
     })
     .unwrap();
     ida.set_tolerances(rtol, Atol::Scalar(rtol * 1e-2)).unwrap();
-    ida.set_dense_solver(Some(Box::new(
-        move |a: &JacArgs, j: &mut DenseMatrixMut| {
-            j.set(0, 0, k + a.cj);
-            Ok(())
-        },
-    )))
+    ida.set_dense_solver(Some(Box::new(move |a: &JacArgs, j: &mut DenseMatrixMut| {
+        j.set(0, 0, k + a.cj);
+        Ok(())
+    })))
     .unwrap();
     ida
 }
@@ -45,16 +41,8 @@ fn solver_moved_between_calls_still_correct() {
     std::mem::swap(&mut a, &mut b);
     a.solve(2.0, Task::Normal).unwrap();
     b.solve(2.0, Task::Normal).unwrap();
-    assert!(
-        rel_err(a.y()[0], (-2.0f64).exp()) < 1e-6,
-        "a = {}",
-        a.y()[0]
-    );
-    assert!(
-        rel_err(b.y()[0], (-4.0f64).exp()) < 1e-6,
-        "b = {}",
-        b.y()[0]
-    );
+    assert!(rel_err(a.y()[0], (-2.0f64).exp()) < 1e-6, "a = {}", a.y()[0]);
+    assert!(rel_err(b.y()[0], (-4.0f64).exp()) < 1e-6, "b = {}", b.y()[0]);
 
     // And out of the Box again, through a function boundary.
     fn finish(mut ida: Ida, t: f64) -> Ida {
@@ -68,17 +56,12 @@ fn solver_moved_between_calls_still_correct() {
 /// Linear index-1 DAE: y1' = -y1, y2' = -2 y2, 0 = y3 - y1 - y2, so
 /// y1 = e^-t, y2 = e^-2t, y3 = e^-t + e^-2t.
 fn linear_dae() -> Ida {
-    let mut ida = Ida::new(
-        0.0,
-        &[1.0, 1.0, 2.0],
-        &[-1.0, -2.0, -3.0],
-        |_t, y, yp, r| {
-            r[0] = yp[0] + y[0];
-            r[1] = yp[1] + 2.0 * y[1];
-            r[2] = y[2] - y[0] - y[1];
-            Ok(())
-        },
-    )
+    let mut ida = Ida::new(0.0, &[1.0, 1.0, 2.0], &[-1.0, -2.0, -3.0], |_t, y, yp, r| {
+        r[0] = yp[0] + y[0];
+        r[1] = yp[1] + 2.0 * y[1];
+        r[2] = y[2] - y[0] - y[1];
+        Ok(())
+    })
     .unwrap();
     ida.set_tolerances(1e-12, Atol::Scalar(1e-14)).unwrap();
     ida.set_max_num_steps(100_000).unwrap();
@@ -105,11 +88,7 @@ fn dense_and_klu_agree_on_linear_dae() {
         .unwrap();
     let mut klu = linear_dae();
     // CSC: column 0 rows {0, 2}, column 1 rows {1, 2}, column 2 row {2}.
-    let pattern = SparsePattern {
-        n: 3,
-        col_ptr: vec![0, 2, 4, 5],
-        row_idx: vec![0, 2, 1, 2, 2],
-    };
+    let pattern = SparsePattern { n: 3, col_ptr: vec![0, 2, 4, 5], row_idx: vec![0, 2, 1, 2, 2] };
     assert_eq!(pattern.nnz(), 5);
     klu.set_klu_solver(pattern, |a, v| {
         v[0] = 1.0 + a.cj;
@@ -126,14 +105,8 @@ fn dense_and_klu_agree_on_linear_dae() {
         let ex = exact(tout);
         for (i, &e) in ex.iter().enumerate() {
             let (d, k) = (dense.y()[i], klu.y()[i]);
-            assert!(
-                rel_err(k, d) < 1e-10,
-                "t = {tout}, y{i}: dense {d:e}, klu {k:e}"
-            );
-            assert!(
-                rel_err(d, e) < 1e-9,
-                "t = {tout}, y{i}: dense {d:e} vs exact {e:e}"
-            );
+            assert!(rel_err(k, d) < 1e-10, "t = {tout}, y{i}: dense {d:e}, klu {k:e}");
+            assert!(rel_err(d, e) < 1e-9, "t = {tout}, y{i}: dense {d:e} vs exact {e:e}");
         }
     }
     let (sd, sk) = (dense.stats().unwrap(), klu.stats().unwrap());
@@ -168,10 +141,7 @@ fn replacing_the_linear_solver_keeps_solving() {
     .unwrap();
     // IDA sets a linear solver up only before its first step: a solver
     // switched mid-run needs a restart, which the wrapper enforces.
-    assert!(matches!(
-        ida.solve(1.0, Task::Normal),
-        Err(Error::Invalid(_))
-    ));
+    assert!(matches!(ida.solve(1.0, Task::Normal), Err(Error::Invalid(_))));
     restart(&mut ida, 0.5);
     ida.solve(1.0, Task::Normal).unwrap();
     ida.set_klu_solver(SparsePattern::dense(3), |a, v| {
@@ -207,30 +177,15 @@ fn dky_interpolates_the_exponential() {
     let tm = t - 0.5 * s.last_step;
     let mut d = [0.0];
     ida.dky(tm, 0, &mut d).unwrap();
-    assert!(
-        rel_err(d[0], (-tm).exp()) < 1e-8,
-        "y({tm}) = {} vs {}",
-        d[0],
-        (-tm).exp()
-    );
+    assert!(rel_err(d[0], (-tm).exp()) < 1e-8, "y({tm}) = {} vs {}", d[0], (-tm).exp());
     ida.dky(tm, 1, &mut d).unwrap();
-    assert!(
-        rel_err(d[0], -(-tm).exp()) < 1e-6,
-        "y'({tm}) = {} vs {}",
-        d[0],
-        -(-tm).exp()
-    );
+    assert!(rel_err(d[0], -(-tm).exp()) < 1e-6, "y'({tm}) = {} vs {}", d[0], -(-tm).exp());
     // k = 0 at the step end is the solution itself.
     ida.dky(t, 0, &mut d).unwrap();
     assert!(rel_err(d[0], ida.y()[0]) < 1e-14);
     // Outside the last step IDA refuses.
     match ida.dky(0.0, 0, &mut d) {
-        Err(Error::Ida {
-            function,
-            flag_name,
-            message,
-            ..
-        }) => {
+        Err(Error::Ida { function, flag_name, message, .. }) => {
             assert_eq!(function, "IDAGetDky");
             assert_eq!(flag_name, "IDA_BAD_T");
             assert!(message.contains("Illegal value for t"), "{message}");
@@ -243,12 +198,7 @@ fn dky_interpolates_the_exponential() {
     ida.err_weights(&mut w).unwrap();
     let mut ele = [0.0];
     ida.estimated_local_errors(&mut ele).unwrap();
-    assert!(
-        ele[0] != 0.0 && ele[0].abs() * w[0] < 1.0,
-        "ele {} w {}",
-        ele[0],
-        w[0]
-    );
+    assert!(ele[0] != 0.0 && ele[0].abs() * w[0] < 1.0, "ele {} w {}", ele[0], w[0]);
 }
 
 #[test]
@@ -266,11 +216,7 @@ fn error_weights_follow_the_tolerances() {
         let mut w = [0.0];
         ida.err_weights(&mut w).unwrap();
         let expected = 1.0 / (rtol * y0 + atol);
-        assert!(
-            rel_err(w[0], expected) < 1e-14,
-            "w = {} expected {expected}",
-            w[0]
-        );
+        assert!(rel_err(w[0], expected) < 1e-14, "w = {} expected {expected}", w[0]);
     }
 }
 
@@ -293,8 +239,7 @@ fn stop_time_is_hit_exactly_and_can_be_cleared() {
     assert_eq!((step.kind, step.t), (StepKind::Reached, 2.0));
     assert!(rel_err(ida.y()[0], (-2.0f64).exp()) < 1e-7);
     // ...also after a restart, and when integrating backwards.
-    ida.reinit(2.0, &[(-2.0f64).exp()], &[-(-2.0f64).exp()])
-        .unwrap();
+    ida.reinit(2.0, &[(-2.0f64).exp()], &[-(-2.0f64).exp()]).unwrap();
     let step = ida.solve(1.0, Task::Normal).unwrap();
     assert_eq!((step.kind, step.t), (StepKind::Reached, 1.0));
     assert!(rel_err(ida.y()[0], (-1.0f64).exp()) < 1e-6);
@@ -314,8 +259,7 @@ fn calc_ic_finds_consistent_initial_values() {
         Ok(())
     };
     let mut ida = Ida::new(0.0, &[1.0, 0.0], &[0.0, 0.0], residual).unwrap();
-    ida.set_tolerances(1e-10, Atol::Vector(vec![1e-12, 1e-12]))
-        .unwrap();
+    ida.set_tolerances(1e-10, Atol::Vector(vec![1e-12, 1e-12])).unwrap();
     ida.set_dense_solver(None).unwrap();
     ida.set_id(&[true, false]).unwrap();
     ida.set_suppress_alg(true).unwrap();
@@ -344,103 +288,46 @@ fn calc_ic_finds_consistent_initial_values() {
 #[test]
 fn bad_arguments_are_rejected() {
     let res = |_t: f64, _y: &[f64], _yp: &[f64], _r: &mut [f64]| Ok(());
-    assert!(matches!(
-        Ida::new(0.0, &[1.0, 2.0], &[0.0], res),
-        Err(Error::Invalid(_))
-    ));
-    assert!(matches!(
-        Ida::new(0.0, &[], &[], res),
-        Err(Error::Invalid(_))
-    ));
+    assert!(matches!(Ida::new(0.0, &[1.0, 2.0], &[0.0], res), Err(Error::Invalid(_))));
+    assert!(matches!(Ida::new(0.0, &[], &[], res), Err(Error::Invalid(_))));
 
     let mut ida = Ida::new(0.0, &[1.0, 2.0], &[0.0, 0.0], res).unwrap();
     assert_eq!(ida.n(), 2);
-    assert!(matches!(
-        ida.set_tolerances(1e-6, Atol::Vector(vec![1.0])),
-        Err(Error::Invalid(_))
-    ));
+    assert!(matches!(ida.set_tolerances(1e-6, Atol::Vector(vec![1.0])), Err(Error::Invalid(_))));
     assert!(matches!(ida.set_id(&[true]), Err(Error::Invalid(_))));
     ida.set_tolerances(1e-6, Atol::Scalar(1e-8)).unwrap();
     // No linear solver yet.
-    assert!(matches!(
-        ida.solve(1.0, Task::Normal),
-        Err(Error::Invalid(_))
-    ));
+    assert!(matches!(ida.solve(1.0, Task::Normal), Err(Error::Invalid(_))));
     // No roots set.
     assert!(matches!(ida.roots_found(&mut [0]), Err(Error::Invalid(_))));
-    assert!(matches!(
-        ida.set_root_directions(&[1]),
-        Err(Error::Invalid(_))
-    ));
-    assert!(matches!(
-        ida.reinit(0.0, &[1.0], &[0.0, 0.0]),
-        Err(Error::Invalid(_))
-    ));
-    assert!(matches!(
-        ida.dky(0.0, 0, &mut [0.0]),
-        Err(Error::Invalid(_))
-    ));
+    assert!(matches!(ida.set_root_directions(&[1]), Err(Error::Invalid(_))));
+    assert!(matches!(ida.reinit(0.0, &[1.0], &[0.0, 0.0]), Err(Error::Invalid(_))));
+    assert!(matches!(ida.dky(0.0, 0, &mut [0.0]), Err(Error::Invalid(_))));
 
     let jac = |_a: &JacArgs, _v: &mut [f64]| Ok(());
     let bad = [
         // wrong n
-        SparsePattern {
-            n: 3,
-            col_ptr: vec![0, 1, 2, 3],
-            row_idx: vec![0, 1, 2],
-        },
+        SparsePattern { n: 3, col_ptr: vec![0, 1, 2, 3], row_idx: vec![0, 1, 2] },
         // col_ptr too short
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![0, 1],
-            row_idx: vec![0],
-        },
+        SparsePattern { n: 2, col_ptr: vec![0, 1], row_idx: vec![0] },
         // col_ptr[0] != 0
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![1, 1, 2],
-            row_idx: vec![0, 1],
-        },
+        SparsePattern { n: 2, col_ptr: vec![1, 1, 2], row_idx: vec![0, 1] },
         // decreasing
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![0, 2, 1],
-            row_idx: vec![0, 1],
-        },
+        SparsePattern { n: 2, col_ptr: vec![0, 2, 1], row_idx: vec![0, 1] },
         // last pointer != nnz
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![0, 1, 3],
-            row_idx: vec![0, 1],
-        },
+        SparsePattern { n: 2, col_ptr: vec![0, 1, 3], row_idx: vec![0, 1] },
         // row out of range
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![0, 1, 2],
-            row_idx: vec![0, 2],
-        },
+        SparsePattern { n: 2, col_ptr: vec![0, 1, 2], row_idx: vec![0, 2] },
         // rows not strictly increasing
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![0, 2, 3],
-            row_idx: vec![1, 1, 1],
-        },
+        SparsePattern { n: 2, col_ptr: vec![0, 2, 3], row_idx: vec![1, 1, 1] },
         // empty
-        SparsePattern {
-            n: 2,
-            col_ptr: vec![0, 0, 0],
-            row_idx: vec![],
-        },
+        SparsePattern { n: 2, col_ptr: vec![0, 0, 0], row_idx: vec![] },
     ];
     for p in bad {
         let r = ida.set_klu_solver(p.clone(), jac);
         assert!(matches!(r, Err(Error::Invalid(_))), "{p:?} accepted: {r:?}");
     }
-    let good = SparsePattern {
-        n: 2,
-        col_ptr: vec![0, 1, 2],
-        row_idx: vec![0, 1],
-    };
+    let good = SparsePattern { n: 2, col_ptr: vec![0, 1, 2], row_idx: vec![0, 1] };
     assert!(good.validate().is_ok());
     ida.set_klu_solver(good, jac).unwrap();
 }
@@ -463,11 +350,7 @@ fn root_functions_changed_mid_run_need_reinit() {
     let step = ida.solve(2.0, Task::Normal).unwrap();
     assert_eq!(step.kind, StepKind::Root);
     let exact = (1.0f64 / 0.3).ln();
-    assert!(
-        (step.t - exact).abs() < 1e-7,
-        "root at {} vs {exact}",
-        step.t
-    );
+    assert!((step.t - exact).abs() < 1e-7, "root at {} vs {exact}", step.t);
     assert!((ida.y()[0] - 0.3).abs() < 1e-8);
     let mut found = [0];
     ida.roots_found(&mut found).unwrap();

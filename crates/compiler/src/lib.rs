@@ -1,1 +1,11 @@
-//! kirchhoff-compiler
+//! Kirchhoff's compiler: a [`Netlist`](kirchhoff_netlist::Netlist) becomes one [`Dae`] — nodes
+//! joined (across equal, through summing to zero), aliases and constants eliminated, the structure
+//! checked (balance, matching, index 1) and the exact Jacobian's sparsity fixed.
+#![warn(missing_docs)]
+
+mod compile;
+pub mod dae;
+pub mod structure;
+
+pub use compile::{compile, variable_paths};
+pub use dae::{Dae, Origin, SlotRef, StructureStats};

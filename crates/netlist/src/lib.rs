@@ -1,1 +1,180 @@
-//! kirchhoff-netlist
+//! Kirchhoff's netlist format (RON, `version: 1`) and its parser.
+//!
+//! ```ron
+//! (
+//!     version: 1,
+//!     components: {
+//!         "src": VoltageSource(v: "10 V"),
+//!         "r":   Resistor(r: "1 kOhm"),
+//!         "c":   Capacitor(c: "1 mF"),
+//!         "gnd": Ground,
+//!     },
+//!     connections: [
+//!         ["src.p", "r.p"],
+//!         ["r.n", "c.p"],
+//!         ["c.n", "src.n", "gnd.p"],   // a list of ports forms one node
+//!     ],
+//!     outputs: { "v": "c.v" },
+//!     simulation: (stop: 5, output_step: "10 ms", rtol: 1e-8),
+//! )
+//! ```
+//!
+//! Every error — syntax, unknown type or parameter, wrong unit, non-physical value, duplicate
+//! name — is a [`Diagnostic`] pointing at the offending text.
+#![warn(missing_docs)]
+
+pub mod diagnostic;
+mod parse;
+pub mod tokens;
+
+use std::sync::Arc;
+
+pub use diagnostic::{did_you_mean, Diagnostic, SourceFile, Span};
+use kirchhoff_model::{ComponentType, Params, Registry};
+
+/// A parsed model file.
+#[derive(Debug, Clone)]
+pub struct Netlist {
+    /// Format version (1).
+    pub version: u32,
+    /// Components in file order.
+    pub components: Vec<ComponentDecl>,
+    /// Connections in file order.
+    pub connections: Vec<Connection>,
+    /// Named outputs in file order.
+    pub outputs: Vec<OutputDecl>,
+    /// Simulation settings.
+    pub simulation: Settings,
+    /// The file, for diagnostics.
+    pub source: Arc<SourceFile>,
+}
+
+/// One component instance.
+#[derive(Debug, Clone)]
+pub struct ComponentDecl {
+    /// Instance name.
+    pub name: String,
+    /// Its type.
+    pub ty: &'static ComponentType,
+    /// Resolved parameters (SI).
+    pub params: Params,
+    /// Span of the name in the file.
+    pub span: Span,
+}
+
+/// A reference to `component.port`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PortRef {
+    /// Component name.
+    pub component: String,
+    /// Port name.
+    pub port: String,
+    /// Span of the string in the file.
+    pub span: Span,
+}
+
+/// Ports joined into one node.
+#[derive(Debug, Clone)]
+pub struct Connection {
+    /// The ports (at least two).
+    pub ports: Vec<PortRef>,
+}
+
+/// A named result column.
+#[derive(Debug, Clone)]
+pub struct OutputDecl {
+    /// Column name.
+    pub name: String,
+    /// Variable path: `component.variable` or `component.port.variable`.
+    pub path: String,
+    /// Span of the path string.
+    pub span: Span,
+}
+
+/// Which linear solver to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearSolverChoice {
+    /// Dense LU below a size threshold, KLU above.
+    Auto,
+    /// Dense LU.
+    Dense,
+    /// Sparse KLU.
+    Klu,
+}
+
+/// Simulation settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Start time [s].
+    pub start: f64,
+    /// Stop time [s].
+    pub stop: f64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Output interval [s]; `None` writes every internal step.
+    pub output_step: Option<f64>,
+    /// Largest step IDA may take [s].
+    pub max_step: Option<f64>,
+    /// Linear solver.
+    pub linear_solver: LinearSolverChoice,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            start: 0.0,
+            stop: 1.0,
+            rtol: 1e-6,
+            atol: 1e-8,
+            output_step: None,
+            max_step: None,
+            linear_solver: LinearSolverChoice::Auto,
+        }
+    }
+}
+
+/// Parses a model file's text. `name` is the path shown in diagnostics.
+pub fn parse(name: &str, text: &str, registry: Registry) -> Result<Netlist, Diagnostic> {
+    parse::parse(SourceFile::new(name, text), registry)
+}
+
+impl Netlist {
+    /// The declaration of component `name`.
+    pub fn component(&self, name: &str) -> Option<&ComponentDecl> {
+        self.components.iter().find(|c| c.name == name)
+    }
+
+    /// Applies `--set component.parameter=value` (value: SI number or string with unit).
+    pub fn set_parameter(&mut self, assignment: &str) -> Result<(), Diagnostic> {
+        let bad = |m: String| Diagnostic::new("kirchhoff::bad_override", m);
+        let (path, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| bad(format!("`--set {assignment}`: expected component.parameter=value")))?;
+        let (comp, param) = path
+            .trim()
+            .split_once('.')
+            .ok_or_else(|| bad(format!("`--set {assignment}`: expected component.parameter=value")))?;
+        let names: Vec<String> = self.components.iter().map(|c| c.name.clone()).collect();
+        let Some(decl) = self.components.iter_mut().find(|c| c.name == comp) else {
+            let mut d = bad(format!("`--set {assignment}`: no component `{comp}` in the model"));
+            if let Some(s) = did_you_mean(comp, names.iter().map(String::as_str)) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        let Some(spec) = decl.ty.params.iter().find(|s| s.name == param) else {
+            let mut d =
+                bad(format!("`--set {assignment}`: {} `{comp}` has no parameter `{param}`", decl.ty.name));
+            if let Some(s) = did_you_mean(param, decl.ty.params.iter().map(|s| s.name)) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        let v = parse::scalar_from_text(value.trim(), spec)
+            .map_err(|m| bad(format!("`--set {assignment}`: {m}")))?;
+        decl.params.set(param, v).map_err(|m| bad(format!("`--set {assignment}`: {m}")))
+    }
+}

@@ -1,1 +1,510 @@
-//! kirchhoff-solver
+//! Solves a compiled [`Dae`] with SUNDIALS IDA: consistent initial conditions, integration with
+//! root finding, exact time events, mode switches with re-initialisation, chattering detection,
+//! and output sampled by interpolation and streamed to a [`Sink`] while the run goes.
+#![warn(missing_docs)]
+
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use kirchhoff_compiler::Dae;
+use kirchhoff_model::Direction;
+use sundials_wrapper::{Atol, CallbackError, IcMode, Ida, SparsePattern, Stats, StepKind, Task};
+
+/// Which linear solver IDA uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinearSolver {
+    /// Dense LU with the exact dense Jacobian.
+    Dense,
+    /// KLU sparse LU with the exact sparse Jacobian.
+    Klu,
+}
+
+/// Systems with at least this many unknowns use KLU when the choice is automatic.
+pub const KLU_THRESHOLD: usize = 40;
+
+/// Run settings.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Start time [s].
+    pub start: f64,
+    /// Stop time [s].
+    pub stop: f64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Output interval [s]; `None` outputs every internal step.
+    pub output_step: Option<f64>,
+    /// Largest step [s].
+    pub max_step: Option<f64>,
+    /// `None` chooses by size ([`KLU_THRESHOLD`]).
+    pub linear_solver: Option<LinearSolver>,
+    /// A surface crossing more than this many times within [`Options::chatter_window`] is chattering.
+    pub chatter_count: usize,
+    /// Time window for chattering detection [s].
+    pub chatter_window: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            start: 0.0,
+            stop: 1.0,
+            rtol: 1e-6,
+            atol: 1e-8,
+            output_step: None,
+            max_step: None,
+            linear_solver: None,
+            chatter_count: 50,
+            chatter_window: 1e-6,
+        }
+    }
+}
+
+/// Receives results while the run goes.
+pub trait Sink {
+    /// Called once with the output names and units.
+    fn header(&mut self, names: &[String], units: &[String]) -> std::io::Result<()>;
+    /// One row at time `t`.
+    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()>;
+    /// An event happened (already in the summary too).
+    fn event(&mut self, _e: &Event) -> std::io::Result<()> {
+        Ok(())
+    }
+    /// The run ended (successfully or not): flush.
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Collects everything in memory (tests, `compare`).
+#[derive(Debug, Default, Clone)]
+pub struct Memory {
+    /// Output names.
+    pub names: Vec<String>,
+    /// Output units.
+    pub units: Vec<String>,
+    /// Times.
+    pub t: Vec<f64>,
+    /// Rows of values.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Memory {
+    /// The column called `name`.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.names.iter().position(|n| n == name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+}
+
+impl Sink for Memory {
+    fn header(&mut self, names: &[String], units: &[String]) -> std::io::Result<()> {
+        self.names = names.to_vec();
+        self.units = units.to_vec();
+        Ok(())
+    }
+    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.t.push(t);
+        self.rows.push(values.to_vec());
+        Ok(())
+    }
+}
+
+/// A logged event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Time [s].
+    pub t: f64,
+    /// Component name.
+    pub component: String,
+    /// What happened (`open`, `close`, `step`, `saturate_high`...).
+    pub event: String,
+    /// Surface direction (+1 rising, −1 falling), 0 for time events.
+    pub direction: i32,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// IDA's counters (summed over restarts by IDA itself; IDAReInit keeps them).
+    pub stats: Stats,
+    /// Events in order.
+    pub events: Vec<Event>,
+    /// Wall time of the solve.
+    pub wall: Duration,
+    /// Linear solver used.
+    pub linear_solver: LinearSolver,
+    /// Number of unknowns.
+    pub n: usize,
+    /// Last time reached.
+    pub t_end: f64,
+    /// Output rows written.
+    pub rows: usize,
+}
+
+impl Summary {
+    /// Events counted by `component.event`, sorted by name.
+    pub fn event_counts(&self) -> Vec<(String, usize)> {
+        let mut m: std::collections::BTreeMap<String, usize> = Default::default();
+        for e in &self.events {
+            *m.entry(format!("{}.{}", e.component, e.event)).or_default() += 1;
+        }
+        m.into_iter().collect()
+    }
+}
+
+/// Why a run stopped early. The results up to [`Failure::summary`]`.t_end` were written.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// IDA failed.
+    #[error("solver failed at t = {t:.9} s: {source}{}", hint.as_ref().map(|h| format!("; {h}")).unwrap_or_default())]
+    Ida {
+        /// Time reached.
+        t: f64,
+        /// IDA's error.
+        source: sundials_wrapper::Error,
+        /// Where in the model, if known.
+        hint: Option<String>,
+    },
+    /// A surface switched too often in too little time.
+    #[error(
+        "chattering at t = {t:.9} s: `{component}` ({surface}) switched {count} times within {window:e} s"
+    )]
+    Chattering {
+        /// Time.
+        t: f64,
+        /// Component.
+        component: String,
+        /// Surface.
+        surface: String,
+        /// Crossings in the window.
+        count: usize,
+        /// Window [s].
+        window: f64,
+    },
+    /// Writing results failed.
+    #[error("writing results failed: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A failed run: the error and what was done before it.
+#[derive(Debug)]
+pub struct Failure {
+    /// Why.
+    pub error: SolveError,
+    /// What had been done.
+    pub summary: Summary,
+}
+
+/// Non-finite residual rows seen by the callbacks, for the failure hint.
+#[derive(Default)]
+struct Trouble {
+    row: Option<usize>,
+}
+
+/// Simulates `dae` with `opts`, streaming to `sink`.
+pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary, Box<Failure>> {
+    let wall0 = Instant::now();
+    let n = dae.n;
+    let ls = opts.linear_solver.unwrap_or(if n >= KLU_THRESHOLD {
+        LinearSolver::Klu
+    } else {
+        LinearSolver::Dense
+    });
+    let mut summary = Summary {
+        stats: Stats::default(),
+        events: Vec::new(),
+        wall: Duration::ZERO,
+        linear_solver: ls,
+        n,
+        t_end: opts.start,
+        rows: 0,
+    };
+    let dae = Rc::new(RefCell::new(dae));
+    let trouble = Rc::new(RefCell::new(Trouble::default()));
+    let mut run =
+        Run { dae: dae.clone(), trouble: trouble.clone(), opts, sink, summary: &mut summary, out_k: 0 };
+    let result = run.go(ls);
+    let _ = run.sink.finish();
+    summary.wall = wall0.elapsed();
+    match result {
+        Ok(stats) => {
+            summary.stats = stats;
+            Ok(summary)
+        }
+        Err((error, stats)) => {
+            if let Some(s) = stats {
+                summary.stats = s;
+            }
+            Err(Box::new(Failure { error, summary }))
+        }
+    }
+}
+
+struct Run<'a> {
+    dae: Rc<RefCell<Dae>>,
+    trouble: Rc<RefCell<Trouble>>,
+    opts: &'a Options,
+    sink: &'a mut dyn Sink,
+    summary: &'a mut Summary,
+    out_k: u64,
+}
+
+type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
+
+impl Run<'_> {
+    fn go(&mut self, ls: LinearSolver) -> RunResult {
+        let o = self.opts;
+        let (n, y0, names, units, differential, nsurf) = {
+            let d = self.dae.borrow();
+            let names: Vec<String> = d.outputs.iter().map(|o| o.name.clone()).collect();
+            let units: Vec<String> = d.outputs.iter().map(|o| o.unit.clone()).collect();
+            (d.n, d.y0.clone(), names, units, d.differential.clone(), d.surfaces.len())
+        };
+        self.sink.header(&names, &units).map_err(|e| (e.into(), None))?;
+        // Modes at the start: time events at or before the start have happened.
+        {
+            let mut d = self.dae.borrow_mut();
+            d.init_modes(o.start, &y0);
+        }
+        let ida_err =
+            |e: sundials_wrapper::Error| (SolveError::Ida { t: o.start, source: e, hint: None }, None);
+        let dae_r = self.dae.clone();
+        let tr = self.trouble.clone();
+        let mut ida = Ida::new(o.start, &y0, &vec![0.0; n], move |t, y, yp, r| {
+            dae_r.borrow_mut().residual(t, y, yp, r);
+            if let Some(row) = r.iter().position(|v| !v.is_finite()) {
+                tr.borrow_mut().row = Some(row);
+                return Err(CallbackError::Recoverable);
+            }
+            Ok(())
+        })
+        .map_err(ida_err)?;
+        ida.set_tolerances(o.rtol, Atol::Scalar(o.atol)).map_err(ida_err)?;
+        match ls {
+            LinearSolver::Dense => {
+                let dae_j = self.dae.clone();
+                ida.set_dense_solver(Some(Box::new(move |a, m| {
+                    dae_j.borrow_mut().jacobian_dense(a.t, a.cj, a.y, a.yp, |r, c, v| m.add(r, c, v));
+                    Ok(())
+                })))
+                .map_err(ida_err)?;
+            }
+            LinearSolver::Klu => {
+                let pattern = {
+                    let d = self.dae.borrow();
+                    SparsePattern {
+                        n,
+                        col_ptr: d.pattern.col_ptr.clone(),
+                        row_idx: d.pattern.row_idx.clone(),
+                    }
+                };
+                let dae_j = self.dae.clone();
+                ida.set_klu_solver(pattern, move |a, values| {
+                    dae_j.borrow_mut().jacobian_sparse(a.t, a.cj, a.y, a.yp, values);
+                    Ok(())
+                })
+                .map_err(ida_err)?;
+            }
+        }
+        ida.set_id(&differential).map_err(ida_err)?;
+        ida.set_max_num_steps(1_000_000).map_err(ida_err)?;
+        if let Some(h) = o.max_step {
+            ida.set_max_step(h).map_err(ida_err)?;
+        }
+        if nsurf > 0 {
+            let dae_g = self.dae.clone();
+            ida.set_roots(nsurf, move |t, y, yp, g| {
+                dae_g.borrow_mut().surface_values(t, y, yp, g);
+                Ok(())
+            })
+            .map_err(ida_err)?;
+            ida.set_no_inactive_root_warning().map_err(ida_err)?;
+        }
+        let time_events: Vec<f64> = self.dae.borrow().time_events.iter().map(|e| e.t).collect();
+        let mut next_te = time_events.partition_point(|&t| t <= o.start);
+        let first_target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
+        let tout1 = o.start + (first_target - o.start).min(o.output_step.unwrap_or(f64::INFINITY));
+        self.consistent_init(&mut ida, tout1, o.start)?;
+        self.emit_upto(&ida, o.start, true)?;
+
+        let mut roots = vec![0i32; nsurf];
+        let mut t = o.start;
+        let mut recent: Vec<Vec<f64>> = vec![Vec::new(); nsurf];
+        while t < o.stop {
+            let target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
+            ida.set_stop_time(target).map_err(|e| self.fail(&ida, e))?;
+            let step = ida.solve(target, Task::OneStep).map_err(|e| self.fail(&ida, e))?;
+            t = step.t;
+            self.emit_upto(&ida, t, false)?;
+            match step.kind {
+                StepKind::Reached => {}
+                StepKind::Root => {
+                    ida.roots_found(&mut roots).map_err(|e| self.fail(&ida, e))?;
+                    let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+                    let mut changed = false;
+                    for (s, &dir) in roots.iter().enumerate() {
+                        if dir == 0 {
+                            continue;
+                        }
+                        let d = if dir > 0 { Direction::Rising } else { Direction::Falling };
+                        let (comp, local, sname) = {
+                            let dae = self.dae.borrow();
+                            let si = &dae.surfaces[s];
+                            (si.comp, si.local, si.name)
+                        };
+                        let what = self.dae.borrow_mut().on_surface(comp, local, d, t, &y, &yp);
+                        if let Some(what) = what {
+                            changed = true;
+                            let component = self.dae.borrow().comps[comp].name.clone();
+                            let r = &mut recent[s];
+                            r.push(t);
+                            r.retain(|&x| t - x <= o.chatter_window);
+                            if r.len() > o.chatter_count {
+                                return Err((
+                                    SolveError::Chattering {
+                                        t,
+                                        component,
+                                        surface: sname.to_string(),
+                                        count: r.len(),
+                                        window: o.chatter_window,
+                                    },
+                                    ida.stats().ok(),
+                                ));
+                            }
+                            self.log(Event { t, component, event: what.to_string(), direction: dir })?;
+                        }
+                    }
+                    if changed {
+                        self.restart(&mut ida, t, target)?;
+                    }
+                }
+                StepKind::StopTime => {
+                    let mut changed = false;
+                    while next_te < time_events.len() && time_events[next_te] <= t {
+                        let (what, component) = {
+                            let mut dae = self.dae.borrow_mut();
+                            let what = dae.on_time_event(next_te);
+                            (what, dae.comps[dae.time_events[next_te].comp].name.clone())
+                        };
+                        self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
+                        next_te += 1;
+                        changed = true;
+                    }
+                    if changed && t < o.stop {
+                        let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
+                        self.restart(&mut ida, t, next)?;
+                    }
+                }
+            }
+        }
+        self.summary.t_end = t;
+        ida.stats().map_err(|e| self.fail(&ida, e))
+    }
+
+    fn log(&mut self, e: Event) -> Result<(), (SolveError, Option<Stats>)> {
+        self.sink.event(&e).map_err(|er| (er.into(), None))?;
+        self.summary.events.push(e);
+        Ok(())
+    }
+
+    /// After a mode switch: re-initialise at `t` and make algebraic variables and derivatives
+    /// consistent with the new modes.
+    fn restart(&mut self, ida: &mut Ida, t: f64, next: f64) -> Result<(), (SolveError, Option<Stats>)> {
+        let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+        ida.reinit(t, &y, &yp).map_err(|e| self.fail(ida, e))?;
+        let h = (next - t).min(self.opts.output_step.unwrap_or(f64::INFINITY)).max(1e-12 * t.abs().max(1.0));
+        self.consistent_init(ida, t + h, t)
+    }
+
+    fn consistent_init(
+        &mut self,
+        ida: &mut Ida,
+        tout1: f64,
+        t: f64,
+    ) -> Result<(), (SolveError, Option<Stats>)> {
+        ida.calc_ic(IcMode::YaYdp, tout1).map_err(|e| {
+            let hint = self.hint(ida);
+            (
+                SolveError::Ida {
+                    t,
+                    source: e,
+                    hint: Some(
+                        hint.unwrap_or_else(|| "no consistent initial conditions were found".to_string()),
+                    ),
+                },
+                ida.stats().ok(),
+            )
+        })
+    }
+
+    fn fail(&self, ida: &Ida, e: sundials_wrapper::Error) -> (SolveError, Option<Stats>) {
+        let stats = ida.stats().ok();
+        let t = stats.map_or(self.summary.t_end, |s| s.current_time);
+        (SolveError::Ida { t, source: e, hint: self.hint(ida) }, stats)
+    }
+
+    /// Names the part of the model most likely at fault.
+    fn hint(&self, ida: &Ida) -> Option<String> {
+        let dae = self.dae.borrow();
+        if let Some(row) = self.trouble.borrow().row {
+            return Some(format!("the residual of {} was not finite", dae.describe_row(row)));
+        }
+        let n = dae.n;
+        let (mut w, mut e) = (vec![0.0; n], vec![0.0; n]);
+        if ida.err_weights(&mut w).is_ok() && ida.estimated_local_errors(&mut e).is_ok() {
+            let (k, v) = w
+                .iter()
+                .zip(&e)
+                .map(|(a, b)| (a * b).abs())
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(&b.1))?;
+            if v > 0.0 && v.is_finite() {
+                return Some(format!("the largest local error is in `{}`", dae.names[k]));
+            }
+        }
+        None
+    }
+
+    /// Writes the output rows due up to time `t` by interpolation (or the current point).
+    fn emit_upto(&mut self, ida: &Ida, t: f64, first: bool) -> Result<(), (SolveError, Option<Stats>)> {
+        let dae = self.dae.borrow();
+        let mut vals = vec![0.0; dae.outputs.len()];
+        let mut y = vec![0.0; dae.n];
+        let io = |e: std::io::Error| (SolveError::Io(e), None);
+        match self.opts.output_step {
+            None => {
+                dae.output_values(ida.y(), &mut vals);
+                if first || t > self.summary.t_end {
+                    self.sink.row(t, &vals).map_err(io)?;
+                    self.summary.rows += 1;
+                }
+            }
+            Some(h) => loop {
+                let raw = self.opts.start + self.out_k as f64 * h;
+                if raw > self.opts.stop + 1e-9 * h {
+                    break;
+                }
+                // The last sample may fall a rounding error past the stop time: put it at the stop.
+                let tk = raw.min(self.opts.stop);
+                if tk > t + 1e-12 * t.abs().max(1.0) {
+                    break;
+                }
+                if (tk - t).abs() <= 1e-14 * t.abs().max(1.0) {
+                    y.copy_from_slice(ida.y());
+                } else {
+                    ida.dky(tk, 0, &mut y)
+                        .map_err(|e| (SolveError::Ida { t: tk, source: e, hint: None }, None))?;
+                }
+                dae.output_values(&y, &mut vals);
+                self.sink.row(tk, &vals).map_err(io)?;
+                self.summary.rows += 1;
+                self.out_k += 1;
+            },
+        }
+        self.summary.t_end = t;
+        Ok(())
+    }
+}

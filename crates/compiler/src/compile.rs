@@ -1,0 +1,915 @@
+//! Netlist → [`Dae`]: instantiate, connect, eliminate aliases, analyse structure, emit.
+
+use std::collections::HashMap;
+
+use kirchhoff_model::{Alias, Causality, Domain, Eval, Model, Pattern, Port, Start};
+use kirchhoff_netlist::{did_you_mean, Diagnostic, Netlist, PortRef, Span};
+
+use crate::dae::{
+    CompiledComponent, Csc, Dae, NodeSum, Origin, Output, SlotRef, StructureStats, SurfaceInfo, TimeEvent,
+};
+use crate::structure::maximum_matching;
+
+/// A component while compiling.
+struct Inst {
+    model: Box<dyn Model>,
+    ports: Vec<Port>,
+    port_slot: Vec<u16>,
+    var_base: usize,
+    var_names: Vec<(&'static str, &'static str)>,
+    nslots: usize,
+    offset: usize,
+    span: Span,
+}
+
+/// Union-find over raw slots with a sign on each edge and an optional constant per class.
+struct Classes {
+    parent: Vec<u32>,
+    sign: Vec<f64>,
+    constant: Vec<Option<(f64, usize)>>,
+}
+
+impl Classes {
+    fn new(n: usize) -> Self {
+        Classes { parent: (0..n as u32).collect(), sign: vec![1.0; n], constant: vec![None; n] }
+    }
+    /// Root of `i` and the sign with `value(i) = sign · value(root)`.
+    fn find(&mut self, i: usize) -> (usize, f64) {
+        let mut s = 1.0;
+        let mut r = i;
+        while self.parent[r] as usize != r {
+            s *= self.sign[r];
+            r = self.parent[r] as usize;
+        }
+        // Path compression.
+        let mut j = i;
+        let mut sj = s;
+        while self.parent[j] as usize != r {
+            let next = self.parent[j] as usize;
+            let snext = sj * self.sign[j];
+            self.parent[j] = r as u32;
+            self.sign[j] = sj;
+            j = next;
+            sj = snext;
+        }
+        (r, s)
+    }
+    /// `value(a) = sign · value(b)`. Returns the conflicting constants on failure.
+    fn union(&mut self, a: usize, b: usize, sign: f64) -> Result<(), (usize, usize)> {
+        let (ra, sa) = self.find(a);
+        let (rb, sb) = self.find(b);
+        if ra == rb {
+            return Ok(());
+        }
+        // value(ra) = sa·value(a) = sa·sign·sb·value(rb)
+        let s = sa * sign * sb;
+        let ca = self.constant[ra];
+        let cb = self.constant[rb];
+        self.parent[ra] = rb as u32;
+        self.sign[ra] = s;
+        match (ca, cb) {
+            (Some((va, wa)), Some((vb, wb))) => {
+                if (va - s * vb).abs() > 1e-12 * va.abs().max(vb.abs()).max(1.0) {
+                    return Err((wa, wb));
+                }
+            }
+            (Some((va, wa)), None) => self.constant[rb] = Some((s * va, wa)),
+            _ => {}
+        }
+        Ok(())
+    }
+    fn bind(&mut self, a: usize, value: f64) -> Result<(), (usize, usize)> {
+        let (r, s) = self.find(a);
+        match self.constant[r] {
+            Some((v, w)) if (v - s * value).abs() > 1e-12 * v.abs().max(value.abs()).max(1.0) => Err((w, a)),
+            Some(_) => Ok(()),
+            None => {
+                self.constant[r] = Some((s * value, a));
+                Ok(())
+            }
+        }
+    }
+}
+
+fn err(code: &'static str, message: String, netlist: &Netlist) -> Diagnostic {
+    Diagnostic::new(code, message).in_file(&netlist.source)
+}
+
+/// Compiles a netlist into a DAE, or explains in the netlist's words why it cannot.
+pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
+    // 1. Instantiate.
+    let mut insts = Vec::with_capacity(netlist.components.len());
+    let mut offset = 0;
+    let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(netlist.components.len());
+    for (ci, decl) in netlist.components.iter().enumerate() {
+        let model = (decl.ty.build)(&decl.params).map_err(|m| {
+            err("kirchhoff::invalid_parameters", format!("{} `{}`: {m}", decl.ty.name, decl.name), netlist)
+                .label(decl.span.clone(), "this component")
+        })?;
+        let ports = model.ports();
+        let mut port_slot = Vec::with_capacity(ports.len());
+        let mut k = 0;
+        for p in &ports {
+            port_slot.push(k as u16);
+            k += p.slots();
+        }
+        let var_base = k;
+        let var_names: Vec<_> = model.variables().iter().map(|v| (v.name, v.unit)).collect();
+        let nslots = k + var_names.len();
+        if nslots > Pattern::MAX_SLOTS {
+            return Err(err(
+                "kirchhoff::too_many_slots",
+                format!(
+                    "{} `{}` has {nslots} local variables; at most {} are supported",
+                    decl.ty.name,
+                    decl.name,
+                    Pattern::MAX_SLOTS
+                ),
+                netlist,
+            ));
+        }
+        by_name.insert(decl.name.as_str(), ci);
+        insts.push(Inst {
+            model,
+            ports,
+            port_slot,
+            var_base,
+            var_names,
+            nslots,
+            offset,
+            span: decl.span.clone(),
+        });
+        offset += nslots;
+    }
+    let nraw = offset;
+
+    // 2. Resolve connections into nodes of ports (union-find over (component, port)).
+    let port_id =
+        |ci: usize, pi: usize, insts: &[Inst]| insts[..ci].iter().map(|i| i.ports.len()).sum::<usize>() + pi;
+    let mut port_base = Vec::with_capacity(insts.len());
+    let mut np = 0;
+    for i in &insts {
+        port_base.push(np);
+        np += i.ports.len();
+    }
+    let _ = port_id;
+    let mut node_parent: Vec<usize> = (0..np).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut first_ref: Vec<Option<Span>> = vec![None; np];
+    let resolve = |r: &PortRef| -> Result<(usize, usize), Diagnostic> {
+        let Some(&ci) = by_name.get(r.component.as_str()) else {
+            let mut d = err(
+                "kirchhoff::unknown_component",
+                format!("no component `{}` in this model", r.component),
+                netlist,
+            )
+            .label(r.span.clone(), "unknown component");
+            if let Some(s) = did_you_mean(&r.component, netlist.components.iter().map(|c| c.name.as_str())) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        let inst = &insts[ci];
+        let Some(pi) = inst.ports.iter().position(|p| p.name == r.port) else {
+            let names: Vec<&str> = inst.ports.iter().map(|p| p.name).collect();
+            let ty = netlist.components[ci].ty.name;
+            let help = match did_you_mean(&r.port, names.iter().copied()) {
+                Some(s) => {
+                    format!("did you mean `{}.{s}`? {ty} has ports: {}", r.component, names.join(", "))
+                }
+                None => format!("{ty} has ports: {}", names.join(", ")),
+            };
+            let what = if r.port.is_empty() {
+                "a port reference is `component.port`".to_string()
+            } else {
+                format!("{ty} `{}` has no port `{}`", r.component, r.port)
+            };
+            return Err(err("kirchhoff::unknown_port", what, netlist)
+                .label(r.span.clone(), "unknown port")
+                .help(help));
+        };
+        Ok((ci, pi))
+    };
+    for conn in &netlist.connections {
+        if conn.ports.len() < 2 {
+            let span = conn.ports.first().map_or(0..0, |p| p.span.clone());
+            return Err(err(
+                "kirchhoff::short_connection",
+                "a connection needs at least two ports".into(),
+                netlist,
+            )
+            .label(span, "alone here"));
+        }
+        let (c0, p0) = resolve(&conn.ports[0])?;
+        let d0 = insts[c0].ports[p0].domain;
+        let a = port_base[c0] + p0;
+        first_ref[a].get_or_insert(conn.ports[0].span.clone());
+        for r in &conn.ports[1..] {
+            let (ci, pi) = resolve(r)?;
+            let d = insts[ci].ports[pi].domain;
+            if d != d0 {
+                let (n0, n1) = (&conn.ports[0], r);
+                return Err(err(
+                    "kirchhoff::domain_mismatch",
+                    format!(
+                        "port `{}.{}` is {}, `{}.{}` is {}: they cannot be connected",
+                        n0.component,
+                        n0.port,
+                        d0.name(),
+                        r.component,
+                        r.port,
+                        d.name()
+                    ),
+                    netlist,
+                )
+                .label(n0.span.clone(), d0.name())
+                .label(n1.span.clone(), d.name()));
+            }
+            let b = port_base[ci] + pi;
+            first_ref[b].get_or_insert(r.span.clone());
+            let (ra, rb) = (root(&mut node_parent, a), root(&mut node_parent, b));
+            node_parent[ra] = rb;
+        }
+    }
+    // Group ports by node.
+    let mut node_of_root: HashMap<usize, usize> = HashMap::new();
+    let mut nodes: Vec<Vec<(usize, usize)>> = Vec::new();
+    let mut connected = vec![false; np];
+    for conn in &netlist.connections {
+        for r in &conn.ports {
+            let (ci, pi) = resolve(r)?;
+            connected[port_base[ci] + pi] = true;
+        }
+    }
+    for (ci, inst) in insts.iter().enumerate() {
+        for pi in 0..inst.ports.len() {
+            let id = port_base[ci] + pi;
+            if !connected[id] {
+                continue;
+            }
+            let r = root(&mut node_parent, id);
+            let n = *node_of_root.entry(r).or_insert_with(|| {
+                nodes.push(Vec::new());
+                nodes.len() - 1
+            });
+            nodes[n].push((ci, pi));
+        }
+    }
+    let pname =
+        |ci: usize, pi: usize| format!("{}.{}", netlist.components[ci].name, insts[ci].ports[pi].name);
+    let pspan = |ci: usize, pi: usize| {
+        first_ref[port_base[ci] + pi].clone().unwrap_or_else(|| insts[ci].span.clone())
+    };
+
+    // 3. Aliases: nodes, component aliases, constants.
+    let mut cls = Classes::new(nraw);
+    let raw_name = |slot: usize| -> String {
+        let ci = insts.partition_point(|i| i.offset <= slot) - 1;
+        let inst = &insts[ci];
+        let k = slot - inst.offset;
+        let cname = &netlist.components[ci].name;
+        if k >= inst.var_base {
+            return format!("{cname}.{}", inst.var_names[k - inst.var_base].0);
+        }
+        let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
+        let p = &inst.ports[pi];
+        if p.domain == Domain::Signal {
+            format!("{cname}.{}", p.name)
+        } else if k == inst.port_slot[pi] as usize {
+            format!("{cname}.{}.{}", p.name, p.domain.across().0)
+        } else {
+            format!("{cname}.{}.{}", p.name, p.domain.through().map_or("", |t| t.0))
+        }
+    };
+    let conflict = |(a, b): (usize, usize)| {
+        err(
+            "kirchhoff::conflicting_constants",
+            format!("`{}` and `{}` are joined but fixed to different values", raw_name(a), raw_name(b)),
+            netlist,
+        )
+        .help("two sources (or grounds at different levels) impose different values on one node")
+    };
+    let mut node_sums_raw: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
+    let mut n_node_eqs = 0;
+    for (n, ports) in nodes.iter().enumerate() {
+        let domain = insts[ports[0].0].ports[ports[0].1].domain;
+        let slot = |&(ci, pi): &(usize, usize)| insts[ci].offset + insts[ci].port_slot[pi] as usize;
+        if domain == Domain::Signal {
+            let writers: Vec<_> = ports
+                .iter()
+                .filter(|&&(ci, pi)| insts[ci].ports[pi].causality == Causality::Output)
+                .collect();
+            if writers.len() != 1 {
+                let names: Vec<String> = ports.iter().map(|&(c, p)| format!("`{}`", pname(c, p))).collect();
+                let mut d = if writers.is_empty() {
+                    err(
+                        "kirchhoff::undriven_signal",
+                        format!("signal node {} has no output driving it", names.join(", ")),
+                        netlist,
+                    )
+                    .help("connect exactly one signal output (a block's `y`, a sensor) to these inputs")
+                } else {
+                    err(
+                        "kirchhoff::signal_conflict",
+                        format!("signal node {} is driven by {} outputs", names.join(", "), writers.len()),
+                        netlist,
+                    )
+                    .help("a signal has exactly one writer; use a Sum block to combine signals")
+                };
+                for &&(c, p) in &writers {
+                    d = d.label(pspan(c, p), "output");
+                }
+                if writers.is_empty() {
+                    d = d.label(pspan(ports[0].0, ports[0].1), "input");
+                }
+                return Err(d);
+            }
+            let w = slot(writers[0]);
+            for p in ports {
+                cls.union(slot(p), w, 1.0).map_err(conflict)?;
+            }
+            n_node_eqs += ports.len() - 1;
+            continue;
+        }
+        let a0 = slot(&ports[0]);
+        for p in &ports[1..] {
+            cls.union(slot(p), a0, 1.0).map_err(conflict)?;
+        }
+        n_node_eqs += ports.len();
+        if ports.len() == 2 {
+            cls.union(slot(&ports[1]) + 1, slot(&ports[0]) + 1, -1.0).map_err(conflict)?;
+        } else {
+            node_sums_raw.push((n, ports.iter().map(|p| (slot(p) + 1, 1.0)).collect()));
+        }
+    }
+    // Unconnected ports.
+    for (ci, inst) in insts.iter().enumerate() {
+        for (pi, p) in inst.ports.iter().enumerate() {
+            if connected[port_base[ci] + pi] {
+                continue;
+            }
+            let s = inst.offset + inst.port_slot[pi] as usize;
+            match p.causality {
+                Causality::Output => {}
+                Causality::Input { default: Some(v) } => {
+                    cls.bind(s, v).map_err(conflict)?;
+                    n_node_eqs += 1;
+                }
+                Causality::Input { default: None } => {
+                    return Err(err(
+                        "kirchhoff::unconnected_input",
+                        format!("signal input `{}` is not connected", pname(ci, pi)),
+                        netlist,
+                    )
+                    .label(inst.span.clone(), "this component")
+                    .help(format!("connect `{}` to a signal output", pname(ci, pi))));
+                }
+                Causality::Acausal => {
+                    return Err(err(
+                        "kirchhoff::unconnected_port",
+                        format!("{} port `{}` is not connected", p.domain.name(), pname(ci, pi)),
+                        netlist,
+                    )
+                    .label(inst.span.clone(), "this component")
+                    .help(format!(
+                        "connect `{}` in `connections` (a {} port needs a partner)",
+                        pname(ci, pi),
+                        p.domain.name()
+                    )));
+                }
+            }
+        }
+    }
+    let mut n_alias = 0;
+    for inst in &insts {
+        for a in inst.model.aliases() {
+            n_alias += 1;
+            match a {
+                Alias::Slots { a, b, sign } => {
+                    cls.union(inst.offset + a, inst.offset + b, sign).map_err(conflict)?
+                }
+                Alias::Const { a, value } => cls.bind(inst.offset + a, value).map_err(conflict)?,
+            }
+        }
+    }
+
+    // 4. Floating electrical circuits: every island of electrical ports needs a fixed potential.
+    {
+        let mut island: Vec<usize> = (0..np).collect();
+        for ports in &nodes {
+            if insts[ports[0].0].ports[ports[0].1].domain != Domain::Electrical {
+                continue;
+            }
+            let a = port_base[ports[0].0] + ports[0].1;
+            for p in &ports[1..] {
+                let (ra, rb) = (root(&mut island, a), root(&mut island, port_base[p.0] + p.1));
+                island[ra] = rb;
+            }
+        }
+        for (ci, inst) in insts.iter().enumerate() {
+            let el: Vec<usize> =
+                (0..inst.ports.len()).filter(|&pi| inst.ports[pi].domain == Domain::Electrical).collect();
+            for w in el.windows(2) {
+                let (ra, rb) =
+                    (root(&mut island, port_base[ci] + w[0]), root(&mut island, port_base[ci] + w[1]));
+                island[ra] = rb;
+            }
+        }
+        let mut grounded: HashMap<usize, bool> = HashMap::new();
+        let mut members: HashMap<usize, Vec<(usize, usize)>> = HashMap::new();
+        for (ci, inst) in insts.iter().enumerate() {
+            for (pi, p) in inst.ports.iter().enumerate() {
+                if p.domain != Domain::Electrical {
+                    continue;
+                }
+                let r = root(&mut island, port_base[ci] + pi);
+                let (cr, _) = cls.find(inst.offset + inst.port_slot[pi] as usize);
+                let g = grounded.entry(r).or_insert(false);
+                *g |= cls.constant[cr].is_some();
+                members.entry(r).or_default().push((ci, pi));
+            }
+        }
+        let mut floating: Vec<_> = grounded.iter().filter(|(_, &g)| !g).map(|(&r, _)| r).collect();
+        floating.sort();
+        if let Some(r) = floating.first() {
+            let m = &members[r];
+            let mut comps: Vec<&str> = m.iter().map(|&(c, _)| netlist.components[c].name.as_str()).collect();
+            comps.dedup();
+            let mut d = err(
+                "kirchhoff::floating_circuit",
+                format!(
+                    "the circuit of {} has no ground: its potentials are not fixed",
+                    comps.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(", ")
+                ),
+                netlist,
+            )
+            .help("add a `Ground` component and connect its `p` to one node of this circuit");
+            for &(c, _) in m.iter().take(1) {
+                d = d.label(insts[c].span.clone(), "part of the floating circuit");
+            }
+            return Err(d);
+        }
+    }
+
+    // 5. Classes → unknowns.
+    let mut unknown_of_root: Vec<u32> = vec![u32::MAX; nraw];
+    let mut names = Vec::new();
+    let mut units = Vec::new();
+    let mut slot_ref = Vec::with_capacity(nraw);
+    for s in 0..nraw {
+        let (r, sign) = cls.find(s);
+        let sr = if let Some((v, _)) = cls.constant[r] {
+            SlotRef::Const(sign * v)
+        } else {
+            if unknown_of_root[r] == u32::MAX {
+                unknown_of_root[r] = names.len() as u32;
+                names.push(raw_name(s));
+                units.push(raw_unit(&insts, s));
+            }
+            SlotRef::Var { idx: unknown_of_root[r], sign }
+        };
+        slot_ref.push(sr);
+    }
+    let n = names.len();
+
+    // 6. Equations, their origins and structure.
+    let mut origins = Vec::new();
+    let mut comps = Vec::with_capacity(insts.len());
+    let mut rows: Vec<Vec<(u32, bool, bool)>> = Vec::new(); // (unknown, in y, in ẏ)
+    let mut modes = Vec::new();
+    let mut surfaces = Vec::new();
+    let mut time_events = Vec::new();
+    let mut y0 = vec![0.0; n];
+    let mut fixed = vec![false; n];
+    let mut start_owner: Vec<Option<usize>> = vec![None; n];
+    for (ci, inst) in insts.iter().enumerate() {
+        let slots = slot_ref[inst.offset..inst.offset + inst.nslots].to_vec();
+        for Start { slot, value, fixed: fx } in inst.model.starts() {
+            if let SlotRef::Var { idx, sign } = slots[slot] {
+                let i = idx as usize;
+                let v = sign * value;
+                if fx {
+                    if fixed[i] && (y0[i] - v).abs() > 1e-12 * v.abs().max(1.0) {
+                        let other = start_owner[i]
+                            .map_or(String::new(), |o| format!(" and `{}`", netlist.components[o].name));
+                        return Err(err(
+                            "kirchhoff::conflicting_start",
+                            format!(
+                                "`{}` starts at {} in `{}`{other} says {}",
+                                names[i], v, netlist.components[ci].name, y0[i]
+                            ),
+                            netlist,
+                        )
+                        .label(inst.span.clone(), "initial value given here")
+                        .help("rigidly joined states must start equal"));
+                    }
+                    fixed[i] = true;
+                    y0[i] = v;
+                    start_owner[i] = Some(ci);
+                } else if !fixed[i] {
+                    y0[i] = v;
+                }
+            }
+        }
+        let eqs = inst.model.equations();
+        let neq = eqs.len();
+        let row0 = origins.len();
+        for what in &eqs {
+            origins.push(Origin::Component { comp: ci, what });
+        }
+        let nmodes = inst.model.n_modes();
+        let mode0 = modes.len();
+        modes.extend(std::iter::repeat_n(0, nmodes));
+        // Structural pattern, union over every combination of mode values.
+        let mut ymask = vec![0u64; neq];
+        let mut ydmask = vec![0u64; neq];
+        let values: Vec<Vec<i32>> = (0..nmodes).map(|m| inst.model.mode_values(m)).collect();
+        let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(4096);
+        let x: Vec<Pattern> =
+            (0..inst.nslots).map(|k| Pattern::var(slots[k].value(&y0).max(1e-3), k)).collect();
+        let dx: Vec<Pattern> = (0..inst.nslots).map(|k| Pattern::der(0.0, k)).collect();
+        let mut r = vec![Pattern::default(); neq];
+        let mut mode_buf = vec![0; nmodes];
+        for combo in 0..combos {
+            let mut rest = combo;
+            for (m, vals) in values.iter().enumerate() {
+                let l = vals.len().max(1);
+                mode_buf[m] = vals.get(rest % l).copied().unwrap_or(0);
+                rest /= l;
+            }
+            let e = Eval::new(netlist.simulation.start, &x, &dx, &inst.port_slot, inst.var_base, &mode_buf);
+            inst.model.residuals_pattern(&e, &mut r);
+            for j in 0..neq {
+                ymask[j] |= r[j].y;
+                ydmask[j] |= r[j].yd;
+            }
+        }
+        let mut touched: Vec<u32> = Vec::new();
+        let mut seeds: Vec<Vec<(u16, f64)>> = Vec::new();
+        for (k, s) in slots.iter().enumerate() {
+            if let SlotRef::Var { idx, sign } = *s {
+                let any = (0..neq).any(|j| (ymask[j] | ydmask[j]) >> k & 1 == 1);
+                if !any {
+                    continue;
+                }
+                match touched.iter().position(|&u| u == idx) {
+                    Some(t) => seeds[t].push((k as u16, sign)),
+                    None => {
+                        touched.push(idx);
+                        seeds.push(vec![(k as u16, sign)]);
+                    }
+                }
+            }
+        }
+        for j in 0..neq {
+            let mut row: Vec<(u32, bool, bool)> = Vec::new();
+            for (t, &u) in touched.iter().enumerate() {
+                let iny = seeds[t].iter().any(|&(k, _)| ymask[j] >> k & 1 == 1);
+                let inyd = seeds[t].iter().any(|&(k, _)| ydmask[j] >> k & 1 == 1);
+                if iny || inyd {
+                    row.push((u, iny, inyd));
+                }
+            }
+            rows.push(row);
+        }
+        let surf_names = inst.model.surfaces();
+        let surf0 = surfaces.len();
+        for (local, name) in surf_names.iter().enumerate() {
+            surfaces.push(SurfaceInfo { comp: ci, local, name });
+        }
+        for (local, t) in inst.model.time_events().into_iter().enumerate() {
+            time_events.push(TimeEvent { t, comp: ci, local });
+        }
+        comps.push(CompiledComponent {
+            name: netlist.components[ci].name.clone(),
+            type_name: netlist.components[ci].ty.name,
+            model: Box::new(NoModel),
+            slots,
+            port_slot: inst.port_slot.clone(),
+            var_base: inst.var_base,
+            row0,
+            neq,
+            mode0,
+            nmodes,
+            surf0,
+            nsurf: surf_names.len(),
+            touched,
+            seeds,
+            jac_pos: Vec::new(),
+        });
+    }
+    let mut node_sums = Vec::new();
+    for (node, terms) in &node_sums_raw {
+        let row = origins.len();
+        let ports: Vec<String> = nodes[*node].iter().map(|&(c, p)| format!("`{}`", pname(c, p))).collect();
+        origins.push(Origin::Node { ports: ports.join(", ") });
+        let mut t: Vec<(u32, f64)> = Vec::new();
+        for &(s, sg) in terms {
+            if let SlotRef::Var { idx, sign } = slot_ref[s] {
+                match t.iter_mut().find(|(u, _)| *u == idx) {
+                    Some(e) => e.1 += sg * sign,
+                    None => t.push((idx, sg * sign)),
+                }
+            }
+        }
+        t.retain(|&(_, s)| s != 0.0);
+        rows.push(t.iter().map(|&(u, _)| (u, true, false)).collect());
+        node_sums.push(NodeSum { row, terms: t, pos: Vec::new() });
+    }
+    // Move the models in (kept out of `comps` above so that `insts` could be borrowed).
+    for (c, inst) in comps.iter_mut().zip(insts) {
+        c.model = inst.model;
+    }
+    let neq = rows.len();
+
+    // 7. Differential unknowns and structural checks.
+    let mut differential = vec![false; n];
+    for row in &rows {
+        for &(u, _, d) in row {
+            if d {
+                differential[u as usize] = true;
+            }
+        }
+    }
+    let describe_rows = |rs: &[usize]| -> String {
+        let mut v: Vec<String> = rs.iter().take(8).map(|&r| describe_origin(&origins, &comps, r)).collect();
+        if rs.len() > 8 {
+            v.push(format!("and {} more", rs.len() - 8));
+        }
+        v.join("; ")
+    };
+    let describe_unknowns = |us: &[usize]| -> String {
+        let mut v: Vec<String> = us.iter().take(8).map(|&u| format!("`{}`", names[u])).collect();
+        if us.len() > 8 {
+            v.push(format!("and {} more", us.len() - 8));
+        }
+        v.join(", ")
+    };
+    let full: Vec<Vec<u32>> = rows.iter().map(|r| r.iter().map(|&(u, _, _)| u).collect()).collect();
+    let m = maximum_matching(&full, n);
+    let mut col_used = vec![false; n];
+    for c in m.iter().flatten() {
+        col_used[*c as usize] = true;
+    }
+    let free_rows: Vec<usize> = (0..neq).filter(|&r| m[r].is_none()).collect();
+    let free_cols: Vec<usize> = (0..n).filter(|&c| !col_used[c]).collect();
+    if neq != n || !free_rows.is_empty() || !free_cols.is_empty() {
+        let mut msg = format!("the model has {neq} equations for {n} unknowns");
+        if !free_cols.is_empty() {
+            msg.push_str(&format!("; under-determined: nothing fixes {}", describe_unknowns(&free_cols)));
+        }
+        if !free_rows.is_empty() {
+            msg.push_str(&format!("; over-determined: {} cannot all hold", describe_rows(&free_rows)));
+        }
+        let mut d = err("kirchhoff::structurally_singular", msg, netlist).help(
+            "check for a missing component (a source, a ground, a volume on a node) or a doubled constraint",
+        );
+        let mut labelled: Vec<usize> = Vec::new();
+        for &r in free_rows.iter().take(4) {
+            if let Origin::Component { comp, .. } = origins[r] {
+                if !labelled.contains(&comp) {
+                    labelled.push(comp);
+                    d = d.label(netlist.components[comp].span.clone(), "over-determined here");
+                }
+            }
+        }
+        for &u in free_cols.iter().take(4) {
+            if let Some(comp) = comps.iter().position(|c| {
+                c.slots.iter().any(|s| matches!(s, SlotRef::Var { idx, .. } if *idx as usize == u))
+            }) {
+                if !labelled.contains(&comp) {
+                    labelled.push(comp);
+                    d = d.label(
+                        netlist.components[comp].span.clone(),
+                        format!("`{}` is not determined", names[u]),
+                    );
+                }
+            }
+        }
+        return Err(d);
+    }
+    // Index 1: the matrix [∂F/∂ẏ_differential, ∂F/∂y_algebraic] must be structurally regular.
+    let index_rows: Vec<Vec<u32>> = rows
+        .iter()
+        .map(|r| {
+            r.iter()
+                .filter(|&&(u, y, d)| if differential[u as usize] { d } else { y })
+                .map(|&(u, _, _)| u)
+                .collect()
+        })
+        .collect();
+    let m1 = maximum_matching(&index_rows, n);
+    let bad: Vec<usize> = (0..neq).filter(|&r| m1[r].is_none()).collect();
+    if !bad.is_empty() {
+        let states: Vec<usize> = bad
+            .iter()
+            .flat_map(|&r| {
+                rows[r].iter().filter(|&&(u, _, _)| differential[u as usize]).map(|&(u, _, _)| u as usize)
+            })
+            .collect();
+        let mut d = err(
+            "kirchhoff::high_index",
+            format!(
+                "the model has index > 1: {} constrain{} the state(s) {} algebraically",
+                describe_rows(&bad),
+                if bad.len() == 1 { "s" } else { "" },
+                describe_unknowns(&states)
+            ),
+            netlist,
+        )
+        .help("a state is fixed by an algebraic constraint (e.g. a capacitor across a voltage source, a volume on a pressure source, two masses rigidly joined with a spring between): add the missing compliance or resistance");
+        if let Some(&r) = bad.first() {
+            if let Origin::Component { comp, .. } = origins[r] {
+                d = d.label(netlist.components[comp].span.clone(), "constraint here");
+            }
+        }
+        return Err(d);
+    }
+
+    // 8. Sparse pattern (CSC) and value positions.
+    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for (r, row) in rows.iter().enumerate() {
+        for &(u, _, _) in row {
+            cols[u as usize].push(r);
+        }
+    }
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    let mut row_idx = Vec::new();
+    col_ptr.push(0);
+    for c in cols.iter_mut() {
+        c.sort_unstable();
+        c.dedup();
+        row_idx.extend_from_slice(c);
+        col_ptr.push(row_idx.len());
+    }
+    let pos_of = |r: usize, c: usize| -> u32 {
+        let s = &row_idx[col_ptr[c]..col_ptr[c + 1]];
+        s.binary_search(&r).map_or(u32::MAX, |k| (col_ptr[c] + k) as u32)
+    };
+    for c in comps.iter_mut() {
+        let mut jp = vec![u32::MAX; c.touched.len() * c.neq];
+        for (t, &u) in c.touched.iter().enumerate() {
+            for j in 0..c.neq {
+                jp[t * c.neq + j] = pos_of(c.row0 + j, u as usize);
+            }
+        }
+        c.jac_pos = jp;
+    }
+    for s in node_sums.iter_mut() {
+        s.pos = s.terms.iter().map(|&(u, _)| pos_of(s.row, u as usize)).collect();
+    }
+    time_events.sort_by(|a, b| a.t.total_cmp(&b.t));
+
+    // 9. Outputs.
+    let outputs = resolve_outputs(netlist, &comps, &names, &units, &slot_ref_by_comp(&comps))?;
+
+    let ndiff = differential.iter().filter(|&&d| d).count();
+    let stats = StructureStats {
+        components: comps.len(),
+        nodes: nodes.len(),
+        raw_unknowns: nraw,
+        raw_equations: comps.iter().map(|c| c.neq).sum::<usize>() + n_alias + n_node_eqs,
+        eliminated: nraw - n,
+        differential: ndiff,
+        algebraic: n - ndiff,
+        surfaces: surfaces.len(),
+        modes: modes.len(),
+        time_events: time_events.len(),
+        nnz: row_idx.len(),
+    };
+    Ok(Dae::assemble(
+        names,
+        units,
+        differential,
+        y0,
+        fixed,
+        comps,
+        node_sums,
+        origins,
+        Csc { col_ptr, row_idx },
+        modes,
+        surfaces,
+        time_events,
+        outputs,
+        stats,
+    ))
+}
+
+fn slot_ref_by_comp(comps: &[CompiledComponent]) -> Vec<&[SlotRef]> {
+    comps.iter().map(|c| c.slots.as_slice()).collect()
+}
+
+fn describe_origin(origins: &[Origin], comps: &[CompiledComponent], r: usize) -> String {
+    match &origins[r] {
+        Origin::Component { comp, what } => {
+            format!("{} `{}` ({what})", comps[*comp].type_name, comps[*comp].name)
+        }
+        Origin::Node { ports } => format!("the flow balance of node {ports}"),
+    }
+}
+
+fn raw_unit(insts: &[Inst], slot: usize) -> String {
+    let ci = insts.partition_point(|i| i.offset <= slot) - 1;
+    let inst = &insts[ci];
+    let k = slot - inst.offset;
+    if k >= inst.var_base {
+        return inst.var_names[k - inst.var_base].1.to_string();
+    }
+    let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
+    let p = &inst.ports[pi];
+    if k == inst.port_slot[pi] as usize {
+        p.domain.across().1.to_string()
+    } else {
+        p.domain.through().map_or("1", |t| t.1).to_string()
+    }
+}
+
+/// Every variable path of a component: own variables, signal ports, `port.across`, `port.through`.
+pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, String)> {
+    let ports = c.model.ports();
+    let mut out = Vec::new();
+    for (pi, p) in ports.iter().enumerate() {
+        let k = c.port_slot[pi] as usize;
+        if p.domain == Domain::Signal {
+            out.push((p.name.to_string(), k, "1".to_string()));
+        } else {
+            let (a, au) = p.domain.across();
+            out.push((format!("{}.{a}", p.name), k, au.to_string()));
+            if let Some((t, tu)) = p.domain.through() {
+                out.push((format!("{}.{t}", p.name), k + 1, tu.to_string()));
+            }
+        }
+    }
+    for (vi, v) in c.model.variables().iter().enumerate() {
+        out.push((v.name.to_string(), c.var_base + vi, v.unit.to_string()));
+    }
+    out
+}
+
+fn resolve_outputs(
+    netlist: &Netlist,
+    comps: &[CompiledComponent],
+    _names: &[String],
+    _units: &[String],
+    slots: &[&[SlotRef]],
+) -> Result<Vec<Output>, Diagnostic> {
+    let mut outputs = Vec::new();
+    if netlist.outputs.is_empty() {
+        for (ci, c) in comps.iter().enumerate() {
+            for (path, k, unit) in variable_paths(c) {
+                outputs.push(Output { name: format!("{}.{path}", c.name), slot: slots[ci][k], unit });
+            }
+        }
+        return Ok(outputs);
+    }
+    for o in &netlist.outputs {
+        let (comp, rest) = o.path.split_once('.').unwrap_or((o.path.as_str(), ""));
+        let Some(ci) = comps.iter().position(|c| c.name == comp) else {
+            let mut d = err(
+                "kirchhoff::unknown_output",
+                format!("output `{}`: no component `{comp}`", o.name),
+                netlist,
+            )
+            .label(o.span.clone(), "unknown component");
+            if let Some(s) = did_you_mean(comp, comps.iter().map(|c| c.name.as_str())) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        let paths = variable_paths(&comps[ci]);
+        let Some((_, k, unit)) = paths.iter().find(|(p, _, _)| p == rest) else {
+            let all: Vec<String> = paths.iter().map(|(p, _, _)| format!("{comp}.{p}")).collect();
+            let help = match did_you_mean(rest, paths.iter().map(|(p, _, _)| p.as_str())) {
+                Some(s) => format!("did you mean `{comp}.{s}`? available: {}", all.join(", ")),
+                None => format!("available: {}", all.join(", ")),
+            };
+            return Err(err(
+                "kirchhoff::unknown_output",
+                format!("output `{}`: {} `{comp}` has no variable `{rest}`", o.name, comps[ci].type_name),
+                netlist,
+            )
+            .label(o.span.clone(), "unknown variable")
+            .help(help));
+        };
+        outputs.push(Output { name: o.name.clone(), slot: slots[ci][*k], unit: unit.clone() });
+    }
+    Ok(outputs)
+}
+
+/// Placeholder while the real instance is still borrowed; replaced before `compile` returns.
+struct NoModel;
+impl kirchhoff_model::Component for NoModel {
+    fn ports(&self) -> Vec<Port> {
+        Vec::new()
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    fn residuals<S: kirchhoff_model::Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+}

@@ -1,0 +1,437 @@
+//! The compiled system `F(t, y, ẏ) = 0` in a flat, allocation-free evaluation form.
+
+use kirchhoff_model::{Direction, Dual, Eval, Model};
+
+/// Where a component's local slot lives in the global unknown vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SlotRef {
+    /// `slot = sign · y[idx]`.
+    Var {
+        /// Unknown index.
+        idx: u32,
+        /// ±1.
+        sign: f64,
+    },
+    /// A constant (ground, fixed point, pressure source, unconnected signal input).
+    Const(f64),
+}
+
+impl SlotRef {
+    /// Value of the slot for unknowns `y`.
+    #[inline]
+    pub fn value(self, y: &[f64]) -> f64 {
+        match self {
+            SlotRef::Var { idx, sign } => sign * y[idx as usize],
+            SlotRef::Const(c) => c,
+        }
+    }
+    /// Time derivative of the slot.
+    #[inline]
+    pub fn derivative(self, yp: &[f64]) -> f64 {
+        match self {
+            SlotRef::Var { idx, sign } => sign * yp[idx as usize],
+            SlotRef::Const(_) => 0.0,
+        }
+    }
+}
+
+/// Where a residual row comes from, for diagnostics.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Origin {
+    /// Equation `eq` of component `comp`.
+    Component {
+        /// Component index.
+        comp: usize,
+        /// Equation description.
+        what: &'static str,
+    },
+    /// The through sum of a node (`a.p + b.p + c.p`).
+    Node {
+        /// Names of the ports of the node.
+        ports: String,
+    },
+}
+
+/// A component inside the DAE.
+pub struct CompiledComponent {
+    /// Instance name.
+    pub name: String,
+    /// Type name.
+    pub type_name: &'static str,
+    /// The instance.
+    pub model: Box<dyn Model>,
+    /// Local slot → global.
+    pub slots: Vec<SlotRef>,
+    /// First slot of each port.
+    pub port_slot: Vec<u16>,
+    /// First slot of the own variables.
+    pub var_base: usize,
+    /// First residual row and count.
+    pub row0: usize,
+    /// Number of residual rows.
+    pub neq: usize,
+    /// First mode and count.
+    pub mode0: usize,
+    /// Number of modes.
+    pub nmodes: usize,
+    /// First surface and count.
+    pub surf0: usize,
+    /// Number of surfaces.
+    pub nsurf: usize,
+    /// Distinct unknowns this component's equations depend on.
+    pub touched: Vec<u32>,
+    /// For each touched unknown, the local slots that map to it and their signs.
+    pub seeds: Vec<Vec<(u16, f64)>>,
+    /// For each touched unknown `ti` and equation `j`: position `ti * neq + j` holds the index in
+    /// the sparse value array, or `u32::MAX` where structurally zero.
+    pub jac_pos: Vec<u32>,
+}
+
+/// A node's through-variable sum.
+#[derive(Clone, Debug)]
+pub struct NodeSum {
+    /// Residual row.
+    pub row: usize,
+    /// `(unknown, sign)` terms.
+    pub terms: Vec<(u32, f64)>,
+    /// Sparse value index of each term.
+    pub pos: Vec<u32>,
+}
+
+/// A zero-crossing surface.
+#[derive(Clone, Debug)]
+pub struct SurfaceInfo {
+    /// Component index.
+    pub comp: usize,
+    /// Surface index within the component.
+    pub local: usize,
+    /// Name.
+    pub name: &'static str,
+}
+
+/// A time event.
+#[derive(Clone, Debug)]
+pub struct TimeEvent {
+    /// When.
+    pub t: f64,
+    /// Component index.
+    pub comp: usize,
+    /// Event index within the component.
+    pub local: usize,
+}
+
+/// A named result column.
+#[derive(Clone, Debug)]
+pub struct Output {
+    /// Column name.
+    pub name: String,
+    /// Where its value comes from.
+    pub slot: SlotRef,
+    /// SI unit.
+    pub unit: String,
+}
+
+/// Compressed sparse column pattern of the Jacobian.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Csc {
+    /// Column starts, `n + 1`.
+    pub col_ptr: Vec<usize>,
+    /// Row of each entry, increasing within a column.
+    pub row_idx: Vec<usize>,
+}
+
+/// The DAE handed to the solver.
+pub struct Dae {
+    /// Number of unknowns (= equations).
+    pub n: usize,
+    /// Name of each unknown (`c.v`, `r.p.i`).
+    pub names: Vec<String>,
+    /// SI unit of each unknown.
+    pub units: Vec<String>,
+    /// Whether each unknown's derivative appears (IDA id 1) or not (0).
+    pub differential: Vec<bool>,
+    /// Initial values and guesses.
+    pub y0: Vec<f64>,
+    /// Whether `y0[i]` is a required initial condition.
+    pub fixed: Vec<bool>,
+    /// Components.
+    pub comps: Vec<CompiledComponent>,
+    /// Node sums.
+    pub node_sums: Vec<NodeSum>,
+    /// Origin of each residual row.
+    pub origins: Vec<Origin>,
+    /// Union sparsity pattern over all modes, for `∂F/∂y + c·∂F/∂ẏ`.
+    pub pattern: Csc,
+    /// Current discrete modes.
+    pub modes: Vec<i32>,
+    /// Surfaces.
+    pub surfaces: Vec<SurfaceInfo>,
+    /// Time events, sorted by time.
+    pub time_events: Vec<TimeEvent>,
+    /// Outputs.
+    pub outputs: Vec<Output>,
+    /// Counts for `check`.
+    pub stats: StructureStats,
+    max_slots: usize,
+    x: Vec<f64>,
+    dx: Vec<f64>,
+    xd: Vec<Dual>,
+    dxd: Vec<Dual>,
+    rd: Vec<Dual>,
+}
+
+/// Sizes before and after alias elimination.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StructureStats {
+    /// Components.
+    pub components: usize,
+    /// Connection nodes.
+    pub nodes: usize,
+    /// All port and own variables before elimination.
+    pub raw_unknowns: usize,
+    /// All equations before elimination (component equations + aliases + node equations).
+    pub raw_equations: usize,
+    /// Aliases and constants eliminated.
+    pub eliminated: usize,
+    /// Differential unknowns.
+    pub differential: usize,
+    /// Algebraic unknowns.
+    pub algebraic: usize,
+    /// Surfaces.
+    pub surfaces: usize,
+    /// Modes.
+    pub modes: usize,
+    /// Time events.
+    pub time_events: usize,
+    /// Jacobian nonzeros.
+    pub nnz: usize,
+}
+
+impl Dae {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn assemble(
+        names: Vec<String>,
+        units: Vec<String>,
+        differential: Vec<bool>,
+        y0: Vec<f64>,
+        fixed: Vec<bool>,
+        comps: Vec<CompiledComponent>,
+        node_sums: Vec<NodeSum>,
+        origins: Vec<Origin>,
+        pattern: Csc,
+        modes: Vec<i32>,
+        surfaces: Vec<SurfaceInfo>,
+        time_events: Vec<TimeEvent>,
+        outputs: Vec<Output>,
+        stats: StructureStats,
+    ) -> Dae {
+        let max_slots = comps.iter().map(|c| c.slots.len()).max().unwrap_or(0);
+        let max_eq = comps.iter().map(|c| c.neq).max().unwrap_or(0);
+        Dae {
+            n: names.len(),
+            names,
+            units,
+            differential,
+            y0,
+            fixed,
+            comps,
+            node_sums,
+            origins,
+            pattern,
+            modes,
+            surfaces,
+            time_events,
+            outputs,
+            stats,
+            max_slots,
+            x: vec![0.0; max_slots],
+            dx: vec![0.0; max_slots],
+            xd: vec![Dual::default(); max_slots],
+            dxd: vec![Dual::default(); max_slots],
+            rd: vec![Dual::default(); max_eq],
+        }
+    }
+
+    /// Number of nonzeros of the Jacobian pattern.
+    pub fn nnz(&self) -> usize {
+        self.pattern.row_idx.len()
+    }
+
+    /// `r = F(t, y, ẏ)`.
+    pub fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        let (x, dx) = (&mut self.x, &mut self.dx);
+        for c in &self.comps {
+            let ns = c.slots.len();
+            for (k, s) in c.slots.iter().enumerate() {
+                x[k] = s.value(y);
+                dx[k] = s.derivative(yp);
+            }
+            let e = Eval::new(
+                t,
+                &x[..ns],
+                &dx[..ns],
+                &c.port_slot,
+                c.var_base,
+                &self.modes[c.mode0..c.mode0 + c.nmodes],
+            );
+            c.model.residuals_f64(&e, &mut r[c.row0..c.row0 + c.neq]);
+        }
+        for s in &self.node_sums {
+            r[s.row] = s.terms.iter().map(|&(i, sg)| sg * y[i as usize]).sum();
+        }
+    }
+
+    /// Calls `put(row, col, value)` for every entry of `∂F/∂y + cj·∂F/∂ẏ`, with the sparse value
+    /// index of the entry. Entries of one (row, col) may come in several parts: add them.
+    #[inline]
+    fn jacobian_entries(
+        &mut self,
+        t: f64,
+        cj: f64,
+        y: &[f64],
+        yp: &[f64],
+        mut put: impl FnMut(usize, usize, u32, f64),
+    ) {
+        let (xd, dxd, rd) = (&mut self.xd, &mut self.dxd, &mut self.rd);
+        for c in &self.comps {
+            let ns = c.slots.len();
+            for (k, s) in c.slots.iter().enumerate() {
+                xd[k] = Dual::new(s.value(y), 0.0);
+                dxd[k] = Dual::new(s.derivative(yp), 0.0);
+            }
+            let modes = &self.modes[c.mode0..c.mode0 + c.nmodes];
+            for (ti, (&u, seeds)) in c.touched.iter().zip(&c.seeds).enumerate() {
+                for &(k, sg) in seeds {
+                    xd[k as usize].d = sg;
+                    dxd[k as usize].d = cj * sg;
+                }
+                let e = Eval::new(t, &xd[..ns], &dxd[..ns], &c.port_slot, c.var_base, modes);
+                c.model.residuals_dual(&e, &mut rd[..c.neq]);
+                for (j, r) in rd[..c.neq].iter().enumerate() {
+                    let pos = c.jac_pos[ti * c.neq + j];
+                    if pos != u32::MAX {
+                        put(c.row0 + j, u as usize, pos, r.d);
+                    }
+                }
+                for &(k, _) in seeds {
+                    xd[k as usize].d = 0.0;
+                    dxd[k as usize].d = 0.0;
+                }
+            }
+        }
+        for s in &self.node_sums {
+            for (&(i, sg), &pos) in s.terms.iter().zip(&s.pos) {
+                put(s.row, i as usize, pos, sg);
+            }
+        }
+    }
+
+    /// Dense Jacobian, column-major `n × n`, added into `jac` (which the caller zeroes).
+    pub fn jacobian_dense(
+        &mut self,
+        t: f64,
+        cj: f64,
+        y: &[f64],
+        yp: &[f64],
+        mut set: impl FnMut(usize, usize, f64),
+    ) {
+        self.jacobian_entries(t, cj, y, yp, |r, c, _, v| set(r, c, v));
+    }
+
+    /// Sparse Jacobian values in [`Dae::pattern`] order, added into `values` (zeroed by the caller).
+    pub fn jacobian_sparse(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], values: &mut [f64]) {
+        self.jacobian_entries(t, cj, y, yp, |_, _, pos, v| values[pos as usize] += v);
+    }
+
+    /// Surface values `g` (one per [`Dae::surfaces`]).
+    pub fn surface_values(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
+        let (x, dx) = (&mut self.x, &mut self.dx);
+        for c in self.comps.iter().filter(|c| c.nsurf > 0) {
+            let ns = c.slots.len();
+            for (k, s) in c.slots.iter().enumerate() {
+                x[k] = s.value(y);
+                dx[k] = s.derivative(yp);
+            }
+            let e = Eval::new(
+                t,
+                &x[..ns],
+                &dx[..ns],
+                &c.port_slot,
+                c.var_base,
+                &self.modes[c.mode0..c.mode0 + c.nmodes],
+            );
+            c.model.surface_values(&e, &mut g[c.surf0..c.surf0 + c.nsurf]);
+        }
+    }
+
+    /// Applies component `comp`'s reaction to a crossing of its surface `local`.
+    pub fn on_surface(
+        &mut self,
+        comp: usize,
+        local: usize,
+        dir: Direction,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+    ) -> Option<&'static str> {
+        let c = &self.comps[comp];
+        let ns = c.slots.len();
+        for (k, s) in c.slots.iter().enumerate() {
+            self.x[k] = s.value(y);
+            self.dx[k] = s.derivative(yp);
+        }
+        let (before, rest) = self.modes.split_at_mut(c.mode0);
+        let _ = before;
+        let modes = &mut rest[..c.nmodes];
+        let snapshot: Vec<i32> = modes.to_vec();
+        let e = Eval::new(t, &self.x[..ns], &self.dx[..ns], &c.port_slot, c.var_base, &snapshot);
+        c.model.on_surface(local, dir, &e, modes)
+    }
+
+    /// Applies time event `k` of [`Dae::time_events`].
+    pub fn on_time_event(&mut self, k: usize) -> &'static str {
+        let ev = &self.time_events[k];
+        let c = &self.comps[ev.comp];
+        c.model.on_time_event(ev.local, &mut self.modes[c.mode0..c.mode0 + c.nmodes])
+    }
+
+    /// Sets every component's modes from the values `y` at time `t` (before the first step).
+    pub fn init_modes(&mut self, t: f64, y: &[f64]) {
+        for c in &self.comps {
+            if c.nmodes == 0 {
+                continue;
+            }
+            let ns = c.slots.len();
+            for (k, s) in c.slots.iter().enumerate() {
+                self.x[k] = s.value(y);
+                self.dx[k] = 0.0;
+            }
+            let snapshot: Vec<i32> = self.modes[c.mode0..c.mode0 + c.nmodes].to_vec();
+            let e = Eval::new(t, &self.x[..ns], &self.dx[..ns], &c.port_slot, c.var_base, &snapshot);
+            c.model.init_modes(&e, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
+        }
+    }
+
+    /// Values of the outputs for unknowns `y`.
+    pub fn output_values(&self, y: &[f64], out: &mut [f64]) {
+        for (o, v) in self.outputs.iter().zip(out) {
+            *v = o.slot.value(y);
+        }
+    }
+
+    /// The component that residual row `row` belongs to, in words.
+    pub fn describe_row(&self, row: usize) -> String {
+        match &self.origins[row] {
+            Origin::Component { comp, what } => {
+                let c = &self.comps[*comp];
+                format!("{} `{}` ({what})", c.type_name, c.name)
+            }
+            Origin::Node { ports } => format!("the flow balance of node {ports}"),
+        }
+    }
+
+    /// Largest number of local slots of any component (scratch size).
+    pub fn max_slots(&self) -> usize {
+        self.max_slots
+    }
+}

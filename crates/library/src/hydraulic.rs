@@ -1,0 +1,133 @@
+//! Hydraulic components. Ports carry absolute pressure `p` [Pa] and volume flow `q` [m³/s],
+//! positive into the component.
+
+use kirchhoff_model::{
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
+};
+
+/// Fixed compressible volume: `(V/β)·dp/dt = q`.
+pub struct Volume {
+    volume: f64,
+    beta: f64,
+    p0: f64,
+}
+
+impl Component for Volume {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::physical("port", Domain::Hydraulic, "flow enters the volume")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["mass balance of the compressible volume"]
+    }
+    fn starts(&self) -> Vec<Start> {
+        vec![Start { slot: 0, value: self.p0, fixed: true }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.der_across(0) * (self.volume / self.beta) - e.through(0);
+    }
+}
+
+/// Volume.
+pub static VOLUME: ComponentType = ComponentType {
+    name: "Volume",
+    domain: "hydraulic",
+    summary: "fixed volume of compressible fluid",
+    doc: "(volume/bulk_modulus)·dp/dt = q; p(0) = p0",
+    params: &[
+        ParamSpec::required("volume", "m^3", Check::Positive, "volume"),
+        ParamSpec::with_default("bulk_modulus", "Pa", 1.5e9, Check::Positive, "fluid bulk modulus"),
+        ParamSpec::with_default("p0", "Pa", 1e5, Check::Finite, "initial pressure (absolute)"),
+    ],
+    build: |p| {
+        Ok(Box::new(Volume { volume: p.get("volume"), beta: p.get("bulk_modulus"), p0: p.get("p0") })
+            as Box<dyn Model>)
+    },
+};
+
+/// Laminar orifice (linear resistance): `q = G·(p_a − p_b)`, from a to b.
+pub struct LaminarOrifice {
+    g: f64,
+}
+
+impl Component for LaminarOrifice {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::physical("a", Domain::Hydraulic, "inlet"),
+            Port::physical("b", Domain::Hydraulic, "outlet"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["laminar flow law"]
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.through(0) - (e.across(0) - e.across(1)) * self.g;
+    }
+}
+
+/// Laminar orifice.
+pub static LAMINAR_ORIFICE: ComponentType = ComponentType {
+    name: "LaminarOrifice",
+    domain: "hydraulic",
+    summary: "linear hydraulic conductance",
+    doc: "a.q = −b.q = g·(a.p − b.p)",
+    params: &[ParamSpec::required("g", "m^3/(s*Pa)", Check::Positive, "conductance")],
+    build: |p| Ok(Box::new(LaminarOrifice { g: p.get("g") }) as Box<dyn Model>),
+};
+
+/// Ideal pressure source (tank, pump with pressure control): `p = P`.
+pub struct PressureSource {
+    p: f64,
+}
+
+impl Component for PressureSource {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::physical("port", Domain::Hydraulic, "port held at the pressure")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![Alias::Const { a: 0, value: self.p }]
+    }
+    fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+}
+
+/// Pressure source.
+pub static PRESSURE_SOURCE: ComponentType = ComponentType {
+    name: "PressureSource",
+    domain: "hydraulic",
+    summary: "ideal pressure source (absorbs or delivers any flow)",
+    doc: "port.p = p",
+    params: &[ParamSpec::required("p", "Pa", Check::Finite, "absolute pressure")],
+    build: |p| Ok(Box::new(PressureSource { p: p.get("p") }) as Box<dyn Model>),
+};
+
+/// Ideal flow source: delivers `Q` into the node it is connected to.
+pub struct FlowSource {
+    q: f64,
+}
+
+impl Component for FlowSource {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::physical("port", Domain::Hydraulic, "the flow leaves the source here")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["imposed flow"]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.through(0) + self.q;
+    }
+}
+
+/// Flow source.
+pub static FLOW_SOURCE: ComponentType = ComponentType {
+    name: "FlowSource",
+    domain: "hydraulic",
+    summary: "ideal volume-flow source",
+    doc: "port.q = −q: the source delivers q into its node",
+    params: &[ParamSpec::required("q", "m^3/s", Check::Finite, "delivered flow")],
+    build: |p| Ok(Box::new(FlowSource { q: p.get("q") }) as Box<dyn Model>),
+};

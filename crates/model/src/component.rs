@@ -1,0 +1,334 @@
+//! The component contract: what every library component declares and computes.
+//!
+//! A component has *local slots*, numbered in this order: for each port in declaration order, a
+//! physical port takes two slots (across, then through), a signal port one slot (its value); then
+//! the component's own variables. Its residual equations read slots through an [`Eval`], which maps
+//! port and variable indices to slots once, so the hot path does no name lookup.
+
+use crate::scalar::{Dual, Pattern, Scalar};
+
+/// A physical domain, or causal signals.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Domain {
+    /// Voltage [V] / current [A].
+    Electrical,
+    /// Angular velocity [rad/s] / torque [N·m].
+    Rotational,
+    /// Velocity [m/s] / force [N].
+    Translational,
+    /// Absolute pressure [Pa] / volume flow [m³/s].
+    Hydraulic,
+    /// A causal real value: one writer, any number of readers.
+    Signal,
+}
+
+impl Domain {
+    /// Lower-case name as used in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Domain::Electrical => "electrical",
+            Domain::Rotational => "rotational",
+            Domain::Translational => "translational",
+            Domain::Hydraulic => "hydraulic",
+            Domain::Signal => "signal",
+        }
+    }
+    /// Name and SI unit of the across variable.
+    pub fn across(self) -> (&'static str, &'static str) {
+        match self {
+            Domain::Electrical => ("v", "V"),
+            Domain::Rotational => ("w", "rad/s"),
+            Domain::Translational => ("v", "m/s"),
+            Domain::Hydraulic => ("p", "Pa"),
+            Domain::Signal => ("value", "1"),
+        }
+    }
+    /// Name and SI unit of the through variable (positive into the component).
+    pub fn through(self) -> Option<(&'static str, &'static str)> {
+        match self {
+            Domain::Electrical => Some(("i", "A")),
+            Domain::Rotational => Some(("tau", "N*m")),
+            Domain::Translational => Some(("f", "N")),
+            Domain::Hydraulic => Some(("q", "m^3/s")),
+            Domain::Signal => None,
+        }
+    }
+}
+
+/// Direction of a signal port; physical ports are acausal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Causality {
+    /// Physical port: across and through variables.
+    Acausal,
+    /// Signal read by the component. `default` is used when the port is left unconnected.
+    Input {
+        /// Value of an unconnected input; `None` makes the connection mandatory.
+        default: Option<f64>,
+    },
+    /// Signal written by the component (one of its equations defines it).
+    Output,
+}
+
+/// A port declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Port {
+    /// Name, unique within the component (`p`, `n`, `shaft`, `a`).
+    pub name: &'static str,
+    /// Domain.
+    pub domain: Domain,
+    /// Signal direction, or acausal.
+    pub causality: Causality,
+    /// One line for the documentation.
+    pub doc: &'static str,
+}
+
+impl Port {
+    /// A physical port.
+    pub fn physical(name: &'static str, domain: Domain, doc: &'static str) -> Self {
+        Port { name, domain, causality: Causality::Acausal, doc }
+    }
+    /// A signal input that must be connected.
+    pub fn input(name: &'static str, doc: &'static str) -> Self {
+        Port { name, domain: Domain::Signal, causality: Causality::Input { default: None }, doc }
+    }
+    /// A signal input with a value used when unconnected.
+    pub fn input_or(name: &'static str, default: f64, doc: &'static str) -> Self {
+        Port { name, domain: Domain::Signal, causality: Causality::Input { default: Some(default) }, doc }
+    }
+    /// A signal output.
+    pub fn output(name: &'static str, doc: &'static str) -> Self {
+        Port { name, domain: Domain::Signal, causality: Causality::Output, doc }
+    }
+    /// Number of local slots the port takes.
+    pub fn slots(&self) -> usize {
+        if self.domain == Domain::Signal {
+            1
+        } else {
+            2
+        }
+    }
+}
+
+/// A component's own variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Var {
+    /// Name (`x`, `v`, `i`, `p`).
+    pub name: &'static str,
+    /// SI unit, for output headers and documentation.
+    pub unit: &'static str,
+    /// One line for the documentation.
+    pub doc: &'static str,
+}
+
+impl Var {
+    /// Declares a variable.
+    pub fn new(name: &'static str, unit: &'static str, doc: &'static str) -> Self {
+        Var { name, unit, doc }
+    }
+}
+
+/// Initial value of a slot: `fixed` values are initial conditions (for differential unknowns),
+/// others are guesses for the consistent-initialisation solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Start {
+    /// Local slot.
+    pub slot: usize,
+    /// Value (SI).
+    pub value: f64,
+    /// Whether this is a required initial condition rather than a guess.
+    pub fixed: bool,
+}
+
+/// An equation the compiler eliminates instead of solving: `slot = sign·other` or `slot = value`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Alias {
+    /// `a = sign · b` for two local slots.
+    Slots {
+        /// Left slot.
+        a: usize,
+        /// Right slot.
+        b: usize,
+        /// +1 or −1.
+        sign: f64,
+    },
+    /// `a = value`.
+    Const {
+        /// Slot.
+        a: usize,
+        /// Constant value.
+        value: f64,
+    },
+}
+
+/// Read access to a component's local slots during residual evaluation.
+pub struct Eval<'a, S> {
+    /// Time [s].
+    pub t: f64,
+    x: &'a [S],
+    dx: &'a [S],
+    port_slot: &'a [u16],
+    var_base: usize,
+    modes: &'a [i32],
+}
+
+impl<'a, S: Scalar> Eval<'a, S> {
+    /// Builds an evaluation view. `port_slot[k]` is the first slot of port `k`; variables start at
+    /// `var_base`.
+    pub fn new(
+        t: f64,
+        x: &'a [S],
+        dx: &'a [S],
+        port_slot: &'a [u16],
+        var_base: usize,
+        modes: &'a [i32],
+    ) -> Self {
+        Eval { t, x, dx, port_slot, var_base, modes }
+    }
+    /// Across variable of physical port `p`.
+    #[inline]
+    pub fn across(&self, p: usize) -> S {
+        self.x[self.port_slot[p] as usize]
+    }
+    /// Time derivative of the across variable of port `p`.
+    #[inline]
+    pub fn der_across(&self, p: usize) -> S {
+        self.dx[self.port_slot[p] as usize]
+    }
+    /// Through variable of physical port `p`, positive into the component.
+    #[inline]
+    pub fn through(&self, p: usize) -> S {
+        self.x[self.port_slot[p] as usize + 1]
+    }
+    /// Time derivative of the through variable of port `p`.
+    #[inline]
+    pub fn der_through(&self, p: usize) -> S {
+        self.dx[self.port_slot[p] as usize + 1]
+    }
+    /// Value of signal port `p` (input or output).
+    #[inline]
+    pub fn signal(&self, p: usize) -> S {
+        self.x[self.port_slot[p] as usize]
+    }
+    /// Own variable `v`.
+    #[inline]
+    pub fn var(&self, v: usize) -> S {
+        self.x[self.var_base + v]
+    }
+    /// Time derivative of own variable `v`.
+    #[inline]
+    pub fn der(&self, v: usize) -> S {
+        self.dx[self.var_base + v]
+    }
+    /// Discrete mode `k` (set by events).
+    #[inline]
+    pub fn mode(&self, k: usize) -> i32 {
+        self.modes[k]
+    }
+}
+
+/// Which way a surface crossed zero.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    /// From negative to positive.
+    Rising,
+    /// From positive to negative.
+    Falling,
+}
+
+impl Direction {
+    /// `+1` or `-1`.
+    pub fn sign(self) -> i32 {
+        match self {
+            Direction::Rising => 1,
+            Direction::Falling => -1,
+        }
+    }
+}
+
+/// The contract every component fulfils. All methods but the residual are called at compile time
+/// or at events; [`Component::residuals`] is the hot path and is generic over the scalar so the
+/// same code gives values, exact Jacobian columns and sparsity.
+pub trait Component: Send + Sync {
+    /// Ports, in slot order.
+    fn ports(&self) -> Vec<Port>;
+    /// Own variables, in slot order after the ports.
+    fn variables(&self) -> Vec<Var> {
+        Vec::new()
+    }
+    /// One short description per residual equation, in order (used in diagnostics).
+    fn equations(&self) -> Vec<&'static str>;
+    /// Equations eliminated by the compiler rather than solved.
+    fn aliases(&self) -> Vec<Alias> {
+        Vec::new()
+    }
+    /// Initial values and guesses.
+    fn starts(&self) -> Vec<Start> {
+        Vec::new()
+    }
+    /// Residuals `r[k] = 0`, one per entry of [`Component::equations`].
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S])
+    where
+        Self: Sized;
+
+    /// Number of discrete modes (each an `i32`).
+    fn n_modes(&self) -> usize {
+        0
+    }
+    /// Every value each mode can take, for the union sparsity pattern (default `{0, 1}`).
+    fn mode_values(&self, _mode: usize) -> Vec<i32> {
+        vec![0, 1]
+    }
+    /// Modes at the start, from the initial guesses (time events at or before `t` already applied).
+    fn init_modes(&self, _e: &Eval<f64>, _modes: &mut [i32]) {}
+    /// Names of the zero-crossing surfaces.
+    fn surfaces(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    /// Surface values (smooth within the current modes).
+    fn surface_values(&self, _e: &Eval<f64>, _g: &mut [f64]) {}
+    /// A surface crossed zero: update the modes. Returns a short name of what happened (`"open"`),
+    /// or `None` if the crossing changes nothing in the current modes.
+    fn on_surface(
+        &self,
+        _surface: usize,
+        _dir: Direction,
+        _e: &Eval<f64>,
+        _modes: &mut [i32],
+    ) -> Option<&'static str> {
+        None
+    }
+    /// Times at which the component switches by itself (steps, table breakpoints), sorted.
+    fn time_events(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Time event `k` of [`Component::time_events`] is reached: update the modes. Returns a name.
+    fn on_time_event(&self, _k: usize, _modes: &mut [i32]) -> &'static str {
+        "time"
+    }
+}
+
+/// Object-safe residual entry points, implemented for every [`Component`].
+pub trait Residuals {
+    /// Values.
+    fn residuals_f64(&self, e: &Eval<f64>, r: &mut [f64]);
+    /// Directional derivatives.
+    fn residuals_dual(&self, e: &Eval<Dual>, r: &mut [Dual]);
+    /// Structure.
+    fn residuals_pattern(&self, e: &Eval<Pattern>, r: &mut [Pattern]);
+}
+
+impl<T: Component> Residuals for T {
+    fn residuals_f64(&self, e: &Eval<f64>, r: &mut [f64]) {
+        self.residuals(e, r)
+    }
+    fn residuals_dual(&self, e: &Eval<Dual>, r: &mut [Dual]) {
+        self.residuals(e, r)
+    }
+    fn residuals_pattern(&self, e: &Eval<Pattern>, r: &mut [Pattern]) {
+        self.residuals(e, r)
+    }
+}
+
+/// A component instance as the compiler holds it.
+pub trait Model: Component + Residuals {}
+impl<T: Component + Residuals> Model for T {}

@@ -1,0 +1,211 @@
+//! Parameters: declared with a unit, a default where one is sensible and a validity check; given
+//! in a model file as SI numbers or strings with units.
+
+use crate::component::Model;
+
+/// What values a parameter accepts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Check {
+    /// Any finite value.
+    Finite,
+    /// `> 0`.
+    Positive,
+    /// `>= 0`.
+    NonNegative,
+    /// `lo <= v <= hi`.
+    Range(f64, f64),
+}
+
+impl Check {
+    /// `Err` with an explanation when `v` is not admissible.
+    pub fn check(self, v: f64) -> Result<(), String> {
+        if !v.is_finite() {
+            return Err(format!("{v} is not a finite number"));
+        }
+        match self {
+            Check::Finite => Ok(()),
+            Check::Positive if v > 0.0 => Ok(()),
+            Check::Positive => Err(format!("must be > 0, got {v}")),
+            Check::NonNegative if v >= 0.0 => Ok(()),
+            Check::NonNegative => Err(format!("must be >= 0, got {v}")),
+            Check::Range(lo, hi) if (lo..=hi).contains(&v) => Ok(()),
+            Check::Range(lo, hi) => Err(format!("must be in [{lo}, {hi}], got {v}")),
+        }
+    }
+    /// Short text for documentation.
+    pub fn describe(self) -> String {
+        match self {
+            Check::Finite => String::new(),
+            Check::Positive => "> 0".into(),
+            Check::NonNegative => ">= 0".into(),
+            Check::Range(lo, hi) => format!("in [{lo}, {hi}]"),
+        }
+    }
+}
+
+/// Default of a parameter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Default {
+    /// Must be given.
+    Required,
+    /// A scalar default (SI).
+    Scalar(f64),
+    /// A list default (SI).
+    List(&'static [f64]),
+}
+
+/// Scalar or list.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// One number.
+    Scalar,
+    /// A list of numbers (table breakpoints, polynomial coefficients, signs).
+    List,
+}
+
+/// A parameter declaration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamSpec {
+    /// Name as written in the model file.
+    pub name: &'static str,
+    /// Expected SI unit (`"m^3/rad"`, `"Pa"`, `"1"`), or `"any"` for signal values of any unit.
+    pub unit: &'static str,
+    /// Scalar or list.
+    pub kind: Kind,
+    /// Default.
+    pub default: Default,
+    /// Validity check applied to every value.
+    pub check: Check,
+    /// One line for the documentation.
+    pub doc: &'static str,
+}
+
+impl ParamSpec {
+    /// A required scalar.
+    pub const fn required(name: &'static str, unit: &'static str, check: Check, doc: &'static str) -> Self {
+        ParamSpec { name, unit, kind: Kind::Scalar, default: Default::Required, check, doc }
+    }
+    /// A scalar with a default.
+    pub const fn with_default(
+        name: &'static str,
+        unit: &'static str,
+        default: f64,
+        check: Check,
+        doc: &'static str,
+    ) -> Self {
+        ParamSpec { name, unit, kind: Kind::Scalar, default: Default::Scalar(default), check, doc }
+    }
+    /// A list, required or with a default.
+    pub const fn list(
+        name: &'static str,
+        unit: &'static str,
+        default: Option<&'static [f64]>,
+        check: Check,
+        doc: &'static str,
+    ) -> Self {
+        let default = match default {
+            Some(d) => Default::List(d),
+            None => Default::Required,
+        };
+        ParamSpec { name, unit, kind: Kind::List, default, check, doc }
+    }
+}
+
+/// A resolved parameter value (SI).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// One number.
+    Scalar(f64),
+    /// A list.
+    List(Vec<f64>),
+}
+
+/// The resolved parameters of one component instance, in the order of its type's specs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    specs: &'static [ParamSpec],
+    values: Vec<Value>,
+}
+
+impl Params {
+    /// Parameters from values in spec order.
+    pub fn new(specs: &'static [ParamSpec], values: Vec<Value>) -> Self {
+        assert_eq!(specs.len(), values.len(), "one value per parameter spec");
+        Params { specs, values }
+    }
+    /// All defaults; required scalars take a representative admissible value (used for docs).
+    pub fn defaults_or_examples(specs: &'static [ParamSpec]) -> Self {
+        let values = specs
+            .iter()
+            .map(|s| match (s.default, s.kind) {
+                (Default::Scalar(v), _) => Value::Scalar(v),
+                (Default::List(l), _) => Value::List(l.to_vec()),
+                (Default::Required, Kind::Scalar) => Value::Scalar(1.0),
+                (Default::Required, Kind::List) => Value::List(vec![0.0, 1.0]),
+            })
+            .collect();
+        Params { specs, values }
+    }
+    fn index(&self, name: &str) -> usize {
+        self.specs
+            .iter()
+            .position(|s| s.name == name)
+            .unwrap_or_else(|| panic!("component asked for undeclared parameter `{name}`"))
+    }
+    /// Scalar parameter `name` (SI). Panics if the component asks for a name it did not declare:
+    /// that is a library bug, not a user error.
+    pub fn get(&self, name: &str) -> f64 {
+        match &self.values[self.index(name)] {
+            Value::Scalar(v) => *v,
+            Value::List(l) => panic!("parameter `{name}` is a list of {} values", l.len()),
+        }
+    }
+    /// List parameter `name` (SI).
+    pub fn list(&self, name: &str) -> &[f64] {
+        match &self.values[self.index(name)] {
+            Value::List(l) => l,
+            Value::Scalar(_) => panic!("parameter `{name}` is a scalar"),
+        }
+    }
+    /// Replaces a scalar value (for `--set`), checking it.
+    pub fn set(&mut self, name: &str, v: f64) -> Result<(), String> {
+        let Some(i) = self.specs.iter().position(|s| s.name == name) else {
+            return Err(format!("no parameter `{name}`"));
+        };
+        if self.specs[i].kind != Kind::Scalar {
+            return Err(format!("parameter `{name}` is a list"));
+        }
+        self.specs[i].check.check(v).map_err(|e| format!("`{name}` {e}"))?;
+        self.values[i] = Value::Scalar(v);
+        Ok(())
+    }
+    /// The specs.
+    pub fn specs(&self) -> &'static [ParamSpec] {
+        self.specs
+    }
+}
+
+/// A component type in the library: its documentation, parameters and constructor.
+pub struct ComponentType {
+    /// Type name as written in model files (`Resistor`).
+    pub name: &'static str,
+    /// Domain folder in the library (`electrical`).
+    pub domain: &'static str,
+    /// One line.
+    pub summary: &'static str,
+    /// Equations in words.
+    pub doc: &'static str,
+    /// Parameters.
+    pub params: &'static [ParamSpec],
+    /// Builds an instance; `Err` explains a violated cross-parameter condition.
+    pub build: fn(&Params) -> Result<Box<dyn Model>, String>,
+}
+
+impl std::fmt::Debug for ComponentType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ComponentType").field("name", &self.name).finish()
+    }
+}
+
+/// The set of component types a model file may use.
+pub type Registry = &'static [&'static ComponentType];

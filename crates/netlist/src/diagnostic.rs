@@ -1,0 +1,184 @@
+//! Errors in the words of the model file: a stable code, a message, labelled spans in the RON text
+//! and a help line, rendered by `miette` with file, line, column and snippet.
+
+use std::fmt;
+use std::sync::Arc;
+
+use miette::{LabeledSpan, NamedSource, SourceCode};
+
+/// A model file's name and text, shared by every diagnostic that points into it.
+#[derive(Clone, Debug)]
+pub struct SourceFile {
+    /// Path as the user gave it.
+    pub name: String,
+    /// Whole text.
+    pub text: Arc<str>,
+}
+
+impl SourceFile {
+    /// Wraps a file's text.
+    pub fn new(name: impl Into<String>, text: impl Into<Arc<str>>) -> Arc<Self> {
+        Arc::new(SourceFile { name: name.into(), text: text.into() })
+    }
+    /// 1-based line and column of a byte offset.
+    pub fn line_col(&self, offset: usize) -> (usize, usize) {
+        let before = &self.text[..offset.min(self.text.len())];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        (line, col)
+    }
+    /// Byte offset of a 1-based line and column.
+    pub fn offset(&self, line: usize, col: usize) -> usize {
+        let mut off = 0;
+        for (i, l) in self.text.split_inclusive('\n').enumerate() {
+            if i + 1 == line {
+                return off + l.char_indices().nth(col.saturating_sub(1)).map_or(l.len(), |(b, _)| b);
+            }
+            off += l.len();
+        }
+        self.text.len()
+    }
+}
+
+/// A byte range in a [`SourceFile`].
+pub type Span = std::ops::Range<usize>;
+
+/// One error, in the model's words.
+#[derive(Debug, Clone)]
+pub struct Diagnostic {
+    /// Stable code, e.g. `kirchhoff::unknown_port`.
+    pub code: &'static str,
+    /// What is wrong.
+    pub message: String,
+    /// Where, with a label each.
+    pub labels: Vec<(Span, String)>,
+    /// How to fix it.
+    pub help: Option<String>,
+    /// The file the spans point into.
+    pub source: Option<Arc<SourceFile>>,
+}
+
+impl Diagnostic {
+    /// A diagnostic without location.
+    pub fn new(code: &'static str, message: impl Into<String>) -> Self {
+        Diagnostic { code, message: message.into(), labels: Vec::new(), help: None, source: None }
+    }
+    /// Adds a labelled span.
+    pub fn label(mut self, span: Span, text: impl Into<String>) -> Self {
+        self.labels.push((span, text.into()));
+        self
+    }
+    /// Sets the help line.
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+    /// Attaches the source the spans point into.
+    pub fn in_file(mut self, source: &Arc<SourceFile>) -> Self {
+        self.source = Some(source.clone());
+        self
+    }
+    /// `file:line:col` of the first label, if any.
+    pub fn location(&self) -> Option<String> {
+        let src = self.source.as_ref()?;
+        let (span, _) = self.labels.first()?;
+        let (l, c) = src.line_col(span.start);
+        Some(format!("{}:{l}:{c}", src.name))
+    }
+    /// Renders with miette's graphical handler (no colours), as the CLI prints it.
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        let handler = miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
+            .with_width(100);
+        if handler.render_report(&mut out, self).is_err() {
+            out = self.to_string();
+        }
+        if let Some(loc) = self.location() {
+            // miette prints `[file:line:col]`; keep a plain first line for grep-friendly logs too.
+            out = format!("error: {loc}: {}\n{out}", self.message);
+        }
+        out
+    }
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for Diagnostic {}
+
+impl miette::Diagnostic for Diagnostic {
+    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        Some(Box::new(self.code))
+    }
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
+    }
+    fn source_code(&self) -> Option<&dyn SourceCode> {
+        self.source.as_ref().map(|s| &s.text as &dyn SourceCode)
+    }
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = LabeledSpan> + '_>> {
+        if self.labels.is_empty() || self.source.is_none() {
+            return None;
+        }
+        Some(Box::new(
+            self.labels
+                .iter()
+                .map(|(s, l)| LabeledSpan::new_with_span(Some(l.clone()), s.start..s.end.max(s.start + 1))),
+        ))
+    }
+}
+
+/// A named source for miette (kept for callers that want `miette::Report`).
+pub fn named_source(src: &SourceFile) -> NamedSource<Arc<str>> {
+    NamedSource::new(src.name.clone(), src.text.clone())
+}
+
+/// The closest candidate to `word` by edit distance, when close enough to be a likely typo.
+pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let mut best: Option<(usize, &str)> = None;
+    for c in candidates {
+        let d = edit_distance(&word.to_lowercase(), &c.to_lowercase());
+        if best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, c));
+        }
+    }
+    best.filter(|&(d, c)| d <= (c.len().max(word.len()) / 3).max(1)).map(|(_, c)| c)
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, &cb) in b.iter().enumerate() {
+            cur[j + 1] = (prev[j] + usize::from(ca != cb)).min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_round_trip() {
+        let s = SourceFile::new("m.ron", "ab\ncdé\nf");
+        assert_eq!(s.line_col(0), (1, 1));
+        assert_eq!(s.line_col(3), (2, 1));
+        assert_eq!(s.line_col(5), (2, 3));
+        assert_eq!(s.offset(2, 3), 5);
+        assert_eq!(s.offset(3, 1), 9);
+    }
+
+    #[test]
+    fn suggestions() {
+        assert_eq!(did_you_mean("Resistr", ["Resistor", "Capacitor"]), Some("Resistor"));
+        assert_eq!(did_you_mean("pp", ["p", "n"]), Some("p"));
+        assert_eq!(did_you_mean("zzzzzz", ["p", "n"]), None);
+    }
+}

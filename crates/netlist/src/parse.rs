@@ -1,0 +1,588 @@
+//! RON text to [`Netlist`] through serde seeds that know the component registry, so that unknown
+//! types, unknown parameters, wrong units and non-physical values fail *inside* the RON parser and
+//! inherit its position.
+
+use std::cell::RefCell;
+use std::collections::HashSet;
+use std::fmt;
+use std::sync::Arc;
+
+use kirchhoff_model::{units, ComponentType, Kind, ParamSpec, Params, Registry, Value};
+use serde::de::{
+    self, DeserializeSeed, Deserializer, EnumAccess, MapAccess, SeqAccess, VariantAccess, Visitor,
+};
+
+use crate::diagnostic::{did_you_mean, Diagnostic, SourceFile, Span};
+use crate::tokens::{field_tokens, token_before, tokenize, Tok, Token};
+use crate::{ComponentDecl, Connection, LinearSolverChoice, Netlist, OutputDecl, PortRef, Settings};
+
+/// A semantic error raised inside a visitor; ron adds the position.
+struct Pending {
+    code: &'static str,
+    message: String,
+    help: Option<String>,
+}
+
+/// A struct field name: ron hands field names to `deserialize_identifier` only.
+struct Key(String);
+
+impl<'de> serde::Deserialize<'de> for Key {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Key, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Key;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a field name")
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Key, E> {
+                Ok(Key(s.to_string()))
+            }
+        }
+        d.deserialize_identifier(V)
+    }
+}
+
+struct Ctx {
+    registry: Registry,
+    pending: RefCell<Option<Pending>>,
+}
+
+impl Ctx {
+    fn fail<E: de::Error>(&self, code: &'static str, message: String, help: Option<String>) -> E {
+        let e = E::custom(&message);
+        *self.pending.borrow_mut() = Some(Pending { code, message, help });
+        e
+    }
+}
+
+struct Raw {
+    version: u32,
+    components: Vec<(String, &'static ComponentType, Params)>,
+    connections: Vec<Vec<String>>,
+    outputs: Vec<(String, String)>,
+    simulation: Settings,
+}
+
+pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist, Diagnostic> {
+    let ctx = Ctx { registry, pending: RefCell::new(None) };
+    let tokens = tokenize(&src.text);
+    let raw = match ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx)) {
+        Ok(raw) => raw,
+        Err(e) => {
+            let offset = src.offset(e.position.line, e.position.col);
+            let d = match ctx.pending.borrow_mut().take() {
+                Some(p) => {
+                    let span = token_before(&tokens, offset).map_or(offset..offset, |t| t.span.clone());
+                    let mut d = Diagnostic::new(p.code, p.message.clone()).label(span, p.message);
+                    if let Some(h) = p.help {
+                        d = d.help(h);
+                    }
+                    d
+                }
+                None => {
+                    let tok = tokens.iter().find(|t| t.span.end > offset);
+                    let (start, end, found) = match tok {
+                        Some(t) if t.span.start <= offset + 1 => {
+                            (t.span.start, t.span.end, format!("`{}`", &src.text[t.span.clone()]))
+                        }
+                        _ => (offset, offset, "end of file".to_string()),
+                    };
+                    let offset = start;
+                    Diagnostic::new("kirchhoff::syntax", format!("RON syntax error: {}", e.code))
+                        .label(offset..end, format!("{}, found {found}", e.code))
+                        .help("see the netlist format in README.md (`Writing a model`)")
+                }
+            };
+            return Err(d.in_file(&src));
+        }
+    };
+    Ok(locate(raw, &tokens, src))
+}
+
+/// Gives every name and port reference its span.
+fn locate(raw: Raw, tokens: &[Token], source: Arc<SourceFile>) -> Netlist {
+    let strings = |toks: &[Token]| -> Vec<Span> {
+        toks.iter().filter(|t| matches!(t.tok, Tok::Str(_))).map(|t| t.span.clone()).collect()
+    };
+    let comp_toks = field_tokens(tokens, "components");
+    let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
+    let comp_keys: Vec<Span> = comp_toks
+        .windows(2)
+        .filter(|w| w[0].depth == key_depth && matches!(w[0].tok, Tok::Str(_)) && w[1].tok == Tok::Punct(':'))
+        .map(|w| w[0].span.clone())
+        .collect();
+    let conn_strs = strings(field_tokens(tokens, "connections"));
+    let out_strs = strings(field_tokens(tokens, "outputs"));
+    let span_at = |v: &[Span], i: usize| v.get(i).cloned().unwrap_or(0..0);
+
+    let components = raw
+        .components
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, ty, params))| ComponentDecl { name, ty, params, span: span_at(&comp_keys, i) })
+        .collect();
+    let mut k = 0;
+    let connections = raw
+        .connections
+        .into_iter()
+        .map(|ports| Connection {
+            ports: ports
+                .into_iter()
+                .map(|s| {
+                    let span = span_at(&conn_strs, k);
+                    k += 1;
+                    let (component, port) = match s.split_once('.') {
+                        Some((c, p)) => (c.to_string(), p.to_string()),
+                        None => (s.clone(), String::new()),
+                    };
+                    PortRef { component, port, span }
+                })
+                .collect(),
+        })
+        .collect();
+    let outputs = raw
+        .outputs
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, path))| OutputDecl { name, path, span: span_at(&out_strs, 2 * i + 1) })
+        .collect();
+    Netlist { version: raw.version, components, connections, outputs, simulation: raw.simulation, source }
+}
+
+struct NetlistSeed<'c>(&'c Ctx);
+
+const TOP_FIELDS: &[&str] = &["version", "components", "connections", "outputs", "simulation"];
+
+impl<'de> DeserializeSeed<'de> for NetlistSeed<'_> {
+    type Value = Raw;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Raw, D::Error> {
+        d.deserialize_struct("Netlist", TOP_FIELDS, self)
+    }
+}
+
+impl<'de> Visitor<'de> for NetlistSeed<'_> {
+    type Value = Raw;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a netlist `(version: 1, components: {..}, connections: [..], ..)`")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Raw, A::Error> {
+        let ctx = self.0;
+        let mut version = None;
+        let mut components = None;
+        let mut connections = None;
+        let mut outputs = None;
+        let mut simulation = None;
+        let mut seen = HashSet::new();
+        while let Some(Key(key)) = map.next_key::<Key>()? {
+            if !seen.insert(key.clone()) {
+                return Err(ctx.fail("kirchhoff::duplicate_field", format!("`{key}` is given twice"), None));
+            }
+            match key.as_str() {
+                "version" => {
+                    let v: u32 = map.next_value()?;
+                    if v != 1 {
+                        return Err(ctx.fail(
+                            "kirchhoff::version",
+                            format!("netlist version {v} is not supported"),
+                            Some("this Kirchhoff reads `version: 1`".into()),
+                        ));
+                    }
+                    version = Some(v);
+                }
+                "components" => components = Some(map.next_value_seed(ComponentsSeed(ctx))?),
+                "connections" => connections = Some(map.next_value::<Vec<Vec<String>>>()?),
+                "outputs" => outputs = Some(map.next_value_seed(OutputsSeed(ctx))?),
+                "simulation" => simulation = Some(map.next_value_seed(SettingsSeed(ctx))?),
+                other => {
+                    let help = did_you_mean(other, TOP_FIELDS.iter().copied())
+                        .map(|s| format!("did you mean `{s}`?"))
+                        .unwrap_or_else(|| format!("the fields are {}", TOP_FIELDS.join(", ")));
+                    return Err(ctx.fail(
+                        "kirchhoff::unknown_field",
+                        format!("unknown field `{other}`"),
+                        Some(help),
+                    ));
+                }
+            }
+        }
+        let version = version.ok_or_else(|| {
+            ctx.fail(
+                "kirchhoff::version",
+                "missing `version: 1`".into(),
+                Some("add `version: 1,` at the top".into()),
+            )
+        })?;
+        Ok(Raw {
+            version,
+            components: components.unwrap_or_default(),
+            connections: connections.unwrap_or_default(),
+            outputs: outputs.unwrap_or_default(),
+            simulation: simulation.unwrap_or_default(),
+        })
+    }
+}
+
+struct ComponentsSeed<'c>(&'c Ctx);
+
+impl<'de> DeserializeSeed<'de> for ComponentsSeed<'_> {
+    type Value = Vec<(String, &'static ComponentType, Params)>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> Visitor<'de> for ComponentsSeed<'_> {
+    type Value = Vec<(String, &'static ComponentType, Params)>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a map of component names to components, `{ \"r1\": Resistor(r: \"1 kOhm\"), .. }`")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let ctx = self.0;
+        let mut out: Vec<(String, &'static ComponentType, Params)> = Vec::new();
+        while let Some(name) = map.next_key::<String>()? {
+            if out.iter().any(|(n, _, _)| *n == name) {
+                return Err(ctx.fail(
+                    "kirchhoff::duplicate_component",
+                    format!("duplicate component name `{name}`"),
+                    Some("component names must be unique; rename one of them".into()),
+                ));
+            }
+            if name.is_empty() || name.contains('.') || name.chars().any(char::is_whitespace) {
+                return Err(ctx.fail(
+                    "kirchhoff::bad_name",
+                    format!("`{name}` is not a valid component name"),
+                    Some("use letters, digits and `_`, without dots or spaces".into()),
+                ));
+            }
+            let (ty, params) = map.next_value_seed(ComponentSeed { ctx, name: &name })?;
+            out.push((name, ty, params));
+        }
+        Ok(out)
+    }
+}
+
+struct ComponentSeed<'c> {
+    ctx: &'c Ctx,
+    name: &'c str,
+}
+
+impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
+    type Value = (&'static ComponentType, Params);
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_enum("Component", &[], self)
+    }
+}
+
+impl<'de> Visitor<'de> for ComponentSeed<'_> {
+    type Value = (&'static ComponentType, Params);
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a component such as `Resistor(r: \"1 kOhm\")`")
+    }
+    fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<Self::Value, A::Error> {
+        let ctx = self.ctx;
+        let (Key(type_name), variant): (Key, _) = data.variant()?;
+        let Some(ty) = ctx.registry.iter().copied().find(|t| t.name == type_name) else {
+            let help = match did_you_mean(&type_name, ctx.registry.iter().map(|t| t.name)) {
+                Some(s) => format!("did you mean `{s}`? (`kirchhoff components` lists them all)"),
+                None => "`kirchhoff components` lists the component types".into(),
+            };
+            return Err(ctx.fail(
+                "kirchhoff::unknown_component_type",
+                format!("unknown component type `{type_name}` for `{}`", self.name),
+                Some(help),
+            ));
+        };
+        let params = if ty.params.is_empty() {
+            variant.unit_variant()?;
+            Params::new(ty.params, Vec::new())
+        } else {
+            variant.struct_variant(&[], ParamsSeed { ctx, ty, name: self.name })?
+        };
+        if let Err(m) = (ty.build)(&params) {
+            return Err(ctx.fail(
+                "kirchhoff::invalid_parameters",
+                format!("{} `{}`: {m}", ty.name, self.name),
+                None,
+            ));
+        }
+        Ok((ty, params))
+    }
+}
+
+struct ParamsSeed<'c> {
+    ctx: &'c Ctx,
+    ty: &'static ComponentType,
+    name: &'c str,
+}
+
+impl<'de> Visitor<'de> for ParamsSeed<'_> {
+    type Value = Params;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "the parameters of {}", self.ty.name)
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Params, A::Error> {
+        let ctx = self.ctx;
+        let specs = self.ty.params;
+        let mut values: Vec<Option<Value>> = vec![None; specs.len()];
+        while let Some(Key(key)) = map.next_key::<Key>()? {
+            let Some(i) = specs.iter().position(|s| s.name == key) else {
+                let names: Vec<&str> = specs.iter().map(|s| s.name).collect();
+                let help = match did_you_mean(&key, names.iter().copied()) {
+                    Some(s) => format!("did you mean `{s}`? {} takes: {}", self.ty.name, names.join(", ")),
+                    None => format!("{} takes: {}", self.ty.name, names.join(", ")),
+                };
+                return Err(ctx.fail(
+                    "kirchhoff::unknown_parameter",
+                    format!("{} has no parameter `{key}` (in `{}`)", self.ty.name, self.name),
+                    Some(help),
+                ));
+            };
+            if values[i].is_some() {
+                return Err(ctx.fail(
+                    "kirchhoff::duplicate_parameter",
+                    format!("parameter `{key}` is given twice"),
+                    None,
+                ));
+            }
+            values[i] = Some(map.next_value_seed(ValueSeed { ctx, spec: &specs[i] })?);
+        }
+        let mut out = Vec::with_capacity(specs.len());
+        for (spec, v) in specs.iter().zip(values) {
+            let v = match (v, spec.default) {
+                (Some(v), _) => v,
+                (None, kirchhoff_model::param::Default::Scalar(d)) => Value::Scalar(d),
+                (None, kirchhoff_model::param::Default::List(d)) => Value::List(d.to_vec()),
+                (None, kirchhoff_model::param::Default::Required) => {
+                    return Err(ctx.fail(
+                        "kirchhoff::missing_parameter",
+                        format!(
+                            "{} `{}` needs parameter `{}` [{}]",
+                            self.ty.name, self.name, spec.name, spec.unit
+                        ),
+                        Some(format!("`{}`: {}", spec.name, spec.doc)),
+                    ))
+                }
+            };
+            out.push(v);
+        }
+        Ok(Params::new(specs, out))
+    }
+}
+
+struct ValueSeed<'c> {
+    ctx: &'c Ctx,
+    spec: &'static ParamSpec,
+}
+
+impl ValueSeed<'_> {
+    fn checked<E: de::Error>(&self, v: f64) -> Result<f64, E> {
+        self.spec.check.check(v).map_err(|m| {
+            self.ctx.fail(
+                "kirchhoff::non_physical",
+                format!("parameter `{}` {m}", self.spec.name),
+                Some(format!("`{}` is the {} [{}]", self.spec.name, self.spec.doc, self.spec.unit)),
+            )
+        })?;
+        Ok(v)
+    }
+    fn from_str<E: de::Error>(&self, s: &str) -> Result<f64, E> {
+        let v = quantity(s, self.spec).map_err(|m| {
+            self.ctx.fail(
+                "kirchhoff::bad_unit",
+                format!("parameter `{}`: {m}", self.spec.name),
+                Some(format!("`{}` is the {} in {}", self.spec.name, self.spec.doc, self.spec.unit)),
+            )
+        })?;
+        self.checked(v)
+    }
+    fn scalar<E: de::Error>(&self, v: f64) -> Result<Value, E> {
+        if self.spec.kind == Kind::List {
+            return Err(self.ctx.fail(
+                "kirchhoff::expected_list",
+                format!("parameter `{}` is a list", self.spec.name),
+                Some(format!("write it as `[..]`: {}", self.spec.doc)),
+            ));
+        }
+        Ok(Value::Scalar(self.checked(v)?))
+    }
+}
+
+fn quantity(s: &str, spec: &ParamSpec) -> Result<f64, String> {
+    if spec.unit == "any" {
+        units::parse_quantity_any(s).map(|(v, _)| v).map_err(|e| e.to_string())
+    } else {
+        units::parse_quantity(s, spec.unit).map_err(|e| e.to_string())
+    }
+}
+
+/// A scalar given on the command line (`--set`), checked like one in the file.
+pub(crate) fn scalar_from_text(s: &str, spec: &ParamSpec) -> Result<f64, String> {
+    let v = quantity(s, spec)?;
+    spec.check.check(v).map_err(|m| format!("`{}` {m}", spec.name))?;
+    Ok(v)
+}
+
+impl<'de> DeserializeSeed<'de> for ValueSeed<'_> {
+    type Value = Value;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for ValueSeed<'_> {
+    type Value = Value;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "a number (SI) or a string with a unit for `{}` [{}]", self.spec.name, self.spec.unit)
+    }
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Value, E> {
+        self.scalar(v)
+    }
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Value, E> {
+        self.scalar(v as f64)
+    }
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Value, E> {
+        self.scalar(v as f64)
+    }
+    fn visit_str<E: de::Error>(self, s: &str) -> Result<Value, E> {
+        let v = self.from_str(s)?;
+        self.scalar(v)
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
+        if self.spec.kind != Kind::List {
+            return Err(self.ctx.fail(
+                "kirchhoff::expected_scalar",
+                format!("parameter `{}` takes one value, not a list", self.spec.name),
+                None,
+            ));
+        }
+        let mut out = Vec::new();
+        while let Some(item) = seq.next_element::<NumOrStr>()? {
+            let v = match item {
+                NumOrStr::Num(v) => self.checked(v)?,
+                NumOrStr::Str(s) => self.from_str(&s)?,
+            };
+            out.push(v);
+        }
+        Ok(Value::List(out))
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(untagged)]
+enum NumOrStr {
+    Num(f64),
+    Str(String),
+}
+
+struct OutputsSeed<'c>(&'c Ctx);
+
+impl<'de> DeserializeSeed<'de> for OutputsSeed<'_> {
+    type Value = Vec<(String, String)>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_map(self)
+    }
+}
+
+impl<'de> Visitor<'de> for OutputsSeed<'_> {
+    type Value = Vec<(String, String)>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a map of column names to variable paths, `{ \"x\": \"load.x\" }`")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut out: Vec<(String, String)> = Vec::new();
+        while let Some((k, v)) = map.next_entry::<String, String>()? {
+            if out.iter().any(|(n, _)| *n == k) {
+                return Err(self.0.fail(
+                    "kirchhoff::duplicate_output",
+                    format!("output `{k}` is named twice"),
+                    None,
+                ));
+            }
+            out.push((k, v));
+        }
+        Ok(out)
+    }
+}
+
+struct SettingsSeed<'c>(&'c Ctx);
+
+const SETTINGS_FIELDS: &[&str] =
+    &["start", "stop", "rtol", "atol", "output_step", "max_step", "linear_solver"];
+
+impl<'de> DeserializeSeed<'de> for SettingsSeed<'_> {
+    type Value = Settings;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Settings, D::Error> {
+        d.deserialize_struct("Simulation", SETTINGS_FIELDS, self)
+    }
+}
+
+static TIME: ParamSpec = ParamSpec::required("time", "s", kirchhoff_model::Check::Finite, "time");
+static POS_TIME: ParamSpec =
+    ParamSpec::required("time", "s", kirchhoff_model::Check::Positive, "time interval");
+static TOL: ParamSpec = ParamSpec::required("tolerance", "1", kirchhoff_model::Check::Positive, "tolerance");
+
+impl<'de> Visitor<'de> for SettingsSeed<'_> {
+    type Value = Settings;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("simulation settings `(stop: 2, output_step: \"1 ms\", rtol: 1e-6)`")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Settings, A::Error> {
+        let ctx = self.0;
+        let mut s = Settings::default();
+        let mut stop = None;
+        while let Some(Key(key)) = map.next_key::<Key>()? {
+            let spec = match key.as_str() {
+                "start" | "stop" => &TIME,
+                "output_step" | "max_step" => &POS_TIME,
+                "rtol" | "atol" => &TOL,
+                "linear_solver" => {
+                    s.linear_solver = map.next_value::<LinearSolverChoice>().map_err(|_: A::Error| {
+                        ctx.fail(
+                            "kirchhoff::bad_setting",
+                            "`linear_solver` must be \"auto\", \"dense\" or \"klu\"".into(),
+                            None,
+                        )
+                    })?;
+                    continue;
+                }
+                other => {
+                    let help = did_you_mean(other, SETTINGS_FIELDS.iter().copied())
+                        .map(|x| format!("did you mean `{x}`?"))
+                        .unwrap_or_else(|| format!("the settings are {}", SETTINGS_FIELDS.join(", ")));
+                    return Err(ctx.fail(
+                        "kirchhoff::unknown_setting",
+                        format!("unknown simulation setting `{other}`"),
+                        Some(help),
+                    ));
+                }
+            };
+            let v = match map.next_value_seed(ValueSeed { ctx, spec })? {
+                Value::Scalar(v) => v,
+                Value::List(_) => unreachable!("scalar spec"),
+            };
+            match key.as_str() {
+                "start" => s.start = v,
+                "stop" => stop = Some(v),
+                "output_step" => s.output_step = Some(v),
+                "max_step" => s.max_step = Some(v),
+                "rtol" => s.rtol = v,
+                _ => s.atol = v,
+            }
+        }
+        s.stop = stop.ok_or_else(|| {
+            ctx.fail(
+                "kirchhoff::missing_setting",
+                "simulation settings need `stop`".into(),
+                Some("e.g. `simulation: (stop: 2)`".into()),
+            )
+        })?;
+        if s.stop <= s.start {
+            return Err(ctx.fail(
+                "kirchhoff::bad_setting",
+                format!("`stop` ({}) must be after `start` ({})", s.stop, s.start),
+                None,
+            ));
+        }
+        Ok(s)
+    }
+}

@@ -1,0 +1,84 @@
+//! Kirchhoff: acausal multi-domain physical modelling solved with SUNDIALS IDA.
+//!
+//! This facade re-exports the crates in data-flow order: [`model`] (the component contract),
+//! [`library`] (the components), [`netlist`] (RON files), [`compiler`] (netlist → DAE) and
+//! [`solver`] (DAE → results). [`load`] and [`run`] are the short path used by the CLI and tests.
+#![warn(missing_docs)]
+
+pub use kirchhoff_compiler as compiler;
+pub use kirchhoff_library as library;
+pub use kirchhoff_model as model;
+pub use kirchhoff_netlist as netlist;
+pub use kirchhoff_solver as solver;
+
+pub mod cli;
+
+use netlist::{Diagnostic, LinearSolverChoice, Netlist, Settings};
+
+/// Parses model text (`name` is the path shown in diagnostics).
+pub fn parse(name: &str, text: &str) -> Result<Netlist, Diagnostic> {
+    netlist::parse(name, text, library::REGISTRY)
+}
+
+/// Reads and parses a model file.
+pub fn load(path: &std::path::Path) -> Result<Netlist, Diagnostic> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Diagnostic::new("kirchhoff::io", format!("cannot read model file `{}`: {e}", path.display()))
+    })?;
+    parse(&path.display().to_string(), &text)
+}
+
+/// Solver options from a model's settings.
+pub fn options(s: &Settings) -> solver::Options {
+    solver::Options {
+        start: s.start,
+        stop: s.stop,
+        rtol: s.rtol,
+        atol: s.atol,
+        output_step: s.output_step,
+        max_step: s.max_step,
+        linear_solver: match s.linear_solver {
+            LinearSolverChoice::Auto => None,
+            LinearSolverChoice::Dense => Some(solver::LinearSolver::Dense),
+            LinearSolverChoice::Klu => Some(solver::LinearSolver::Klu),
+        },
+        ..solver::Options::default()
+    }
+}
+
+/// Error of [`run`]: the model is wrong, or the solver failed part-way.
+#[derive(Debug)]
+pub enum RunError {
+    /// Parse or compile error.
+    Model(Box<Diagnostic>),
+    /// Solver failure, with what was done.
+    Solve(Box<solver::Failure>),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Model(d) => write!(f, "{}", d.render()),
+            RunError::Solve(fl) => write!(f, "{}", fl.error),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Parses, compiles and simulates model text into memory.
+pub fn run(name: &str, text: &str) -> Result<(solver::Memory, solver::Summary), RunError> {
+    let nl = parse(name, text).map_err(|d| RunError::Model(Box::new(d)))?;
+    run_netlist(&nl, &options(&nl.simulation))
+}
+
+/// Compiles and simulates a parsed netlist into memory with the given options.
+pub fn run_netlist(
+    nl: &Netlist,
+    opts: &solver::Options,
+) -> Result<(solver::Memory, solver::Summary), RunError> {
+    let dae = compiler::compile(nl).map_err(|d| RunError::Model(Box::new(d)))?;
+    let mut mem = solver::Memory::default();
+    let summary = solver::simulate(dae, opts, &mut mem).map_err(RunError::Solve)?;
+    Ok((mem, summary))
+}
