@@ -5,6 +5,7 @@
 pub mod electrical;
 pub mod hydraulic;
 pub mod mechanical;
+pub mod sensors;
 pub mod signal;
 
 use kirchhoff_model::{ComponentType, Registry};
@@ -17,6 +18,8 @@ pub static REGISTRY: Registry = &[
     &electrical::INDUCTOR,
     &electrical::VOLTAGE_SOURCE,
     &electrical::CURRENT_SOURCE,
+    &electrical::signal_voltage::SIGNAL_VOLTAGE_SOURCE,
+    &electrical::motor::DC_MOTOR,
     &mechanical::T_FIXED,
     &mechanical::MASS,
     &mechanical::T_SPRING,
@@ -31,8 +34,22 @@ pub static REGISTRY: Registry = &[
     &hydraulic::LAMINAR_ORIFICE,
     &hydraulic::PRESSURE_SOURCE,
     &hydraulic::FLOW_SOURCE,
+    &hydraulic::pump::PUMP,
+    &hydraulic::check_valve::CHECK_VALVE,
+    &hydraulic::accumulator::GAS_ACCUMULATOR,
+    &hydraulic::cylinder::CYLINDER,
+    &sensors::POSITION_SENSOR,
+    &sensors::VELOCITY_SENSOR,
+    &sensors::SPEED_SENSOR,
+    &sensors::PRESSURE_SENSOR,
+    &sensors::VOLTAGE_SENSOR,
+    &sensors::CURRENT_SENSOR,
     &signal::CONSTANT,
     &signal::STEP,
+    &signal::table::TABLE,
+    &signal::math::GAIN,
+    &signal::math::SUM,
+    &signal::math::SATURATION,
 ];
 
 /// The component type called `name`.

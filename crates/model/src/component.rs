@@ -209,6 +209,11 @@ impl<'a, S: Scalar> Eval<'a, S> {
     pub fn signal(&self, p: usize) -> S {
         self.x[self.port_slot[p] as usize]
     }
+    /// Time derivative of signal port `p` (for a block whose output is a state).
+    #[inline]
+    pub fn dsignal(&self, p: usize) -> S {
+        self.dx[self.port_slot[p] as usize]
+    }
     /// Own variable `v`.
     #[inline]
     pub fn var(&self, v: usize) -> S {

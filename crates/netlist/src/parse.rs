@@ -45,6 +45,8 @@ impl<'de> serde::Deserialize<'de> for Key {
 struct Ctx {
     registry: Registry,
     pending: RefCell<Option<Pending>>,
+    /// For each component in file order: is its type followed by `(`? (`Ground` or `Ground()`.)
+    parens: RefCell<std::collections::VecDeque<bool>>,
 }
 
 impl Ctx {
@@ -64,8 +66,20 @@ struct Raw {
 }
 
 pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist, Diagnostic> {
-    let ctx = Ctx { registry, pending: RefCell::new(None) };
     let tokens = tokenize(&src.text);
+    let comp_toks = field_tokens(&tokens, "components");
+    let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
+    let parens = comp_toks
+        .windows(4)
+        .filter(|w| {
+            w[0].depth == key_depth
+                && matches!(w[0].tok, Tok::Str(_))
+                && w[1].tok == Tok::Punct(':')
+                && matches!(w[2].tok, Tok::Ident(_))
+        })
+        .map(|w| w[3].tok == Tok::Punct('('))
+        .collect();
+    let ctx = Ctx { registry, pending: RefCell::new(None), parens: RefCell::new(parens) };
     let raw = match ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx)) {
         Ok(raw) => raw,
         Err(e) => {
@@ -292,11 +306,12 @@ impl<'de> Visitor<'de> for ComponentSeed<'_> {
                 Some(help),
             ));
         };
-        let params = if ty.params.is_empty() {
-            variant.unit_variant()?;
-            Params::new(ty.params, Vec::new())
-        } else {
+        let has_parens = ctx.parens.borrow_mut().pop_front().unwrap_or(true);
+        let params = if has_parens {
             variant.struct_variant(&[], ParamsSeed { ctx, ty, name: self.name })?
+        } else {
+            variant.unit_variant()?;
+            ParamsSeed { ctx, ty, name: self.name }.finish(vec![None; ty.params.len()])?
         };
         if let Err(m) = (ty.build)(&params) {
             return Err(ctx.fail(
@@ -346,6 +361,15 @@ impl<'de> Visitor<'de> for ParamsSeed<'_> {
             }
             values[i] = Some(map.next_value_seed(ValueSeed { ctx, spec: &specs[i] })?);
         }
+        self.finish(values)
+    }
+}
+
+impl ParamsSeed<'_> {
+    /// Fills defaults; errors for missing required parameters.
+    fn finish<E: de::Error>(&self, values: Vec<Option<Value>>) -> Result<Params, E> {
+        let ctx = self.ctx;
+        let specs = self.ty.params;
         let mut out = Vec::with_capacity(specs.len());
         for (spec, v) in specs.iter().zip(values) {
             let v = match (v, spec.default) {

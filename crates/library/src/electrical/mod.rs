@@ -1,5 +1,8 @@
 //! Electrical components. Pins carry voltage `v` [V] and current `i` [A], positive into the pin.
 
+pub mod motor;
+pub mod signal_voltage;
+
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start, Var,
 };

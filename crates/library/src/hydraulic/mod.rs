@@ -1,6 +1,11 @@
 //! Hydraulic components. Ports carry absolute pressure `p` [Pa] and volume flow `q` [m³/s],
 //! positive into the component.
 
+pub mod accumulator;
+pub mod check_valve;
+pub mod cylinder;
+pub mod pump;
+
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
 };

@@ -4,6 +4,9 @@ use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, P
 
 use crate::electrical::StepValue;
 
+pub mod math;
+pub mod table;
+
 /// Constant output `y = k`.
 pub struct Constant {
     k: f64,

@@ -1,0 +1,35 @@
+//! Voltage source driven by a signal (a power amplifier, an ideal drive).
+
+use kirchhoff_model::{Alias, Component, ComponentType, Domain, Eval, Model, Port, Scalar};
+
+/// `p.v − n.v = v` for the input signal `v`.
+pub struct SignalVoltageSource;
+
+impl Component for SignalVoltageSource {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::physical("p", Domain::Electrical, "positive pin"),
+            Port::physical("n", Domain::Electrical, "negative pin"),
+            Port::input("v", "commanded voltage [V]"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["commanded voltage"]
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.across(0) - e.across(1) - e.signal(2);
+    }
+}
+
+/// Signal-controlled voltage source.
+pub static SIGNAL_VOLTAGE_SOURCE: ComponentType = ComponentType {
+    name: "SignalVoltageSource",
+    domain: "electrical",
+    summary: "ideal voltage source following an input signal",
+    doc: "p.v − n.v = v (input); p.i = −n.i",
+    params: &[],
+    build: |_| Ok(Box::new(SignalVoltageSource) as Box<dyn Model>),
+};

@@ -1,0 +1,80 @@
+//! Check valve with a cracking pressure: an event-located kink.
+
+use kirchhoff_model::{
+    Alias, Check, Component, ComponentType, Direction, Domain, Eval, Model, ParamSpec, Port, Scalar,
+};
+
+/// `q = k·max(a.p − b.p − Δp_crack, 0)` from `a` to `b`. The kink is a surface
+/// `a.p − b.p − Δp_crack` and a mode (0 closed, 1 open); within a mode the law is smooth.
+pub struct CheckValve {
+    k: f64,
+    crack: f64,
+}
+
+const OPEN: i32 = 1;
+
+impl Component for CheckValve {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::physical("a", Domain::Hydraulic, "inlet (flow a → b when open)"),
+            Port::physical("b", Domain::Hydraulic, "outlet"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["valve flow law"]
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = if e.mode(0) == OPEN {
+            e.through(0) - (e.across(0) - e.across(1) - self.crack) * self.k
+        } else {
+            e.through(0)
+        };
+    }
+    fn n_modes(&self) -> usize {
+        1
+    }
+    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+        modes[0] = i32::from(e.across(0) - e.across(1) - self.crack > 0.0);
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        vec!["cracking"]
+    }
+    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+        g[0] = e.across(0) - e.across(1) - self.crack;
+    }
+    fn on_surface(
+        &self,
+        _s: usize,
+        dir: Direction,
+        _e: &Eval<f64>,
+        modes: &mut [i32],
+    ) -> Option<&'static str> {
+        match (dir, modes[0]) {
+            (Direction::Rising, 0) => {
+                modes[0] = OPEN;
+                Some("open")
+            }
+            (Direction::Falling, OPEN) => {
+                modes[0] = 0;
+                Some("close")
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Check valve.
+pub static CHECK_VALVE: ComponentType = ComponentType {
+    name: "CheckValve",
+    domain: "hydraulic",
+    summary: "check valve with cracking pressure and linear flow gain (event-located opening)",
+    doc: "a.q = −b.q = k·max(a.p − b.p − crack, 0); opens when a.p − b.p − crack rises through 0, closes when it falls through 0",
+    params: &[
+        ParamSpec::required("k", "m^3/(s*Pa)", Check::Positive, "flow gain above the cracking pressure"),
+        ParamSpec::with_default("crack", "Pa", 0.0, Check::NonNegative, "cracking pressure"),
+    ],
+    build: |p| Ok(Box::new(CheckValve { k: p.get("k"), crack: p.get("crack") }) as Box<dyn Model>),
+};

@@ -1,0 +1,129 @@
+//! Sensors: ideal, powerless measurements that turn physical variables into signals.
+
+use kirchhoff_model::{
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
+};
+
+/// Position of a translational flange: `dy/dt = flange.v`, `y(0) = x0`; draws no force.
+pub struct PositionSensor {
+    x0: f64,
+}
+
+impl Component for PositionSensor {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::physical("flange", Domain::Translational, "measured flange"),
+            Port::output("y", "position [m]"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["position integrates velocity"]
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![Alias::Const { a: 1, value: 0.0 }]
+    }
+    fn starts(&self) -> Vec<Start> {
+        vec![Start { slot: 2, value: self.x0, fixed: true }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.dsignal(1) - e.across(0);
+    }
+}
+
+/// A sensor that reads its port's across variable and draws no through variable.
+pub struct AcrossSensor {
+    domain: Domain,
+}
+
+impl Component for AcrossSensor {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::physical("port", self.domain, "measured port"),
+            Port::output("y", "the across variable (SI)"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![Alias::Const { a: 1, value: 0.0 }, Alias::Slots { a: 2, b: 0, sign: 1.0 }]
+    }
+    fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+}
+
+/// Current through the sensor, p → n; zero voltage drop.
+pub struct CurrentSensor;
+
+impl Component for CurrentSensor {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::physical("p", Domain::Electrical, "current enters here"),
+            Port::physical("n", Domain::Electrical, "and leaves here"),
+            Port::output("y", "current [A]"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+    fn aliases(&self) -> Vec<Alias> {
+        vec![
+            Alias::Slots { a: 2, b: 0, sign: 1.0 },
+            Alias::Slots { a: 3, b: 1, sign: -1.0 },
+            Alias::Slots { a: 4, b: 1, sign: 1.0 },
+        ]
+    }
+    fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+}
+
+/// Position sensor.
+pub static POSITION_SENSOR: ComponentType = ComponentType {
+    name: "PositionSensor",
+    domain: "sensors",
+    summary: "position of a translational flange as a signal",
+    doc: "dy/dt = flange.v; y(0) = x0; flange.f = 0",
+    params: &[ParamSpec::with_default("x0", "m", 0.0, Check::Finite, "initial position")],
+    build: |p| Ok(Box::new(PositionSensor { x0: p.get("x0") }) as Box<dyn Model>),
+};
+
+macro_rules! across_sensor {
+    ($stat:ident, $name:literal, $domain:expr, $what:literal) => {
+        #[doc = $what]
+        pub static $stat: ComponentType = ComponentType {
+            name: $name,
+            domain: "sensors",
+            summary: $what,
+            doc: "y = port's across variable; port's through variable = 0",
+            params: &[],
+            build: |_| Ok(Box::new(AcrossSensor { domain: $domain }) as Box<dyn Model>),
+        };
+    };
+}
+across_sensor!(
+    VELOCITY_SENSOR,
+    "VelocitySensor",
+    Domain::Translational,
+    "velocity of a flange [m/s] as a signal"
+);
+across_sensor!(
+    SPEED_SENSOR,
+    "SpeedSensor",
+    Domain::Rotational,
+    "angular velocity of a shaft [rad/s] as a signal"
+);
+across_sensor!(
+    PRESSURE_SENSOR,
+    "PressureSensor",
+    Domain::Hydraulic,
+    "absolute pressure of a port [Pa] as a signal"
+);
+across_sensor!(VOLTAGE_SENSOR, "PotentialSensor", Domain::Electrical, "potential of a pin [V] as a signal");
+
+/// Current sensor.
+pub static CURRENT_SENSOR: ComponentType = ComponentType {
+    name: "CurrentSensor",
+    domain: "sensors",
+    summary: "current through a branch [A] as a signal (zero voltage drop)",
+    doc: "p.v = n.v; y = p.i = −n.i",
+    params: &[],
+    build: |_| Ok(Box::new(CurrentSensor) as Box<dyn Model>),
+};
