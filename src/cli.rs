@@ -284,7 +284,12 @@ fn print_summary(
         println!("  no events");
     } else {
         let list: Vec<String> = counts.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
-        println!("  {} events: {}", s.events.len(), list.join(", "));
+        println!(
+            "  {} events ({} found inside a step by the interior scan): {}",
+            s.events.len(),
+            s.interior_events,
+            list.join(", ")
+        );
     }
     println!(
         "  wall time {:.1} ms (parse {:.1} ms, compile {:.1} ms, solve {:.1} ms)",

@@ -502,6 +502,19 @@ impl Ida {
         ud.has_message.then(|| ud.last_message.clone())
     }
 
+    /// `IDAGetCurrentTime` and `IDAGetLastStep`: the interval `[t − h, t]` on which [`Ida::dky`]
+    /// interpolates after a step. Cheaper than [`Ida::stats`] for use after every step.
+    pub fn last_interval(&self) -> Result<(f64, f64), Error> {
+        let (mut t, mut h) = (0.0, 0.0);
+        // SAFETY: `mem` is live; `t` is a valid out-pointer.
+        let flag = unsafe { sys::IDAGetCurrentTime(self.mem.raw(), &mut t) };
+        self.check("IDAGetCurrentTime", flag)?;
+        // SAFETY: `mem` is live; `h` is a valid out-pointer.
+        let flag = unsafe { sys::IDAGetLastStep(self.mem.raw(), &mut h) };
+        self.check("IDAGetLastStep", flag)?;
+        Ok((t, h))
+    }
+
     fn current_time_raw(&self) -> Option<f64> {
         let mut t = 0.0;
         // SAFETY: `mem` is live; `t` is a valid out-pointer.

@@ -142,6 +142,8 @@ pub struct Summary {
     pub t_end: f64,
     /// Output rows written.
     pub rows: usize,
+    /// Crossings found inside a step (both ends on the same side) rather than by IDA.
+    pub interior_events: usize,
 }
 
 impl Summary {
@@ -221,11 +223,19 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         n,
         t_end: opts.start,
         rows: 0,
+        interior_events: 0,
     };
     let dae = Rc::new(RefCell::new(dae));
     let trouble = Rc::new(RefCell::new(Trouble::default()));
-    let mut run =
-        Run { dae: dae.clone(), trouble: trouble.clone(), opts, sink, summary: &mut summary, out_k: 0 };
+    let mut run = Run {
+        dae: dae.clone(),
+        trouble: trouble.clone(),
+        opts,
+        sink,
+        summary: &mut summary,
+        out_k: 0,
+        acc: Stats::default(),
+    };
     let result = run.go(ls);
     let _ = run.sink.finish();
     summary.wall = wall0.elapsed();
@@ -250,6 +260,8 @@ struct Run<'a> {
     sink: &'a mut dyn Sink,
     summary: &'a mut Summary,
     out_k: u64,
+    /// Counters of IDA runs before the last re-initialisation (IDAReInit resets them).
+    acc: Stats,
 }
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
@@ -332,53 +344,56 @@ impl Run<'_> {
 
         let mut roots = vec![0i32; nsurf];
         let mut t = o.start;
+        let mut t_last = o.start;
         let mut recent: Vec<Vec<f64>> = vec![Vec::new(); nsurf];
+        let mut scan = Scan::new(n, nsurf);
         while t < o.stop {
             let target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
             ida.set_stop_time(target).map_err(|e| self.fail(&ida, e))?;
             let step = ida.solve(target, Task::OneStep).map_err(|e| self.fail(&ida, e))?;
+            // Crossings that begin and end within one step change no sign at the step's ends, so
+            // IDA cannot see them: look inside the step on IDA's interpolating polynomial.
+            if nsurf > 0 {
+                let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
+                let t_lo = t_last.max(tn - h);
+                let missed = {
+                    let mut dae = self.dae.borrow_mut();
+                    scan.find(&ida, &mut dae, t_lo, step.t).map_err(|e| self.fail(&ida, e))?
+                };
+                if let Some((ts, s, dir)) = missed {
+                    let (y, yp) = (scan.y.clone(), scan.yp.clone());
+                    if self.surface_event(s, dir, ts, &y, &yp, &mut recent, &ida)? {
+                        // The step went past a switch: emit up to it and restart there; IDA's
+                        // solution beyond `ts` belonged to the old mode and is discarded.
+                        self.summary.interior_events += 1;
+                        self.emit_upto(&ida, ts, false)?;
+                        t = ts;
+                        t_last = ts;
+                        self.restart(&mut ida, t, &y, &yp, target, &[s])?;
+                        continue;
+                    }
+                }
+            }
             t = step.t;
+            t_last = t;
             self.emit_upto(&ida, t, false)?;
             match step.kind {
                 StepKind::Reached => {}
                 StepKind::Root => {
                     ida.roots_found(&mut roots).map_err(|e| self.fail(&ida, e))?;
                     let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
-                    let mut changed = false;
+                    let mut fired = Vec::new();
                     for (s, &dir) in roots.iter().enumerate() {
                         if dir == 0 {
                             continue;
                         }
                         let d = if dir > 0 { Direction::Rising } else { Direction::Falling };
-                        let (comp, local, sname) = {
-                            let dae = self.dae.borrow();
-                            let si = &dae.surfaces[s];
-                            (si.comp, si.local, si.name)
-                        };
-                        let what = self.dae.borrow_mut().on_surface(comp, local, d, t, &y, &yp);
-                        if let Some(what) = what {
-                            changed = true;
-                            let component = self.dae.borrow().comps[comp].name.clone();
-                            let r = &mut recent[s];
-                            r.push(t);
-                            r.retain(|&x| t - x <= o.chatter_window);
-                            if r.len() > o.chatter_count {
-                                return Err((
-                                    SolveError::Chattering {
-                                        t,
-                                        component,
-                                        surface: sname.to_string(),
-                                        count: r.len(),
-                                        window: o.chatter_window,
-                                    },
-                                    ida.stats().ok(),
-                                ));
-                            }
-                            self.log(Event { t, component, event: what.to_string(), direction: dir })?;
+                        if self.surface_event(s, d, t, &y, &yp, &mut recent, &ida)? {
+                            fired.push(s);
                         }
                     }
-                    if changed {
-                        self.restart(&mut ida, t, target)?;
+                    if !fired.is_empty() {
+                        self.restart(&mut ida, t, &y, &yp, target, &fired)?;
                     }
                 }
                 StepKind::StopTime => {
@@ -395,13 +410,56 @@ impl Run<'_> {
                     }
                     if changed && t < o.stop {
                         let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
-                        self.restart(&mut ida, t, next)?;
+                        let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+                        self.restart(&mut ida, t, &y, &yp, next, &[])?;
                     }
                 }
             }
         }
         self.summary.t_end = t;
-        ida.stats().map_err(|e| self.fail(&ida, e))
+        let last = ida.stats().map_err(|e| self.fail(&ida, e))?;
+        Ok(add_stats(self.acc, last))
+    }
+
+    /// A surface crossed: let its component switch; log; watch for chattering.
+    #[allow(clippy::too_many_arguments)]
+    fn surface_event(
+        &mut self,
+        s: usize,
+        d: Direction,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        recent: &mut [Vec<f64>],
+        ida: &Ida,
+    ) -> Result<bool, (SolveError, Option<Stats>)> {
+        let (comp, local, sname) = {
+            let dae = self.dae.borrow();
+            let si = &dae.surfaces[s];
+            (si.comp, si.local, si.name)
+        };
+        let what = self.dae.borrow_mut().on_surface(comp, local, d, t, y, yp);
+        let Some(what) = what else { return Ok(false) };
+        let component = self.dae.borrow().comps[comp].name.clone();
+        let r = &mut recent[s];
+        r.push(t);
+        let w = self.opts.chatter_window;
+        r.retain(|&x| t - x <= w);
+        if r.len() > self.opts.chatter_count {
+            let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
+            return Err((
+                SolveError::Chattering {
+                    t,
+                    component,
+                    surface: sname.to_string(),
+                    count: r.len(),
+                    window: w,
+                },
+                stats,
+            ));
+        }
+        self.log(Event { t, component, event: what.to_string(), direction: d.sign() })?;
+        Ok(true)
     }
 
     fn log(&mut self, e: Event) -> Result<(), (SolveError, Option<Stats>)> {
@@ -410,13 +468,58 @@ impl Run<'_> {
         Ok(())
     }
 
-    /// After a mode switch: re-initialise at `t` and make algebraic variables and derivatives
-    /// consistent with the new modes.
-    fn restart(&mut self, ida: &mut Ida, t: f64, next: f64) -> Result<(), (SolveError, Option<Stats>)> {
-        let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
-        ida.reinit(t, &y, &yp).map_err(|e| self.fail(ida, e))?;
+    /// After a mode switch at `t`: re-initialise IDA from `(y, yp)`, recompute consistent algebraic
+    /// variables and derivatives, and repeat while the new solution puts another surface on the
+    /// other side of zero (a jump through a kink: a saturation hit by a step command).
+    fn restart(
+        &mut self,
+        ida: &mut Ida,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        next: f64,
+        just_fired: &[usize],
+    ) -> Result<(), (SolveError, Option<Stats>)> {
+        let nsurf = self.dae.borrow().surfaces.len();
+        let mut g_before = vec![0.0; nsurf];
+        let mut g_after = vec![0.0; nsurf];
+        self.dae.borrow_mut().surface_values(t, y, yp, &mut g_before);
         let h = (next - t).min(self.opts.output_step.unwrap_or(f64::INFINITY)).max(1e-12 * t.abs().max(1.0));
-        self.consistent_init(ida, t + h, t)
+        let mut skip: Vec<usize> = just_fired.to_vec();
+        let (mut y, mut yp) = (y.to_vec(), yp.to_vec());
+        for _ in 0..=nsurf.max(1) {
+            let st = ida.stats().map_err(|e| self.fail(ida, e))?;
+            self.acc = add_stats(self.acc, st);
+            ida.reinit(t, &y, &yp).map_err(|e| self.fail(ida, e))?;
+            self.consistent_init(ida, t + h, t)?;
+            y.copy_from_slice(ida.y());
+            yp.copy_from_slice(ida.yp());
+            self.dae.borrow_mut().surface_values(t, &y, &yp, &mut g_after);
+            let mut changed = Vec::new();
+            for s in 0..nsurf {
+                if skip.contains(&s) {
+                    continue;
+                }
+                let (a, b) = (g_before[s], g_after[s]);
+                let dir = if a <= 0.0 && b > 0.0 {
+                    Direction::Rising
+                } else if a >= 0.0 && b < 0.0 {
+                    Direction::Falling
+                } else {
+                    continue;
+                };
+                let mut recent = vec![Vec::new(); nsurf];
+                if self.surface_event(s, dir, t, &y, &yp, &mut recent, ida)? {
+                    changed.push(s);
+                }
+            }
+            if changed.is_empty() {
+                return Ok(());
+            }
+            skip.extend(changed);
+            g_before.copy_from_slice(&g_after);
+        }
+        Ok(())
     }
 
     fn consistent_init(
@@ -441,7 +544,7 @@ impl Run<'_> {
     }
 
     fn fail(&self, ida: &Ida, e: sundials_wrapper::Error) -> (SolveError, Option<Stats>) {
-        let stats = ida.stats().ok();
+        let stats = ida.stats().ok().map(|s| add_stats(self.acc, s));
         let t = stats.map_or(self.summary.t_end, |s| s.current_time);
         (SolveError::Ida { t, source: e, hint: self.hint(ida) }, stats)
     }
@@ -506,5 +609,168 @@ impl Run<'_> {
         }
         self.summary.t_end = t;
         Ok(())
+    }
+}
+
+/// Counters of two IDA runs added; step information from the later one.
+fn add_stats(a: Stats, b: Stats) -> Stats {
+    Stats {
+        steps: a.steps + b.steps,
+        residual_evals: a.residual_evals + b.residual_evals,
+        jacobian_evals: a.jacobian_evals + b.jacobian_evals,
+        residual_evals_for_fd_jacobian: a.residual_evals_for_fd_jacobian + b.residual_evals_for_fd_jacobian,
+        linear_setups: a.linear_setups + b.linear_setups,
+        nonlinear_iters: a.nonlinear_iters + b.nonlinear_iters,
+        nonlinear_conv_fails: a.nonlinear_conv_fails + b.nonlinear_conv_fails,
+        error_test_fails: a.error_test_fails + b.error_test_fails,
+        root_evals: a.root_evals + b.root_evals,
+        step_solve_fails: a.step_solve_fails + b.step_solve_fails,
+        ..b
+    }
+}
+
+/// Looks for surface crossings inside the last step, on IDA's interpolating polynomial.
+///
+/// IDA only compares signs at the ends of a step, so a surface that crosses zero and comes back
+/// within one step is invisible to it. After every step the interval `[t_lo, t_hi]` is sampled at
+/// [`Scan::SAMPLES`] points; a surface with a sign change between samples — or with an interior
+/// extremum that a golden-section search on the interpolant pushes across zero — crossed inside
+/// the step. The first such crossing is located by bisection on the interpolant.
+struct Scan {
+    y: Vec<f64>,
+    yp: Vec<f64>,
+    g: Vec<Vec<f64>>,
+    ts: Vec<f64>,
+    gtmp: Vec<f64>,
+}
+
+impl Scan {
+    const SAMPLES: usize = 8;
+
+    fn new(n: usize, nsurf: usize) -> Self {
+        Scan {
+            y: vec![0.0; n],
+            yp: vec![0.0; n],
+            g: vec![vec![0.0; nsurf]; Self::SAMPLES + 1],
+            ts: vec![0.0; Self::SAMPLES + 1],
+            gtmp: vec![0.0; nsurf],
+        }
+    }
+
+    /// Surfaces at time `t` on the interpolant, into `self.gtmp` (state into `self.y`, `self.yp`).
+    fn eval(&mut self, ida: &Ida, dae: &mut Dae, t: f64) -> Result<(), sundials_wrapper::Error> {
+        ida.dky(t, 0, &mut self.y)?;
+        ida.dky(t, 1, &mut self.yp)?;
+        dae.surface_values(t, &self.y, &self.yp, &mut self.gtmp);
+        Ok(())
+    }
+
+    fn g_at(&mut self, ida: &Ida, dae: &mut Dae, t: f64, s: usize) -> Result<f64, sundials_wrapper::Error> {
+        self.eval(ida, dae, t)?;
+        Ok(self.gtmp[s])
+    }
+
+    /// The first crossing strictly inside `(t_lo, t_hi)` of a surface whose signs at both ends
+    /// agree: `(t, surface, direction)`, with `self.y`, `self.yp` the state there.
+    fn find(
+        &mut self,
+        ida: &Ida,
+        dae: &mut Dae,
+        t_lo: f64,
+        t_hi: f64,
+    ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
+        let m = Self::SAMPLES;
+        if t_hi <= t_lo {
+            return Ok(None);
+        }
+        for k in 0..=m {
+            let t = t_lo + (t_hi - t_lo) * k as f64 / m as f64;
+            self.ts[k] = t;
+            self.eval(ida, dae, t)?;
+            self.g[k].copy_from_slice(&self.gtmp);
+        }
+        let nsurf = self.gtmp.len();
+        let mut best: Option<(f64, f64, usize)> = None; // (a, b, surface): sign change in [a, b]
+        for s in 0..nsurf {
+            let g0 = self.g[0][s];
+            let gm = self.g[m][s];
+            if g0 == 0.0 || (g0 > 0.0) != (gm > 0.0) || gm == 0.0 {
+                continue; // IDA reports (or just reported) this one.
+            }
+            let side = g0.signum();
+            // Sign change between samples.
+            let mut bracket =
+                (1..=m).find(|&k| self.g[k][s] * side <= 0.0).map(|k| (self.ts[k - 1], self.ts[k]));
+            if bracket.is_none() {
+                // The sample closest to zero, if interior, may hide a crossing: refine the extremum.
+                // The sample closest to zero may sit next to a hidden crossing: refine the extremum
+                // between its neighbours (clipped to the step) by golden-section search.
+                let k = (0..=m).min_by(|&a, &b| (self.g[a][s] * side).total_cmp(&(self.g[b][s] * side)));
+                // Only worth it when that sample is within about one sample-to-sample change of zero:
+                // a smooth surface cannot overshoot its samples by more within one step.
+                let near = k.is_some_and(|k| {
+                    let gk = self.g[k][s] * side;
+                    let dl = if k > 0 { (self.g[k - 1][s] - self.g[k][s]).abs() } else { 0.0 };
+                    let dr = if k < m { (self.g[k + 1][s] - self.g[k][s]).abs() } else { 0.0 };
+                    gk <= 2.0 * dl.max(dr)
+                });
+                if let (Some(k), true) = (k, near) {
+                    {
+                        let (mut a, mut b) = (self.ts[k.saturating_sub(1)], self.ts[(k + 1).min(m)]);
+                        let phi = 0.5 * (5f64.sqrt() - 1.0);
+                        let mut c = b - phi * (b - a);
+                        let mut d = a + phi * (b - a);
+                        let mut fc = self.g_at(ida, dae, c, s)? * side;
+                        let mut fd = self.g_at(ida, dae, d, s)? * side;
+                        for _ in 0..40 {
+                            if fc.min(fd) <= 0.0 || (b - a) <= 1e-13 * t_hi.abs().max(1.0) {
+                                break;
+                            }
+                            if fc < fd {
+                                b = d;
+                                d = c;
+                                fd = fc;
+                                c = b - phi * (b - a);
+                                fc = self.g_at(ida, dae, c, s)? * side;
+                            } else {
+                                a = c;
+                                c = d;
+                                fc = fd;
+                                d = a + phi * (b - a);
+                                fd = self.g_at(ida, dae, d, s)? * side;
+                            }
+                        }
+                        let from = self.ts[k.saturating_sub(1)];
+                        if fc <= 0.0 {
+                            bracket = Some((from, c));
+                        } else if fd <= 0.0 {
+                            bracket = Some((from, d));
+                        }
+                    }
+                }
+            }
+            if let Some((a, b)) = bracket {
+                if best.is_none_or(|(ba, _, _)| a < ba) {
+                    best = Some((a, b, s));
+                }
+            }
+        }
+        let Some((mut a, mut b, s)) = best else { return Ok(None) };
+        let side = self.g[0][s].signum();
+        // Bisection to the first crossing; keep `a` on the original side.
+        for _ in 0..60 {
+            if b - a <= 4.0 * f64::EPSILON * b.abs().max(1e-300) {
+                break;
+            }
+            let c = 0.5 * (a + b);
+            if self.g_at(ida, dae, c, s)? * side > 0.0 {
+                a = c;
+            } else {
+                b = c;
+            }
+        }
+        self.eval(ida, dae, b)?;
+        let dir = if side < 0.0 { Direction::Rising } else { Direction::Falling };
+        Ok(Some((b, s, dir)))
     }
 }
