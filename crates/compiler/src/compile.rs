@@ -68,10 +68,10 @@ impl Classes {
         self.parent[ra] = rb as u32;
         self.sign[ra] = s;
         match (ca, cb) {
-            (Some((va, wa)), Some((vb, wb))) => {
-                if (va - s * vb).abs() > 1e-12 * va.abs().max(vb.abs()).max(1.0) {
-                    return Err((wa, wb));
-                }
+            (Some((va, wa)), Some((vb, wb)))
+                if (va - s * vb).abs() > 1e-12 * va.abs().max(vb.abs()).max(1.0) =>
+            {
+                return Err((wa, wb));
             }
             (Some((va, wa)), None) => self.constant[rb] = Some((s * va, wa)),
             _ => {}
@@ -525,7 +525,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         }
         let nmodes = inst.model.n_modes();
         let mode0 = modes.len();
-        modes.extend(std::iter::repeat_n(0, nmodes));
+        modes.resize(mode0 + nmodes, 0);
         // Structural pattern, union over every combination of mode values.
         let mut ymask = vec![0u64; neq];
         let mut ydmask = vec![0u64; neq];

@@ -409,7 +409,7 @@ impl ValueSeed<'_> {
         })?;
         Ok(v)
     }
-    fn from_str<E: de::Error>(&self, s: &str) -> Result<f64, E> {
+    fn parse_text<E: de::Error>(&self, s: &str) -> Result<f64, E> {
         let v = quantity(s, self.spec).map_err(|m| {
             self.ctx.fail(
                 "kirchhoff::bad_unit",
@@ -468,7 +468,7 @@ impl<'de> Visitor<'de> for ValueSeed<'_> {
         self.scalar(v as f64)
     }
     fn visit_str<E: de::Error>(self, s: &str) -> Result<Value, E> {
-        let v = self.from_str(s)?;
+        let v = self.parse_text(s)?;
         self.scalar(v)
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
@@ -483,7 +483,7 @@ impl<'de> Visitor<'de> for ValueSeed<'_> {
         while let Some(item) = seq.next_element::<NumOrStr>()? {
             let v = match item {
                 NumOrStr::Num(v) => self.checked(v)?,
-                NumOrStr::Str(s) => self.from_str(&s)?,
+                NumOrStr::Str(s) => self.parse_text(&s)?,
             };
             out.push(v);
         }

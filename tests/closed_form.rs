@@ -1,0 +1,176 @@
+//! Closed-form checks through the whole pipeline: RON text → parse → compile → IDA → results.
+//!
+//! Every model runs at rtol = 1e-8 (asserted from its settings) with an absolute tolerance well
+//! below 1e-10 of the scale of its smallest variable. The error measure is
+//! `max_t |sim − exact| / max_t |exact|` ([`common::max_rel_error`]): the largest error relative to
+//! the scale of the signal over the run. Each must stay below 1e-6.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{assert_output_grid, column, max_rel_error, repo_path, run};
+
+const LIMIT: f64 = 1e-6;
+
+/// Runs `text`, checks its tolerance settings and output grid, and returns the results.
+fn simulate(name: &str, text: &str, atol_max: f64) -> kirchhoff::solver::Memory {
+    let nl = kirchhoff::parse(name, text).unwrap_or_else(|d| panic!("{}", d.render()));
+    assert_eq!(nl.simulation.rtol, 1e-8, "{name}: closed-form tests run at rtol 1e-8");
+    assert!(nl.simulation.atol <= atol_max, "{name}: atol {} > {atol_max}", nl.simulation.atol);
+    let mem = run(name, text);
+    let s = &nl.simulation;
+    assert_output_grid(&mem.t, s.start, s.stop, s.output_step.expect("an output step"));
+    mem
+}
+
+/// Asserts the error of column `col` against `exact` and reports it.
+fn check(mem: &kirchhoff::solver::Memory, model: &str, col: &str, exact: impl Fn(f64) -> f64) -> f64 {
+    let e = max_rel_error(&mem.t, &column(mem, col), exact);
+    eprintln!("{model}: `{col}` max relative error {e:.3e}");
+    assert!(e < LIMIT, "{model}: `{col}` max relative error {e:.3e} ≥ {LIMIT:e}");
+    e
+}
+
+#[test]
+fn rc_step_model_file_matches_exponential_charge() {
+    let path = repo_path("models/rc.ron");
+    let text = std::fs::read_to_string(&path).expect("models/rc.ron");
+    let mem = simulate("models/rc.ron", &text, 1e-10);
+    assert_eq!(mem.names, ["v"]);
+    // τ = R·C = 1 kΩ · 1 mF = 1 s, 10 V step at t = 0.
+    check(&mem, "rc.ron", "v", |t| 10.0 * (1.0 - (-t).exp()));
+}
+
+#[test]
+fn rl_step_current_rises_with_time_constant_l_over_r() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "source": VoltageSource(v: "10 V", v_before: "0 V", step_time: "0 s"),
+            "r": Resistor(r: "10 Ohm"),
+            "l": Inductor(l: "500 mH", i0: "0 A"),
+            "gnd": Ground,
+        },
+        connections: [["source.p", "r.p"], ["r.n", "l.p"], ["l.n", "source.n", "gnd.p"]],
+        outputs: { "i": "l.p.i", "vl": "l.p.v" },
+        simulation: (start: 0, stop: 0.5, output_step: "1 ms", rtol: 1e-8, atol: 1e-12),
+    )"#;
+    let mem = simulate("rl.ron", text, 1e-11);
+    // τ = L/R = 0.05 s; i = V/R·(1 − e^(−t/τ)); the inductor voltage is V·e^(−t/τ).
+    let tau = 0.5 / 10.0;
+    check(&mem, "rl", "i", |t| 1.0 * (1.0 - (-t / tau).exp()));
+    check(&mem, "rl", "vl", |t| 10.0 * (-t / tau).exp());
+}
+
+#[test]
+fn series_rlc_underdamped_step_response() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "source": VoltageSource(v: "1 V"),
+            "r": Resistor(r: "2 Ohm"),
+            "l": Inductor(l: "1 H"),
+            "c": Capacitor(c: "10 mF"),
+            "gnd": Ground,
+        },
+        connections: [
+            ["source.p", "r.p"],
+            ["r.n", "l.p"],
+            ["l.n", "c.p"],
+            ["c.n", "source.n", "gnd.p"],
+        ],
+        outputs: { "vc": "c.v", "i": "l.p.i" },
+        simulation: (start: 0, stop: 5, output_step: "5 ms", rtol: 1e-8, atol: 1e-12),
+    )"#;
+    let mem = simulate("rlc.ron", text, 1e-11);
+    // α = R/(2L) = 1 /s, ω0 = 1/√(LC) = 10 rad/s, ω_d = √(ω0² − α²) = √99 rad/s (ζ = 0.1).
+    let (v, l, alpha, w0) = (1.0, 1.0, 1.0, 10.0_f64);
+    let wd = (w0 * w0 - alpha * alpha).sqrt();
+    check(&mem, "rlc", "vc", |t| {
+        v * (1.0 - (-alpha * t).exp() * ((wd * t).cos() + alpha / wd * (wd * t).sin()))
+    });
+    check(&mem, "rlc", "i", |t| v / (l * wd) * (-alpha * t).exp() * (wd * t).sin());
+}
+
+#[test]
+fn mass_spring_damper_model_file_matches_damped_oscillation() {
+    let text = std::fs::read_to_string(repo_path("models/msd.ron")).expect("models/msd.ron");
+    let mem = simulate("models/msd.ron", &text, 1e-10);
+    assert_eq!(mem.names, ["x", "v"]);
+    // m = 1 kg, k = 100 N/m, d = 2 N·s/m: ω_n = 10 rad/s, ζ = 0.1, decay rate 1 /s, ω_d = √99.
+    let wd = 99.0_f64.sqrt();
+    check(&mem, "msd.ron", "x", |t| 0.1 * (-t).exp() * ((wd * t).cos() + (wd * t).sin() / wd));
+    // v = dx/dt = −0.1·e^(−t)·(ω_n²/ω_d)·sin(ω_d t).
+    check(&mem, "msd.ron", "v", |t| -0.1 * (-t).exp() * (100.0 / wd) * (wd * t).sin());
+}
+
+#[test]
+fn inertia_spins_down_on_a_rotational_damper() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "wall": RotationalFixed,
+            "bearing": RotationalDamper(d: "0.25 N*m*s/rad"),
+            "flywheel": Inertia(j: "0.5 kg*m^2", w0: "1000 rpm"),
+        },
+        connections: [["wall.flange", "bearing.a"], ["bearing.b", "flywheel.flange"]],
+        outputs: { "w": "flywheel.w", "phi": "flywheel.phi", "tau": "bearing.b.tau" },
+        simulation: (start: 0, stop: 10, output_step: "10 ms", rtol: 1e-8, atol: 1e-10),
+    )"#;
+    let mem = simulate("spin_down.ron", text, 1e-10);
+    // ω0 = 1000 rpm = 1000·2π/60 rad/s; ω = ω0·e^(−d t/J), J/d = 2 s; φ = ω0·(J/d)·(1 − e^(−d t/J));
+    // the torque into the damper's flange b is d·ω.
+    let (w0, j, d) = (1000.0 * 2.0 * PI / 60.0, 0.5, 0.25);
+    check(&mem, "spin_down", "w", |t| w0 * (-d * t / j).exp());
+    check(&mem, "spin_down", "phi", |t| w0 * j / d * (1.0 - (-d * t / j).exp()));
+    check(&mem, "spin_down", "tau", |t| d * w0 * (-d * t / j).exp());
+}
+
+#[test]
+fn volume_filled_by_constant_flow_rises_linearly() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "pump": FlowSource(q: "0.6 l/min"),
+            "chamber": Volume(volume: "1 l", bulk_modulus: "15000 bar", p0: "1 bar"),
+        },
+        connections: [["pump.port", "chamber.port"]],
+        outputs: { "p": "chamber.port.p", "q": "chamber.port.q" },
+        simulation: (start: 0, stop: 1, output_step: "10 ms", rtol: 1e-8, atol: 1e-16),
+    )"#;
+    // The smallest variable is the flow, 1e-5 m³/s: atol ≤ 1e-10 of it.
+    let mem = simulate("fill.ron", text, 1e-15);
+    // q = 0.6 l/min = 1e-5 m³/s, V = 1e-3 m³, β = 1.5e9 Pa: p = p0 + β·q·t/V.
+    let (p0, beta, q, v) = (1e5, 1.5e9, 0.6e-3 / 60.0, 1e-3);
+    check(&mem, "fill", "p", |t| p0 + beta * q * t / v);
+    check(&mem, "fill", "q", |_| q);
+}
+
+#[test]
+fn volume_drains_through_laminar_orifice_with_time_constant_v_over_beta_g() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "chamber": Volume(volume: "1 l", bulk_modulus: 1.5e9, p0: "100 bar"),
+            "orifice": LaminarOrifice(g: "1e-12 m^3/(s*Pa)"),
+            "tank": PressureSource(p: "1 bar"),
+        },
+        connections: [["chamber.port", "orifice.a"], ["orifice.b", "tank.port"]],
+        outputs: { "p": "chamber.port.p", "q": "orifice.a.q" },
+        simulation: (start: 0, stop: 4, output_step: "10 ms", rtol: 1e-8, atol: 1e-18),
+    )"#;
+    // The flow starts at 1e-5 m³/s and decays to 2e-8 m³/s at the stop: atol ≤ 1e-10 of that.
+    let mem = simulate("drain.ron", text, 2e-18);
+    // τ = V/(β·G) = 1e-3/(1.5e9·1e-12) = 2/3 s; p − p_tank = (p0 − p_tank)·e^(−t/τ).
+    let (p0, pt, g) = (100e5, 1e5, 1e-12);
+    let tau = 1e-3 / (1.5e9 * g);
+    check(&mem, "drain", "p", |t| pt + (p0 - pt) * (-t / tau).exp());
+    // Relative to the excursion p − p_tank alone, not the absolute pressure.
+    let excursion: Vec<f64> = column(&mem, "p").iter().map(|p| p - pt).collect();
+    let e = max_rel_error(&mem.t, &excursion, |t| (p0 - pt) * (-t / tau).exp());
+    eprintln!("drain: `p − p_tank` max relative error {e:.3e}");
+    assert!(e < LIMIT, "drain: p − p_tank error {e:.3e}");
+    // The orifice flow (a.q, into the orifice from the chamber) is G·(p − p_tank).
+    check(&mem, "drain", "q", |t| g * (p0 - pt) * (-t / tau).exp());
+}
