@@ -44,6 +44,9 @@ pub struct Options {
     pub chatter_count: usize,
     /// Time window for chattering detection [s].
     pub chatter_window: f64,
+    /// Scan each step for surfaces that cross zero and come back within it (on by default; off
+    /// only to measure what it finds).
+    pub interior_scan: bool,
 }
 
 impl Default for Options {
@@ -58,6 +61,7 @@ impl Default for Options {
             linear_solver: None,
             chatter_count: 50,
             chatter_window: 1e-6,
+            interior_scan: true,
         }
     }
 }
@@ -144,6 +148,8 @@ pub struct Summary {
     pub rows: usize,
     /// Crossings found inside a step (both ends on the same side) rather than by IDA.
     pub interior_events: usize,
+    /// Reversals of a surface within nanoseconds of its last switch, ignored as round-off.
+    pub flickers_ignored: usize,
 }
 
 impl Summary {
@@ -224,6 +230,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         t_end: opts.start,
         rows: 0,
         interior_events: 0,
+        flickers_ignored: 0,
     };
     let dae = Rc::new(RefCell::new(dae));
     let trouble = Rc::new(RefCell::new(Trouble::default()));
@@ -235,6 +242,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         summary: &mut summary,
         out_k: 0,
         acc: Stats::default(),
+        last_switch: Default::default(),
     };
     let result = run.go(ls);
     let _ = run.sink.finish();
@@ -262,6 +270,8 @@ struct Run<'a> {
     out_k: u64,
     /// Counters of IDA runs before the last re-initialisation (IDAReInit resets them).
     acc: Stats,
+    /// Time and direction of each surface's last switch.
+    last_switch: std::collections::HashMap<usize, (f64, Direction)>,
 }
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
@@ -353,7 +363,7 @@ impl Run<'_> {
             let step = ida.solve(target, Task::OneStep).map_err(|e| self.fail(&ida, e))?;
             // Crossings that begin and end within one step change no sign at the step's ends, so
             // IDA cannot see them: look inside the step on IDA's interpolating polynomial.
-            if nsurf > 0 {
+            if nsurf > 0 && o.interior_scan {
                 let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
                 let t_lo = t_last.max(tn - h);
                 let missed = {
@@ -438,8 +448,19 @@ impl Run<'_> {
             let si = &dae.surfaces[s];
             (si.comp, si.local, si.name)
         };
+        // A reversal within a few nanoseconds of the surface's last switch is round-off at the
+        // restart point (|g| ~ 1e-7 of its scale after re-initialisation), not physics: ignore it.
+        // The mode stays as switched; the next genuine crossing is found as usual.
+        let flicker = 1e-9 * (self.opts.stop - self.opts.start).abs().max(1.0);
+        if let Some(&(tl, dl)) = self.last_switch.get(&s) {
+            if dl != d && t - tl < flicker {
+                self.summary.flickers_ignored += 1;
+                return Ok(false);
+            }
+        }
         let what = self.dae.borrow_mut().on_surface(comp, local, d, t, y, yp);
         let Some(what) = what else { return Ok(false) };
+        self.last_switch.insert(s, (t, d));
         let component = self.dae.borrow().comps[comp].name.clone();
         let r = &mut recent[s];
         r.push(t);
