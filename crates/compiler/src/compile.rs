@@ -8,7 +8,7 @@ use kirchhoff_netlist::{did_you_mean, Diagnostic, Netlist, PortRef, Span};
 use crate::dae::{
     CompiledComponent, Csc, Dae, NodeSum, Origin, Output, SlotRef, StructureStats, SurfaceInfo, TimeEvent,
 };
-use crate::structure::maximum_matching;
+use crate::structure::{maximum_matching, over_determined, under_determined};
 
 /// A component while compiling.
 struct Inst {
@@ -378,7 +378,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
                     )
                     .label(inst.span.clone(), "this component")
                     .help(format!(
-                        "connect `{}` in `connections` (a {} port needs a partner)",
+                        "connect `{}` to another {} port in `connections`",
                         pname(ci, pi),
                         p.domain.name()
                     )));
@@ -642,7 +642,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         if rs.len() > 8 {
             v.push(format!("and {} more", rs.len() - 8));
         }
-        v.join("; ")
+        v.join(", ")
     };
     let describe_unknowns = |us: &[usize]| -> String {
         let mut v: Vec<String> = us.iter().take(8).map(|&u| format!("`{}`", names[u])).collect();
@@ -653,43 +653,60 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
     };
     let full: Vec<Vec<u32>> = rows.iter().map(|r| r.iter().map(|&(u, _, _)| u).collect()).collect();
     let m = maximum_matching(&full, n);
-    let mut col_used = vec![false; n];
-    for c in m.iter().flatten() {
-        col_used[*c as usize] = true;
-    }
-    let free_rows: Vec<usize> = (0..neq).filter(|&r| m[r].is_none()).collect();
-    let free_cols: Vec<usize> = (0..n).filter(|&c| !col_used[c]).collect();
-    if neq != n || !free_rows.is_empty() || !free_cols.is_empty() {
-        let mut msg = format!("the model has {neq} equations for {n} unknowns");
-        if !free_cols.is_empty() {
-            msg.push_str(&format!("; under-determined: nothing fixes {}", describe_unknowns(&free_cols)));
+    if neq != n || m.iter().any(Option::is_none) {
+        let (over_rows, over_cols) = over_determined(&full, n, &m);
+        let (under_rows, under_cols) = under_determined(&full, n, &m);
+        let mut msg = if neq == n {
+            format!("the model's {n} equations cannot determine its {n} unknowns (structurally singular)")
+        } else {
+            format!("the model has {neq} equations for {n} unknowns")
+        };
+        let plural = |k: usize, what: &str| format!("{k} {what}{}", if k == 1 { "" } else { "s" });
+        if !over_rows.is_empty() {
+            msg.push_str(&format!(
+                "; over-determined: {} ({}) for only {} ({})",
+                plural(over_rows.len(), "equation"),
+                describe_rows(&over_rows),
+                plural(over_cols.len(), "unknown"),
+                describe_unknowns(&over_cols),
+            ));
         }
-        if !free_rows.is_empty() {
-            msg.push_str(&format!("; over-determined: {} cannot all hold", describe_rows(&free_rows)));
-        }
-        let mut d = err("kirchhoff::structurally_singular", msg, netlist).help(
-            "check for a missing component (a source, a ground, a volume on a node) or a doubled constraint",
-        );
-        let mut labelled: Vec<usize> = Vec::new();
-        for &r in free_rows.iter().take(4) {
-            if let Origin::Component { comp, .. } = origins[r] {
-                if !labelled.contains(&comp) {
-                    labelled.push(comp);
-                    d = d.label(netlist.components[comp].span.clone(), "over-determined here");
-                }
+        if !under_cols.is_empty() {
+            if under_rows.is_empty() {
+                msg.push_str(&format!(
+                    "; under-determined: no equation determines {}",
+                    describe_unknowns(&under_cols)
+                ));
+            } else {
+                msg.push_str(&format!(
+                    "; under-determined: {} ({}) in only {} ({})",
+                    plural(under_cols.len(), "unknown"),
+                    describe_unknowns(&under_cols),
+                    plural(under_rows.len(), "equation"),
+                    describe_rows(&under_rows),
+                ));
             }
         }
-        for &u in free_cols.iter().take(4) {
-            if let Some(comp) = comps.iter().position(|c| {
-                c.slots.iter().any(|s| matches!(s, SlotRef::Var { idx, .. } if *idx as usize == u))
-            }) {
-                if !labelled.contains(&comp) {
-                    labelled.push(comp);
-                    d = d.label(
-                        netlist.components[comp].span.clone(),
-                        format!("`{}` is not determined", names[u]),
-                    );
-                }
+        let mut d = err("kirchhoff::structurally_singular", msg, netlist).help(
+            "check for a missing component (a source, a ground, a volume on a node) or a doubled \
+             constraint (two voltage sources in parallel, two current or flow sources in series)",
+        );
+        let mut labelled: Vec<usize> = Vec::new();
+        let mut label = |d: Diagnostic, comp: usize, text: String| {
+            if labelled.contains(&comp) || labelled.len() >= 6 {
+                return d;
+            }
+            labelled.push(comp);
+            d.label(netlist.components[comp].span.clone(), text)
+        };
+        for &r in &over_rows {
+            if let Origin::Component { comp, what } = origins[r] {
+                d = label(d, comp, format!("over-determined ({what})"));
+            }
+        }
+        for &u in &under_cols {
+            if let Some(comp) = owner_of_unknown(&comps, u) {
+                d = label(d, comp, format!("`{}` is not determined", names[u]));
             }
         }
         return Err(d);
@@ -705,28 +722,40 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         })
         .collect();
     let m1 = maximum_matching(&index_rows, n);
-    let bad: Vec<usize> = (0..neq).filter(|&r| m1[r].is_none()).collect();
-    if !bad.is_empty() {
-        let states: Vec<usize> = bad
+    if m1.iter().any(Option::is_none) {
+        // The equations that cannot be solved for the derivatives and algebraic unknowns: they
+        // constrain states (differential unknowns) without involving any derivative.
+        let (bad, _) = over_determined(&index_rows, n, &m1);
+        let mut states: Vec<usize> = bad
             .iter()
             .flat_map(|&r| {
-                rows[r].iter().filter(|&&(u, _, _)| differential[u as usize]).map(|&(u, _, _)| u as usize)
+                rows[r]
+                    .iter()
+                    .filter(|&&(u, y, _)| y && differential[u as usize])
+                    .map(|&(u, _, _)| u as usize)
             })
             .collect();
+        states.sort_unstable();
+        states.dedup();
         let mut d = err(
             "kirchhoff::high_index",
             format!(
-                "the model has index > 1: {} constrain{} the state(s) {} algebraically",
+                "the model has index > 1: {} constrain{} the state{} {} algebraically",
                 describe_rows(&bad),
                 if bad.len() == 1 { "s" } else { "" },
+                if states.len() == 1 { "" } else { "s" },
                 describe_unknowns(&states)
             ),
             netlist,
         )
         .help("a state is fixed by an algebraic constraint (e.g. a capacitor across a voltage source, a volume on a pressure source, two masses rigidly joined with a spring between): add the missing compliance or resistance");
-        if let Some(&r) = bad.first() {
-            if let Origin::Component { comp, .. } = origins[r] {
-                d = d.label(netlist.components[comp].span.clone(), "constraint here");
+        let mut labelled: Vec<usize> = Vec::new();
+        for &r in &bad {
+            if let Origin::Component { comp, what } = origins[r] {
+                if !labelled.contains(&comp) && labelled.len() < 6 {
+                    labelled.push(comp);
+                    d = d.label(netlist.components[comp].span.clone(), format!("constraint ({what})"));
+                }
             }
         }
         return Err(d);
@@ -799,6 +828,13 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         outputs,
         stats,
     ))
+}
+
+/// The component whose local slots include unknown `u`.
+fn owner_of_unknown(comps: &[CompiledComponent], u: usize) -> Option<usize> {
+    comps
+        .iter()
+        .position(|c| c.slots.iter().any(|s| matches!(s, SlotRef::Var { idx, .. } if *idx as usize == u)))
 }
 
 fn slot_ref_by_comp(comps: &[CompiledComponent]) -> Vec<&[SlotRef]> {

@@ -1,4 +1,6 @@
-//! Structural analysis: maximum bipartite matching of equations to unknowns.
+//! Structural analysis: maximum bipartite matching of equations to unknowns, and the over- and
+//! under-determined parts of a structurally singular system (the coarse Dulmage–Mendelsohn
+//! decomposition), so that a diagnostic can name every equation and unknown involved.
 
 /// A maximum matching of rows (equations) to columns (unknowns) of a sparse structure given as
 /// row adjacency lists. Returns `row_match[r] = Some(col)`.
@@ -60,6 +62,83 @@ pub fn maximum_matching(rows: &[Vec<u32>], ncols: usize) -> Vec<Option<u32>> {
     row_match
 }
 
+/// The over-determined part of a system with matching `row_match`: every row reachable from an
+/// unmatched row by an alternating path (row → any of its columns → the row matched to that
+/// column), and the columns on those paths. These rows are more equations than their columns
+/// can satisfy; an unmatched row alone is only one arbitrary witness of the conflict.
+pub fn over_determined(
+    rows: &[Vec<u32>],
+    ncols: usize,
+    row_match: &[Option<u32>],
+) -> (Vec<usize>, Vec<usize>) {
+    let mut col_match: Vec<Option<u32>> = vec![None; ncols];
+    for (r, m) in row_match.iter().enumerate() {
+        if let Some(c) = m {
+            col_match[*c as usize] = Some(r as u32);
+        }
+    }
+    let mut row_seen = vec![false; rows.len()];
+    let mut col_seen = vec![false; ncols];
+    let mut stack: Vec<usize> = (0..rows.len()).filter(|&r| row_match[r].is_none()).collect();
+    for &r in &stack {
+        row_seen[r] = true;
+    }
+    while let Some(r) = stack.pop() {
+        for &c in &rows[r] {
+            let c = c as usize;
+            if std::mem::replace(&mut col_seen[c], true) {
+                continue;
+            }
+            if let Some(r2) = col_match[c] {
+                if !std::mem::replace(&mut row_seen[r2 as usize], true) {
+                    stack.push(r2 as usize);
+                }
+            }
+        }
+    }
+    ((0..rows.len()).filter(|&r| row_seen[r]).collect(), (0..ncols).filter(|&c| col_seen[c]).collect())
+}
+
+/// The under-determined part: every column reachable from an unmatched column by an alternating
+/// path (column → any row containing it → the column matched to that row), and the rows on those
+/// paths. These columns are more unknowns than their rows can fix.
+pub fn under_determined(
+    rows: &[Vec<u32>],
+    ncols: usize,
+    row_match: &[Option<u32>],
+) -> (Vec<usize>, Vec<usize>) {
+    let mut col_rows: Vec<Vec<u32>> = vec![Vec::new(); ncols];
+    let mut col_matched = vec![false; ncols];
+    for (r, adj) in rows.iter().enumerate() {
+        for &c in adj {
+            col_rows[c as usize].push(r as u32);
+        }
+        if let Some(c) = row_match[r] {
+            col_matched[c as usize] = true;
+        }
+    }
+    let mut row_seen = vec![false; rows.len()];
+    let mut col_seen = vec![false; ncols];
+    let mut stack: Vec<usize> = (0..ncols).filter(|&c| !col_matched[c]).collect();
+    for &c in &stack {
+        col_seen[c] = true;
+    }
+    while let Some(c) = stack.pop() {
+        for &r in &col_rows[c] {
+            let r = r as usize;
+            if std::mem::replace(&mut row_seen[r], true) {
+                continue;
+            }
+            if let Some(c2) = row_match[r] {
+                if !std::mem::replace(&mut col_seen[c2 as usize], true) {
+                    stack.push(c2 as usize);
+                }
+            }
+        }
+    }
+    ((0..rows.len()).filter(|&r| row_seen[r]).collect(), (0..ncols).filter(|&c| col_seen[c]).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -77,5 +156,34 @@ mod tests {
         let rows = vec![vec![0], vec![0], vec![1]];
         let m = maximum_matching(&rows, 2);
         assert_eq!(m.iter().filter(|x| x.is_some()).count(), 2);
+    }
+
+    #[test]
+    fn over_determined_part_contains_every_conflicting_row() {
+        // Two sources fix column 0 (rows 0 and 1); row 2 fixes column 2; column 1 is in no row.
+        let rows = vec![vec![0], vec![0], vec![2]];
+        let m = maximum_matching(&rows, 3);
+        let (r, c) = over_determined(&rows, 3, &m);
+        assert_eq!((r, c), (vec![0, 1], vec![0]));
+        let (r, c) = under_determined(&rows, 3, &m);
+        assert_eq!((r, c), (vec![], vec![1]));
+    }
+
+    #[test]
+    fn under_determined_part_follows_alternating_paths() {
+        // Row 0 = {0, 1}, row 1 = {1, 2}: three unknowns, two equations, all of them involved.
+        let rows = vec![vec![0, 1], vec![1, 2], vec![3]];
+        let m = maximum_matching(&rows, 4);
+        let (r, c) = under_determined(&rows, 4, &m);
+        assert_eq!((r, c), (vec![0, 1], vec![0, 1, 2]));
+        assert_eq!(over_determined(&rows, 4, &m), (vec![], vec![]));
+    }
+
+    #[test]
+    fn a_regular_system_has_no_singular_part() {
+        let rows = vec![vec![0, 1], vec![1], vec![1, 2]];
+        let m = maximum_matching(&rows, 3);
+        assert_eq!(over_determined(&rows, 3, &m), (vec![], vec![]));
+        assert_eq!(under_determined(&rows, 3, &m), (vec![], vec![]));
     }
 }

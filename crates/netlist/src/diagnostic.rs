@@ -27,7 +27,23 @@ impl SourceFile {
         let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
         (line, col)
     }
-    /// Byte offset of a 1-based line and column.
+    /// Byte offset of a 1-based line and a 1-based *byte* column, as `ron` counts positions
+    /// (`ron` 0.8 advances its column once per byte, so `µ` or `Ω` earlier on the line count 2).
+    pub fn offset_of_byte_column(&self, line: usize, col: usize) -> usize {
+        let mut off = 0;
+        for (i, l) in self.text.split_inclusive('\n').enumerate() {
+            if i + 1 == line {
+                let mut k = col.saturating_sub(1).min(l.len());
+                while !l.is_char_boundary(k) {
+                    k -= 1;
+                }
+                return off + k;
+            }
+            off += l.len();
+        }
+        self.text.len()
+    }
+    /// Byte offset of a 1-based line and a 1-based column counted in characters.
     pub fn offset(&self, line: usize, col: usize) -> usize {
         let mut off = 0;
         for (i, l) in self.text.split_inclusive('\n').enumerate() {
@@ -172,7 +188,21 @@ mod tests {
         assert_eq!(s.line_col(3), (2, 1));
         assert_eq!(s.line_col(5), (2, 3));
         assert_eq!(s.offset(2, 3), 5);
-        assert_eq!(s.offset(3, 1), 9);
+        // "ab\n" is 3 bytes and "cdé\n" 5 (é is 2): line 3 starts at byte 8.
+        assert_eq!(s.offset(3, 1), 8);
+        assert_eq!(s.line_col(8), (3, 1));
+    }
+
+    #[test]
+    fn ron_positions_count_bytes() {
+        let s = SourceFile::new("m.ron", "ab\ncdé!\nf");
+        // Line 2 starts at byte 3; `!` is its 5th byte (é takes 2) but its 4th character.
+        assert_eq!(s.offset_of_byte_column(2, 5), 7);
+        assert_eq!(&s.text[7..8], "!");
+        assert_eq!(s.offset(2, 4), 7);
+        // A column inside `é` is moved to its start; past the end of the line, to the line end.
+        assert_eq!(s.offset_of_byte_column(2, 4), 5);
+        assert_eq!(s.offset_of_byte_column(3, 9), 10);
     }
 
     #[test]

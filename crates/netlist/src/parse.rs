@@ -21,6 +21,19 @@ struct Pending {
     code: &'static str,
     message: String,
     help: Option<String>,
+    /// Where to point besides the position ron reports.
+    anchor: Anchor,
+}
+
+/// A second place in the file an error points at.
+enum Anchor {
+    /// Nothing more.
+    None,
+    /// The first definition of component `name` (for a duplicate).
+    FirstDefinition(String),
+    /// The type name of component `name`, instead of ron's position (a missing parameter is
+    /// noticed at the closing parenthesis).
+    TypeOf(String),
 }
 
 /// A struct field name: ron hands field names to `deserialize_identifier` only.
@@ -52,7 +65,21 @@ struct Ctx {
 impl Ctx {
     fn fail<E: de::Error>(&self, code: &'static str, message: String, help: Option<String>) -> E {
         let e = E::custom(&message);
-        *self.pending.borrow_mut() = Some(Pending { code, message, help });
+        *self.pending.borrow_mut() = Some(Pending { code, message, help, anchor: Anchor::None });
+        e
+    }
+    /// Like [`Ctx::fail`], with a second place to point at.
+    fn fail_at<E: de::Error>(
+        &self,
+        code: &'static str,
+        message: String,
+        help: Option<String>,
+        anchor: Anchor,
+    ) -> E {
+        let e: E = self.fail(code, message, help);
+        if let Some(p) = self.pending.borrow_mut().as_mut() {
+            p.anchor = anchor;
+        }
         e
     }
 }
@@ -83,11 +110,34 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
     let raw = match ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx)) {
         Ok(raw) => raw,
         Err(e) => {
-            let offset = src.offset(e.position.line, e.position.col);
+            let offset = src.offset_of_byte_column(e.position.line, e.position.col);
             let d = match ctx.pending.borrow_mut().take() {
                 Some(p) => {
                     let span = token_before(&tokens, offset).map_or(offset..offset, |t| t.span.clone());
-                    let mut d = Diagnostic::new(p.code, p.message.clone()).label(span, p.message);
+                    let label = short_label(p.code).map_or(p.message.clone(), str::to_string);
+                    // The key token of component `name` in `components`.
+                    let key = |name: &str, not: &Span| {
+                        comp_toks.iter().enumerate().find(|(k, t)| {
+                            t.depth == key_depth
+                                && t.tok == Tok::Str(name.to_string())
+                                && comp_toks.get(k + 1).is_some_and(|c| c.tok == Tok::Punct(':'))
+                                && t.span != *not
+                        })
+                    };
+                    let mut d = Diagnostic::new(p.code, p.message);
+                    match &p.anchor {
+                        Anchor::None => d = d.label(span, label),
+                        Anchor::FirstDefinition(name) => {
+                            d = d.label(span.clone(), label);
+                            if let Some((_, t)) = key(name, &span) {
+                                d = d.label(t.span.clone(), "first defined here");
+                            }
+                        }
+                        Anchor::TypeOf(name) => {
+                            let ty = key(name, &(0..0)).and_then(|(k, _)| comp_toks.get(k + 2));
+                            d = d.label(ty.map_or(span, |t| t.span.clone()), label);
+                        }
+                    }
                     if let Some(h) = p.help {
                         d = d.help(h);
                     }
@@ -111,6 +161,23 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
         }
     };
     Ok(locate(raw, &tokens, src))
+}
+
+/// The label under the offending text, where the message alone says it all.
+fn short_label(code: &str) -> Option<&'static str> {
+    Some(match code {
+        "kirchhoff::bad_unit" => "wrong unit",
+        "kirchhoff::non_physical" => "not admissible",
+        "kirchhoff::unknown_component_type" => "unknown type",
+        "kirchhoff::unknown_parameter" => "unknown parameter",
+        "kirchhoff::duplicate_component" => "defined again here",
+        "kirchhoff::duplicate_parameter" => "given again here",
+        "kirchhoff::duplicate_output" => "named again here",
+        "kirchhoff::unknown_setting" => "unknown setting",
+        "kirchhoff::unknown_field" => "unknown field",
+        "kirchhoff::missing_parameter" => "a required parameter is missing",
+        _ => return None,
+    })
 }
 
 /// Gives every name and port reference its span.
@@ -255,10 +322,11 @@ impl<'de> Visitor<'de> for ComponentsSeed<'_> {
         let mut out: Vec<(String, &'static ComponentType, Params)> = Vec::new();
         while let Some(name) = map.next_key::<String>()? {
             if out.iter().any(|(n, _, _)| *n == name) {
-                return Err(ctx.fail(
+                return Err(ctx.fail_at(
                     "kirchhoff::duplicate_component",
                     format!("duplicate component name `{name}`"),
                     Some("component names must be unique; rename one of them".into()),
+                    Anchor::FirstDefinition(name),
                 ));
             }
             if name.is_empty() || name.contains('.') || name.chars().any(char::is_whitespace) {
@@ -359,7 +427,8 @@ impl<'de> Visitor<'de> for ParamsSeed<'_> {
                     None,
                 ));
             }
-            values[i] = Some(map.next_value_seed(ValueSeed { ctx, spec: &specs[i] })?);
+            let owner = Owner::Component(self.ty.name, self.name);
+            values[i] = Some(map.next_value_seed(ValueSeed { ctx, spec: &specs[i], owner })?);
         }
         self.finish(values)
     }
@@ -377,13 +446,14 @@ impl ParamsSeed<'_> {
                 (None, kirchhoff_model::param::Default::Scalar(d)) => Value::Scalar(d),
                 (None, kirchhoff_model::param::Default::List(d)) => Value::List(d.to_vec()),
                 (None, kirchhoff_model::param::Default::Required) => {
-                    return Err(ctx.fail(
+                    return Err(ctx.fail_at(
                         "kirchhoff::missing_parameter",
                         format!(
                             "{} `{}` needs parameter `{}` [{}]",
                             self.ty.name, self.name, spec.name, spec.unit
                         ),
-                        Some(format!("`{}`: {}", spec.name, spec.doc)),
+                        Some(format!("add `{}: ..` [{}]: {}", spec.name, spec.unit, spec.doc)),
+                        Anchor::TypeOf(self.name.to_string()),
                     ))
                 }
             };
@@ -393,18 +463,40 @@ impl ParamsSeed<'_> {
     }
 }
 
+/// What a value belongs to.
+#[derive(Clone, Copy)]
+enum Owner<'c> {
+    /// Parameter of a component: type and instance name.
+    Component(&'static str, &'c str),
+    /// A simulation setting, by its key.
+    Setting(&'c str),
+}
+
 struct ValueSeed<'c> {
     ctx: &'c Ctx,
     spec: &'static ParamSpec,
+    /// Whose value it is, for the messages.
+    owner: Owner<'c>,
 }
 
 impl ValueSeed<'_> {
+    /// `Resistor `r1`: parameter `r`` or `setting `stop``: what the messages name.
+    fn what(&self) -> String {
+        match self.owner {
+            Owner::Component(ty, name) => format!("{ty} `{name}`: parameter `{}`", self.spec.name),
+            Owner::Setting(key) => format!("setting `{key}`"),
+        }
+    }
     fn checked<E: de::Error>(&self, v: f64) -> Result<f64, E> {
         self.spec.check.check(v).map_err(|m| {
+            let unit = match self.spec.unit {
+                "1" | "any" => String::new(),
+                u => format!(" [{u}]"),
+            };
             self.ctx.fail(
                 "kirchhoff::non_physical",
-                format!("parameter `{}` {m}", self.spec.name),
-                Some(format!("`{}` is the {} [{}]", self.spec.name, self.spec.doc, self.spec.unit)),
+                format!("{} {m}{unit}", self.what()),
+                Some(format!("`{}` [{}]: {}", self.spec.name, self.spec.unit, self.spec.doc)),
             )
         })?;
         Ok(v)
@@ -413,8 +505,8 @@ impl ValueSeed<'_> {
         let v = quantity(s, self.spec).map_err(|m| {
             self.ctx.fail(
                 "kirchhoff::bad_unit",
-                format!("parameter `{}`: {m}", self.spec.name),
-                Some(format!("`{}` is the {} in {}", self.spec.name, self.spec.doc, self.spec.unit)),
+                format!("{}: {m}", self.what()),
+                Some(format!("`{}` [{}]: {}", self.spec.name, self.spec.unit, self.spec.doc)),
             )
         })?;
         self.checked(v)
@@ -580,7 +672,7 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
                     ));
                 }
             };
-            let v = match map.next_value_seed(ValueSeed { ctx, spec })? {
+            let v = match map.next_value_seed(ValueSeed { ctx, spec, owner: Owner::Setting(&key) })? {
                 Value::Scalar(v) => v,
                 Value::List(_) => unreachable!("scalar spec"),
             };
@@ -608,5 +700,130 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
             ));
         }
         Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{parse, Diagnostic};
+
+    const BASE: &str = r#"(
+    version: 1,
+    components: {
+        "source": VoltageSource(v: "10 V"),
+        "r": Resistor(r: "1 kOhm"),
+        "c": Capacitor(c: "1 mF"),
+        "gnd": Ground,
+    },
+    connections: [["source.p", "r.p"], ["r.n", "c.p"], ["c.n", "source.n", "gnd.p"]],
+    simulation: (stop: 1),
+)"#;
+
+    fn error(text: &str) -> Diagnostic {
+        match parse("m.ron", text, kirchhoff_library::REGISTRY) {
+            Ok(_) => panic!("parsed without error:\n{text}"),
+            Err(d) => d,
+        }
+    }
+
+    /// `(line, column)` of the first occurrence of `needle` in `text`, 1-based, the column in
+    /// characters (as the diagnostics print it).
+    fn at(text: &str, needle: &str) -> (usize, usize) {
+        let off = text.find(needle).unwrap_or_else(|| panic!("`{needle}` not in the text"));
+        let line = text[..off].matches('\n').count() + 1;
+        let line_start = text[..off].rfind('\n').map_or(0, |k| k + 1);
+        let col = text[line_start..off].chars().count() + 1;
+        (line, col)
+    }
+
+    fn labels(d: &Diagnostic) -> Vec<((usize, usize), String)> {
+        let src = d.source.as_ref().expect("diagnostic has its source");
+        d.labels.iter().map(|(s, l)| (src.line_col(s.start), l.clone())).collect()
+    }
+
+    #[test]
+    fn the_base_model_parses() {
+        let nl = parse("m.ron", BASE, kirchhoff_library::REGISTRY).map_err(|d| d.render()).unwrap();
+        assert_eq!(nl.components.len(), 4);
+        assert_eq!(nl.connections.len(), 3);
+    }
+
+    #[test]
+    fn missing_parameter_points_at_the_component_type() {
+        let text = BASE.replace(r#"Capacitor(c: "1 mF")"#, r#"Capacitor(v0: "1 V")"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::missing_parameter");
+        assert_eq!(d.message, "Capacitor `c` needs parameter `c` [F]");
+        assert_eq!(labels(&d)[0].0, at(&text, "Capacitor("));
+    }
+
+    #[test]
+    fn duplicate_component_points_at_both_definitions() {
+        let text = BASE.replace(
+            "        \"gnd\": Ground,\n",
+            "        \"gnd\": Ground,\n        \"r\": Resistor(r: 5),\n",
+        );
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::duplicate_component");
+        let second = text.rfind("\"r\": Resistor").unwrap();
+        let second = (text[..second].matches('\n').count() + 1, 9);
+        assert_eq!(d.location().as_deref(), Some(format!("m.ron:{}:{}", second.0, second.1).as_str()));
+        assert_eq!(
+            labels(&d),
+            vec![
+                (second, "defined again here".to_string()),
+                (at(&text, "\"r\": Resistor"), "first defined here".into())
+            ]
+        );
+    }
+
+    #[test]
+    fn non_physical_value_names_component_parameter_and_unit() {
+        let text = BASE.replace(r#"Capacitor(c: "1 mF")"#, r#"Capacitor(c: "-1 mF")"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::non_physical");
+        assert_eq!(d.message, "Capacitor `c`: parameter `c` must be > 0, got -0.001 [F]");
+        assert_eq!(labels(&d), vec![(at(&text, r#""-1 mF""#), "not admissible".to_string())]);
+    }
+
+    #[test]
+    fn wrong_dimension_names_both_units() {
+        let text = BASE.replace(r#"Resistor(r: "1 kOhm")"#, r#"Resistor(r: "5 mm")"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::bad_unit");
+        assert!(d.message.starts_with("Resistor `r`: parameter `r`: "), "{}", d.message);
+        assert!(d.message.contains("length [m]") && d.message.contains("resistance [Ohm]"), "{}", d.message);
+        assert_eq!(labels(&d)[0].0, at(&text, r#""5 mm""#));
+    }
+
+    #[test]
+    fn settings_errors_do_not_claim_a_component() {
+        let text = BASE.replace("simulation: (stop: 1)", "simulation: (stop: -2, start: 0)");
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::bad_setting");
+        let text = BASE.replace("simulation: (stop: 1)", r#"simulation: (stop: 1, output_step: "0 s")"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::non_physical");
+        assert!(d.message.starts_with("setting `output_step` must be > 0"), "{}", d.message);
+    }
+
+    #[test]
+    fn regression_error_column_after_non_ascii_unit() {
+        // ron counts columns in bytes: `Ω` (2 bytes) used to shift the error one character right.
+        let text = BASE.replace(r#"Resistor(r: "1 kOhm")"#, r#"Resistor(r: "1 kΩ", rr: 2)"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::unknown_parameter");
+        assert_eq!(labels(&d), vec![(at(&text, "rr: 2"), "unknown parameter".to_string())]);
+        let (line, col) = at(&text, "rr: 2");
+        assert_eq!(d.location(), Some(format!("m.ron:{line}:{col}")));
+    }
+
+    #[test]
+    fn regression_setting_errors_name_the_setting() {
+        // The shared spec of time intervals is called `time`; the message must say `max_step`.
+        let text = BASE.replace("simulation: (stop: 1)", "simulation: (stop: 1, max_step: -1)");
+        let d = error(&text);
+        assert_eq!(d.message, "setting `max_step` must be > 0, got -1 [s]");
+        assert_eq!(labels(&d)[0].0, at(&text, "-1)"));
     }
 }

@@ -134,9 +134,14 @@ pub fn field_tokens<'t>(tokens: &'t [Token], field: &str) -> &'t [Token] {
             if let Some(colon) = tokens.get(k + 1) {
                 if colon.tok == Tok::Punct(':') {
                     let start = k + 2;
+                    // The value ends at the next comma of the top-level struct, or at its closing
+                    // parenthesis (depth 0) when it is the last field without a trailing comma.
                     let end = tokens[start..]
                         .iter()
-                        .position(|t| t.depth == 1 && matches!(t.tok, Tok::Punct(',' | ')')))
+                        .position(|t| {
+                            (t.depth == 1 && t.tok == Tok::Punct(','))
+                                || (t.depth == 0 && t.tok == Tok::Punct(')'))
+                        })
                         .map_or(tokens.len(), |e| start + e);
                     return &tokens[start..end];
                 }
