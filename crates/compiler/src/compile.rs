@@ -737,10 +737,31 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
             .collect();
         states.sort_unstable();
         states.dedup();
+        // The components whose equations differentiate those states (the capacitor, the coil).
+        let mut holders: Vec<usize> = Vec::new();
+        for (r, row) in rows.iter().enumerate() {
+            if let Origin::Component { comp, .. } = origins[r] {
+                if row.iter().any(|&(u, _, d)| d && states.binary_search(&(u as usize)).is_ok())
+                    && !holders.contains(&comp)
+                {
+                    holders.push(comp);
+                }
+            }
+        }
+        let held_by = if holders.is_empty() {
+            String::new()
+        } else {
+            let hs: Vec<String> = holders
+                .iter()
+                .take(8)
+                .map(|&c| format!("{} `{}`", comps[c].type_name, comps[c].name))
+                .collect();
+            format!(" (the state{} of {})", if states.len() == 1 { "" } else { "s" }, hs.join(", "))
+        };
         let mut d = err(
             "kirchhoff::high_index",
             format!(
-                "the model has index > 1: {} constrain{} the state{} {} algebraically",
+                "the model has index > 1: {} constrain{} the state{} {}{held_by} algebraically",
                 describe_rows(&bad),
                 if bad.len() == 1 { "s" } else { "" },
                 if states.len() == 1 { "" } else { "s" },
@@ -748,7 +769,10 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
             ),
             netlist,
         )
-        .help("a state is fixed by an algebraic constraint (e.g. a capacitor across a voltage source, a volume on a pressure source, two masses rigidly joined with a spring between): add the missing compliance or resistance");
+        .help(
+            "a state is fixed by an algebraic constraint (a capacitor directly across a voltage source, an \
+             inductor in series with a current source): add the resistance or compliance that separates them",
+        );
         let mut labelled: Vec<usize> = Vec::new();
         for &r in &bad {
             if let Origin::Component { comp, what } = origins[r] {
@@ -756,6 +780,12 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
                     labelled.push(comp);
                     d = d.label(netlist.components[comp].span.clone(), format!("constraint ({what})"));
                 }
+            }
+        }
+        for &comp in &holders {
+            if !labelled.contains(&comp) && labelled.len() < 6 {
+                labelled.push(comp);
+                d = d.label(netlist.components[comp].span.clone(), "its state");
             }
         }
         return Err(d);
@@ -948,4 +978,87 @@ impl kirchhoff_model::Component for NoModel {
         Vec::new()
     }
     fn residuals<S: kirchhoff_model::Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn compile_text(text: &str) -> Result<Dae, Diagnostic> {
+        let nl = kirchhoff_netlist::parse("m.ron", text, kirchhoff_library::REGISTRY)
+            .unwrap_or_else(|d| panic!("{}", d.render()));
+        compile(&nl)
+    }
+
+    const RC: &str = r#"(
+        version: 1,
+        components: {
+            "source": VoltageSource(v: "10 V"),
+            "r": Resistor(r: "1 kOhm"),
+            "c": Capacitor(c: "1 mF"),
+            "gnd": Ground,
+        },
+        connections: [["source.p", "r.p"], ["r.n", "c.p"], ["c.n", "source.n", "gnd.p"]],
+        simulation: (stop: 1),
+    )"#;
+
+    #[test]
+    fn rc_counts_match_a_hand_count() {
+        let dae = compile_text(RC).unwrap_or_else(|d| panic!("{}", d.render()));
+        // Raw slots: source 4, r 4, c 4 + v, gnd 2 = 15. Left after elimination: the two node
+        // voltages, the loop current (every two-port node and component alias joins it), the
+        // ground current (three-port node sum) and c.v.
+        assert_eq!(dae.stats.raw_unknowns, 15);
+        assert_eq!(dae.n, 5);
+        assert_eq!((dae.stats.differential, dae.stats.algebraic), (1, 4));
+        assert_eq!(dae.stats.nodes, 3);
+        let mut names = dae.names.clone();
+        names.sort();
+        assert_eq!(names, ["c.v", "gnd.p.i", "r.n.v", "source.p.i", "source.p.v"]);
+        // Equations: source, resistor, capacitor (2), one node sum.
+        assert_eq!(dae.origins.len(), 5);
+        assert_eq!(dae.node_sums.len(), 1);
+    }
+
+    #[test]
+    fn loop_current_signs_follow_the_pins() {
+        let dae = compile_text(RC).unwrap();
+        let c = |name: &str| dae.comps.iter().find(|c| c.name == name).unwrap();
+        // Slots 1 and 3 are p.i and n.i. The current into source.p leaves through r.p, so
+        // r.p.i = −source.p.i; the resistor's own alias gives r.n.i = −r.p.i = source.p.i.
+        let (s, r) = (c("source"), c("r"));
+        let SlotRef::Var { idx, sign } = s.slots[1] else { panic!("source.p.i is a constant") };
+        assert_eq!(r.slots[1], SlotRef::Var { idx, sign: -sign });
+        assert_eq!(r.slots[3], SlotRef::Var { idx, sign });
+        // Ground pins a constant potential.
+        assert_eq!(c("gnd").slots[0], SlotRef::Const(0.0));
+    }
+
+    #[test]
+    fn conflicting_grounds_are_reported() {
+        let text = r#"(
+            version: 1,
+            components: {
+                "a": PressureSource(p: "1 bar"),
+                "b": PressureSource(p: "2 bar"),
+            },
+            connections: [["a.port", "b.port"]],
+            simulation: (stop: 1),
+        )"#;
+        let d = compile_text(text).err().expect("two pressures on one node");
+        assert_eq!(d.code, "kirchhoff::conflicting_constants");
+        assert!(d.message.contains("`a.port.p`") && d.message.contains("`b.port.p`"), "{}", d.message);
+    }
+
+    #[test]
+    fn rc_jacobian_pattern_matches_a_hand_count() {
+        // Unknowns v1 = source.p.v, v2 = r.n.v, i = source.p.i, ig = gnd.p.i, c.v. Rows:
+        // source {v1}; resistor {v1, v2, i}; c "voltage across" {c.v, v2}; c "charge balance"
+        // {c.v (ẏ), i}; ground node sum {ig}: c.n.i = i and source.n.i = −i cancel. 9 entries.
+        let dae = compile_text(RC).unwrap();
+        assert_eq!(dae.nnz(), 9);
+        let sum = &dae.node_sums[0];
+        assert_eq!(sum.terms.len(), 1, "the loop current cancels in the ground node: {:?}", sum.terms);
+        assert_eq!(dae.names[sum.terms[0].0 as usize], "gnd.p.i");
+    }
 }

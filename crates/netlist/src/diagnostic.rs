@@ -154,14 +154,32 @@ pub fn named_source(src: &SourceFile) -> NamedSource<Arc<str>> {
 
 /// The closest candidate to `word` by edit distance, when close enough to be a likely typo.
 pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let all: Vec<&'a str> = candidates.into_iter().collect();
     let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
+    for &c in &all {
         let d = edit_distance(&word.to_lowercase(), &c.to_lowercase());
         if best.map_or(true, |(bd, _)| d < bd) {
             best = Some((d, c));
         }
     }
-    best.filter(|&(d, c)| d <= (c.len().max(word.len()) / 3).max(1)).map(|(_, c)| c)
+    if let Some((_, c)) = best.filter(|&(d, c)| d <= (c.len().max(word.len()) / 3).max(1)) {
+        return Some(c);
+    }
+    // Short names abbreviate: `pos` for `p`, `flang` for `flange`. Suggest a candidate that is
+    // a prefix of the word, or that the word begins, when exactly one is.
+    let w = word.to_lowercase();
+    let mut prefixed = candidates_prefix(&w, &all);
+    match (prefixed.next(), prefixed.next()) {
+        (Some(c), None) => Some(c),
+        _ => None,
+    }
+}
+
+fn candidates_prefix<'a, 'b>(w: &'b str, all: &'b [&'a str]) -> impl Iterator<Item = &'a str> + 'b {
+    all.iter().copied().filter(move |c| {
+        let c = c.to_lowercase();
+        (!c.is_empty() && w.starts_with(&c)) || (w.len() >= 2 && c.starts_with(w))
+    })
 }
 
 fn edit_distance(a: &str, b: &str) -> usize {
@@ -210,5 +228,10 @@ mod tests {
         assert_eq!(did_you_mean("Resistr", ["Resistor", "Capacitor"]), Some("Resistor"));
         assert_eq!(did_you_mean("pp", ["p", "n"]), Some("p"));
         assert_eq!(did_you_mean("zzzzzz", ["p", "n"]), None);
+        // Abbreviations and prefixes, when unambiguous.
+        assert_eq!(did_you_mean("pos", ["p", "n"]), Some("p"));
+        assert_eq!(did_you_mean("neg", ["p", "n"]), Some("n"));
+        assert_eq!(did_you_mean("sha", ["shaft", "case"]), Some("shaft"));
+        assert_eq!(did_you_mean("x", ["x_min", "x_max"]), None);
     }
 }

@@ -151,16 +151,43 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
                         }
                         _ => (offset, offset, "end of file".to_string()),
                     };
-                    let offset = start;
-                    Diagnostic::new("kirchhoff::syntax", format!("RON syntax error: {}", e.code))
-                        .label(offset..end, format!("{}, found {found}", e.code))
-                        .help("see the netlist format in README.md (`Writing a model`)")
+                    let mut d = Diagnostic::new("kirchhoff::syntax", format!("RON syntax error: {}", e.code))
+                        .label(start..end, format!("{}, found {found}", e.code))
+                        .help("see the netlist format in README.md (`Writing a model`)");
+                    if let Some((field, close)) = tok.and_then(|t| closed_too_early(&tokens, t)) {
+                        d = d.label(close, format!("`{field}` ends here: is this bracket one too many?"));
+                    }
+                    d
                 }
             };
             return Err(d.in_file(&src));
         }
     };
     Ok(locate(raw, &tokens, src))
+}
+
+/// When a syntax error is found back at the top level of the file right after a field's value
+/// closed, that value may have been closed too early (`["r.n", "c.p"]],`): the field's name and
+/// the span of its closing bracket.
+fn closed_too_early(tokens: &[Token], at: &Token) -> Option<(String, Span)> {
+    if at.depth != 1 {
+        return None;
+    }
+    let k = tokens.iter().position(|t| t.span == at.span)?;
+    let mut j = k.checked_sub(1)?;
+    if tokens[j].tok == Tok::Punct(',') {
+        j = j.checked_sub(1)?;
+    }
+    let close = &tokens[j];
+    if close.depth != 1 || !matches!(close.tok, Tok::Punct(']' | '}' | ')')) {
+        return None;
+    }
+    let open =
+        tokens[..j].iter().rposition(|t| t.depth == 1 && matches!(t.tok, Tok::Punct('[' | '{' | '(')))?;
+    match (open.checked_sub(2).map(|i| &tokens[i].tok), tokens.get(open.wrapping_sub(1)).map(|t| &t.tok)) {
+        (Some(Tok::Ident(field)), Some(Tok::Punct(':'))) => Some((field.clone(), close.span.clone())),
+        _ => None,
+    }
 }
 
 /// The label under the offending text, where the message alone says it all.
@@ -176,6 +203,7 @@ fn short_label(code: &str) -> Option<&'static str> {
         "kirchhoff::unknown_setting" => "unknown setting",
         "kirchhoff::unknown_field" => "unknown field",
         "kirchhoff::missing_parameter" => "a required parameter is missing",
+        "kirchhoff::unterminated_string" => "this string is not closed on its line",
         _ => return None,
     })
 }
@@ -502,6 +530,13 @@ impl ValueSeed<'_> {
         Ok(v)
     }
     fn parse_text<E: de::Error>(&self, s: &str) -> Result<f64, E> {
+        if s.contains('\n') {
+            return Err(self.ctx.fail(
+                "kirchhoff::unterminated_string",
+                format!("{}: the string runs over a line break", self.what()),
+                Some("is its closing `\"` missing?".into()),
+            ));
+        }
         let v = quantity(s, self.spec).map_err(|m| {
             self.ctx.fail(
                 "kirchhoff::bad_unit",
@@ -825,5 +860,32 @@ mod tests {
         let d = error(&text);
         assert_eq!(d.message, "setting `max_step` must be > 0, got -1 [s]");
         assert_eq!(labels(&d)[0].0, at(&text, "-1)"));
+    }
+
+    #[test]
+    fn a_bracket_too_many_is_pointed_at() {
+        let text = BASE.replace(r#"["r.n", "c.p"],"#, r#"["r.n", "c.p"]],"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::syntax");
+        let l = labels(&d);
+        // ron stops at the next connection, now outside the list; the extra `]` is the cause.
+        assert_eq!(l[0].0, at(&text, r#"["c.n""#));
+        let extra = text.find(r#""c.p"]]"#).unwrap() + 6;
+        assert_eq!(
+            l[1],
+            (
+                d.source.as_ref().unwrap().line_col(extra),
+                "`connections` ends here: is this bracket one too many?".to_string()
+            )
+        );
+    }
+
+    #[test]
+    fn an_unterminated_string_is_reported_as_such() {
+        let text = BASE.replace(r#"Capacitor(c: "1 mF")"#, r#"Capacitor(c: "1 mF)"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::unterminated_string");
+        assert_eq!(d.message, "Capacitor `c`: parameter `c`: the string runs over a line break");
+        assert_eq!(labels(&d)[0].0, at(&text, r#""1 mF)"#));
     }
 }

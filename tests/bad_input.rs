@@ -1,0 +1,438 @@
+//! Bad input through the real binary: every model below is wrong in one way. `kirchhoff check`
+//! and `kirchhoff simulate` must exit with code 1 without panicking, and print
+//! `error: FILE:LINE:COL: message` with the right line and column (computed here from the text),
+//! the offending line of the file as a snippet, and the words that say what is wrong.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_kirchhoff");
+
+/// A valid RC circuit that the cases below break.
+const RC: &str = r#"(
+    version: 1,
+    components: {
+        "source": VoltageSource(v: "10 V"),
+        "r": Resistor(r: "1 kOhm"),
+        "c": Capacitor(c: "1 mF"),
+        "gnd": Ground,
+    },
+    connections: [
+        ["source.p", "r.p"],
+        ["r.n", "c.p"],
+        ["c.n", "source.n", "gnd.p"],
+    ],
+    simulation: (stop: 1),
+)
+"#;
+
+/// Where the error must point: the first (or last) occurrence of `needle`, shifted by `skip`
+/// characters into it.
+enum Loc {
+    First(&'static str, usize),
+    Last(&'static str, usize),
+}
+
+fn dir(test: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad_input").join(test);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+fn run(args: &[&str], cwd: &Path) -> Output {
+    Command::new(BIN).args(args).current_dir(cwd).output().expect("run kirchhoff")
+}
+
+/// 1-based line and character column of byte `off`.
+fn line_col(text: &str, off: usize) -> (usize, usize) {
+    let line_start = text[..off].rfind('\n').map_or(0, |k| k + 1);
+    (text[..off].matches('\n').count() + 1, text[line_start..off].chars().count() + 1)
+}
+
+fn assert_failed_cleanly(out: &Output, what: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{what}: exit code {:?}, stderr:\n{stderr}", out.status.code());
+    assert!(!stderr.contains("panicked"), "{what}: panicked:\n{stderr}");
+    assert!(!stderr.contains("RUST_BACKTRACE"), "{what}: panicked:\n{stderr}");
+    stderr
+}
+
+/// Writes `text` to `test/model.ron`, runs `check` and `simulate` on it and checks the report.
+fn expect_error(test: &str, text: &str, loc: Loc, words: &[&str]) -> String {
+    let d = dir(test);
+    let file = d.join(format!("{test}.ron"));
+    std::fs::write(&file, text).expect("write model");
+    let off = match loc {
+        Loc::First(n, skip) => text.find(n).map(|o| o + skip),
+        Loc::Last(n, skip) => text.rfind(n).map(|o| o + skip),
+    }
+    .expect("the location's text is in the model");
+    let (line, col) = line_col(text, off);
+    let snippet = text.lines().nth(line - 1).expect("line").trim();
+    let path = file.display().to_string();
+    let csv = d.join("out.csv");
+    let mut reports = Vec::new();
+    for args in [vec!["check", &path], vec!["simulate", &path, "-o", csv.to_str().expect("utf-8 path")]] {
+        let out = run(&args, &d);
+        let stderr = assert_failed_cleanly(&out, &format!("{test} ({})", args[0]));
+        let first = stderr.lines().next().unwrap_or_default();
+        let want = format!("error: {path}:{line}:{col}: ");
+        assert!(first.starts_with(&want), "{test}: first line should start with `{want}`:\n{stderr}");
+        assert!(stderr.contains(snippet), "{test}: the snippet `{snippet}` is not shown:\n{stderr}");
+        for w in words {
+            assert!(stderr.contains(w), "{test}: `{w}` missing from:\n{stderr}");
+        }
+        assert!(
+            !csv.exists() && !d.join("out.csv.partial").exists(),
+            "{test}: results written for a bad model"
+        );
+        reports.push(stderr);
+    }
+    reports.swap_remove(0)
+}
+
+#[test]
+fn ron_syntax_error_missing_comma() {
+    let text = RC.replace(r#""r": Resistor(r: "1 kOhm"),"#, r#""r": Resistor(r: "1 kOhm")"#);
+    // ron notices the missing comma at the next entry, `"c"`, and says what it found there.
+    expect_error(
+        "syntax_comma",
+        &text,
+        Loc::First(r#""c": Capacitor"#, 0),
+        &["RON syntax error", "found `\"c\"`"],
+    );
+}
+
+#[test]
+fn ron_syntax_error_bracket_too_many() {
+    let text = RC.replace(r#"["r.n", "c.p"],"#, r#"["r.n", "c.p"]],"#);
+    // The extra `]` ends `connections`; ron stops at the next connection, which is then outside
+    // any list. The report points there and at the bracket that ended the list.
+    expect_error(
+        "syntax_bracket",
+        &text,
+        Loc::First(r#"["c.n""#, 0),
+        &["RON syntax error", "found `[`", "`connections` ends here: is this bracket one too many?"],
+    );
+}
+
+#[test]
+fn unterminated_string() {
+    let text = RC.replace(r#"Capacitor(c: "1 mF")"#, r#"Capacitor(c: "1 mF)"#);
+    expect_error(
+        "syntax_string",
+        &text,
+        Loc::First(r#""1 mF)"#, 0),
+        &["Capacitor `c`: parameter `c`: the string runs over a line break", "closing `\"` missing?"],
+    );
+}
+
+#[test]
+fn unknown_component_type_suggests_the_closest() {
+    let text = RC.replace("Resistor(", "Resistr(");
+    expect_error(
+        "unknown_type",
+        &text,
+        Loc::First("Resistr(", 0),
+        &["unknown component type `Resistr` for `r`", "did you mean `Resistor`?"],
+    );
+}
+
+#[test]
+fn unknown_parameter_suggests_the_closest() {
+    let text = RC.replace(r#"Capacitor(c: "1 mF")"#, r#"Capacitor(c: "1 mF", vo: "1 V")"#);
+    expect_error(
+        "unknown_parameter",
+        &text,
+        Loc::First("vo: ", 0),
+        &["Capacitor has no parameter `vo` (in `c`)", "did you mean `v0`?"],
+    );
+}
+
+#[test]
+fn missing_parameter_points_at_the_type() {
+    let text = RC.replace(r#"Resistor(r: "1 kOhm")"#, "Resistor()");
+    expect_error(
+        "missing_parameter",
+        &text,
+        Loc::First("Resistor()", 0),
+        &["Resistor `r` needs parameter `r` [Ohm]"],
+    );
+}
+
+#[test]
+fn unknown_port_suggests_the_closest() {
+    let text = RC.replace(r#"["r.n", "c.p"]"#, r#"["r.n", "c.pos"]"#);
+    // `pos` is no edit-distance typo of `p`, but an abbreviation of it.
+    expect_error(
+        "unknown_port",
+        &text,
+        Loc::First(r#""c.pos""#, 0),
+        &["Capacitor `c` has no port `pos`", "did you mean `c.p`?", "Capacitor has ports: p, n"],
+    );
+}
+
+#[test]
+fn unknown_component_in_a_connection_suggests_the_closest() {
+    let text = RC.replace(r#"["source.p", "r.p"]"#, r#"["sorce.p", "r.p"]"#);
+    expect_error(
+        "unknown_component",
+        &text,
+        Loc::First(r#""sorce.p""#, 0),
+        &["no component `sorce` in this model", "did you mean `source`?"],
+    );
+}
+
+#[test]
+fn unit_of_the_wrong_dimension_names_both() {
+    let text = RC.replace(r#"Resistor(r: "1 kOhm")"#, r#"Resistor(r: "5 mm")"#);
+    expect_error(
+        "wrong_unit",
+        &text,
+        Loc::First(r#""5 mm""#, 0),
+        &["Resistor `r`: parameter `r`", "`5 mm` is a length [m]", "expects a resistance [Ohm]"],
+    );
+}
+
+#[test]
+fn regression_column_after_non_ascii_unit() {
+    // ron counts columns in bytes; `Ω` is two. The error must still point at `rr`.
+    let text = RC.replace(r#"Resistor(r: "1 kOhm")"#, r#"Resistor(r: "1 kΩ", rr: 2)"#);
+    expect_error("non_ascii_column", &text, Loc::First("rr: 2", 0), &["Resistor has no parameter `rr`"]);
+}
+
+#[test]
+fn negative_mass_is_not_physical() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "wall": Fixed,
+        "spring": Spring(k: "100 N/m"),
+        "load": Mass(m: "-2 kg"),
+    },
+    connections: [["wall.flange", "spring.a"], ["spring.b", "load.flange"]],
+    simulation: (stop: 1),
+)
+"#;
+    expect_error(
+        "negative_mass",
+        text,
+        Loc::First(r#""-2 kg""#, 0),
+        &["Mass `load`: parameter `m` must be > 0, got -2 [kg]"],
+    );
+}
+
+#[test]
+fn zero_volume_is_not_physical() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "pump": FlowSource(q: "1 l/min"),
+        "tank": Volume(volume: 0, p0: "1 bar"),
+    },
+    connections: [["pump.port", "tank.port"]],
+    simulation: (stop: 1),
+)
+"#;
+    expect_error(
+        "zero_volume",
+        text,
+        Loc::First("volume: 0", 8),
+        &["Volume `tank`: parameter `volume` must be > 0, got 0 [m^3]"],
+    );
+}
+
+#[test]
+fn duplicate_component_names() {
+    let text = RC
+        .replace("        \"gnd\": Ground,\n", "        \"gnd\": Ground,\n        \"r\": Resistor(r: 5),\n");
+    expect_error(
+        "duplicate_name",
+        &text,
+        Loc::Last(r#""r": Resistor"#, 0),
+        &["duplicate component name `r`", "first defined here"],
+    );
+}
+
+#[test]
+fn ports_of_different_domains_cannot_be_connected() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "source": VoltageSource(v: "10 V"),
+        "r": Resistor(r: "1 kOhm"),
+        "tank": Volume(volume: "1 l"),
+        "gnd": Ground,
+    },
+    connections: [
+        ["source.p", "r.p"],
+        ["r.n", "tank.port"],
+        ["source.n", "gnd.p"],
+    ],
+    simulation: (stop: 1),
+)
+"#;
+    expect_error(
+        "domain_mismatch",
+        text,
+        Loc::First(r#""r.n""#, 0),
+        &["port `r.n` is electrical, `tank.port` is hydraulic: they cannot be connected"],
+    );
+}
+
+#[test]
+fn a_port_left_unconnected() {
+    let text = RC.replace("        [\"r.n\", \"c.p\"],\n", "").replace(r#"["c.n","#, r#"["c.p", "c.n","#);
+    expect_error(
+        "unconnected_port",
+        &text,
+        Loc::First(r#""r": Resistor"#, 0),
+        &["electrical port `r.n` is not connected", "connect `r.n` to another electrical port"],
+    );
+}
+
+#[test]
+fn a_circuit_without_ground_is_floating() {
+    let text = RC.replace("        \"gnd\": Ground,\n", "").replace(r#", "gnd.p"]"#, "]");
+    expect_error(
+        "floating",
+        &text,
+        Loc::First(r#""source": Voltage"#, 0),
+        &["the circuit of `source`, `r`, `c` has no ground", "add a `Ground`"],
+    );
+}
+
+#[test]
+fn over_determined_parallel_voltage_sources_name_both() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "battery": VoltageSource(v: "12 V"),
+        "charger": VoltageSource(v: "14 V"),
+        "gnd": Ground,
+    },
+    connections: [
+        ["battery.p", "charger.p"],
+        ["battery.n", "charger.n", "gnd.p"],
+    ],
+    simulation: (stop: 1),
+)
+"#;
+    let report = expect_error(
+        "over_determined",
+        text,
+        Loc::First(r#""battery": Voltage"#, 0),
+        &[
+            "structurally singular",
+            "over-determined: 2 equations (VoltageSource `battery` (source voltage), VoltageSource `charger` \
+             (source voltage)) for only 1 unknown (`battery.p.v`)",
+        ],
+    );
+    // Both components are marked in the snippet.
+    assert_eq!(report.matches("over-determined (source voltage)").count(), 2, "{report}");
+}
+
+#[test]
+fn under_determined_node_between_current_sources_names_it() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "i1": CurrentSource(i: "1 A"),
+        "i2": CurrentSource(i: "2 A"),
+        "gnd": Ground,
+    },
+    connections: [
+        ["i1.n", "i2.p"],
+        ["i2.n", "i1.p", "gnd.p"],
+    ],
+    simulation: (stop: 1),
+)
+"#;
+    // Nothing fixes the voltage of the node between the sources; both fix the one loop current.
+    expect_error(
+        "under_determined",
+        text,
+        Loc::First(r#""i1": Current"#, 0),
+        &[
+            "under-determined: no equation determines `i1.n.v`",
+            "CurrentSource `i1` (source current), CurrentSource `i2` (source current)",
+        ],
+    );
+}
+
+#[test]
+fn capacitor_across_a_voltage_source_is_high_index() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "source": VoltageSource(v: "10 V"),
+        "c": Capacitor(c: "1 mF"),
+        "gnd": Ground,
+    },
+    connections: [
+        ["source.p", "c.p"],
+        ["c.n", "source.n", "gnd.p"],
+    ],
+    simulation: (stop: 1),
+)
+"#;
+    let report = expect_error(
+        "high_index",
+        text,
+        Loc::First(r#""source": Voltage"#, 0),
+        &[
+            "the model has index > 1",
+            "VoltageSource `source` (source voltage), Capacitor `c` (voltage across) constrain the state `c.v` \
+             (the state of Capacitor `c`) algebraically",
+        ],
+    );
+    assert!(report.contains("constraint (voltage across)"), "{report}");
+}
+
+#[test]
+fn inductor_in_series_with_a_current_source_is_high_index() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "source": CurrentSource(i: "1 A"),
+        "coil": Inductor(l: "10 mH"),
+        "gnd": Ground,
+    },
+    connections: [["source.n", "coil.p"], ["coil.n", "source.p", "gnd.p"]],
+    simulation: (stop: 1),
+)
+"#;
+    expect_error(
+        "high_index_inductor",
+        text,
+        Loc::First(r#""source": Current"#, 0),
+        &[
+            "index > 1",
+            "CurrentSource `source` (source current) constrains the state `source.p.i` (the state of Inductor \
+             `coil`) algebraically",
+        ],
+    );
+}
+
+#[test]
+fn missing_model_file() {
+    let d = dir("missing_file");
+    let out = run(&["check", "no_such_model.ron"], &d);
+    let stderr = assert_failed_cleanly(&out, "missing file");
+    assert!(stderr.contains("cannot read model file `no_such_model.ron`"), "{stderr}");
+}
+
+#[test]
+fn bad_parameter_override_suggests_the_closest() {
+    let d = dir("bad_override");
+    let file = d.join("rc.ron");
+    std::fs::write(&file, RC).expect("write model");
+    let path = file.display().to_string();
+    let out = run(&["simulate", &path, "--set", "r.rr=2 kOhm"], &d);
+    let stderr = assert_failed_cleanly(&out, "bad --set");
+    assert!(stderr.contains("Resistor `r` has no parameter `rr`"), "{stderr}");
+    assert!(stderr.contains("did you mean `r`?"), "{stderr}");
+    let out = run(&["simulate", &path, "--set", "r.r=5 mm"], &d);
+    let stderr = assert_failed_cleanly(&out, "--set with a wrong unit");
+    assert!(stderr.contains("length") && stderr.contains("resistance"), "{stderr}");
+}
