@@ -12,6 +12,7 @@ pub use kirchhoff_netlist as netlist;
 pub use kirchhoff_solver as solver;
 
 pub mod cli;
+pub mod generate;
 
 use netlist::{Diagnostic, LinearSolverChoice, Netlist, Settings};
 
@@ -42,6 +43,7 @@ pub fn options(s: &Settings) -> solver::Options {
             LinearSolverChoice::Dense => Some(solver::LinearSolver::Dense),
             LinearSolverChoice::Klu => Some(solver::LinearSolver::Klu),
         },
+        suppress_alg: s.error_control == netlist::ErrorControl::States,
         ..solver::Options::default()
     }
 }

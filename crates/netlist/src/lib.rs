@@ -120,6 +120,19 @@ pub struct Settings {
     pub max_step: Option<f64>,
     /// Linear solver.
     pub linear_solver: LinearSolverChoice,
+    /// Which unknowns IDA's local error test covers.
+    pub error_control: ErrorControl,
+}
+
+/// Which unknowns IDA's local error test covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ErrorControl {
+    /// Every unknown (safe default: interpolated outputs of algebraic variables stay accurate).
+    All,
+    /// Only the states (differential unknowns): larger steps when algebraic unknowns follow the
+    /// states smoothly; their outputs between steps are interpolated without error control.
+    States,
 }
 
 impl Default for Settings {
@@ -132,6 +145,7 @@ impl Default for Settings {
             output_step: None,
             max_step: None,
             linear_solver: LinearSolverChoice::Auto,
+            error_control: ErrorControl::All,
         }
     }
 }

@@ -686,14 +686,34 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
                 "start" | "stop" => &TIME,
                 "output_step" | "max_step" => &POS_TIME,
                 "rtol" | "atol" => &TOL,
+                "error_control" => {
+                    s.error_control = match map.next_value::<String>()?.as_str() {
+                        "all" => crate::ErrorControl::All,
+                        "states" => crate::ErrorControl::States,
+                        other => {
+                            return Err(ctx.fail(
+                                "kirchhoff::bad_setting",
+                                format!("`error_control` must be \"all\" or \"states\", not \"{other}\""),
+                                None,
+                            ))
+                        }
+                    };
+                    continue;
+                }
                 "linear_solver" => {
-                    s.linear_solver = map.next_value::<LinearSolverChoice>().map_err(|_: A::Error| {
-                        ctx.fail(
-                            "kirchhoff::bad_setting",
-                            "`linear_solver` must be \"auto\", \"dense\" or \"klu\"".into(),
-                            None,
-                        )
-                    })?;
+                    s.linear_solver =
+                        match map.next_value::<String>()?.as_str() {
+                            "auto" => LinearSolverChoice::Auto,
+                            "dense" => LinearSolverChoice::Dense,
+                            "klu" => LinearSolverChoice::Klu,
+                            other => return Err(ctx.fail(
+                                "kirchhoff::bad_setting",
+                                format!(
+                                    "`linear_solver` must be \"auto\", \"dense\" or \"klu\", not \"{other}\""
+                                ),
+                                None,
+                            )),
+                        };
                     continue;
                 }
                 other => {

@@ -47,6 +47,10 @@ pub struct Options {
     /// Scan each step for surfaces that cross zero and come back within it (on by default; off
     /// only to measure what it finds).
     pub interior_scan: bool,
+    /// Leave algebraic unknowns out of IDA's local error test (`IDASetSuppressAlg`). Faster when the
+    /// algebraic unknowns are smooth functions of the states, but their interpolated outputs between
+    /// steps are then not error-controlled; off by default.
+    pub suppress_alg: bool,
 }
 
 impl Default for Options {
@@ -62,6 +66,7 @@ impl Default for Options {
             chatter_count: 50,
             chatter_window: 1e-6,
             interior_scan: true,
+            suppress_alg: false,
         }
     }
 }
@@ -332,6 +337,9 @@ impl Run<'_> {
             }
         }
         ida.set_id(&differential).map_err(ida_err)?;
+        // Algebraic unknowns (port flows, torques, signals) follow the states exactly through the
+        // algebraic equations; testing their local error only shrinks steps (index-1 DAE).
+        ida.set_suppress_alg(o.suppress_alg).map_err(ida_err)?;
         ida.set_max_num_steps(1_000_000).map_err(ida_err)?;
         if let Some(h) = o.max_step {
             ida.set_max_step(h).map_err(ida_err)?;
