@@ -82,6 +82,26 @@ pub enum Command {
         /// A component type name.
         name: Option<String>,
     },
+    /// Write a generated model (for scaling tests): an RC ladder or a hydraulic line.
+    Generate {
+        /// Which model.
+        #[arg(value_enum)]
+        kind: GenerateKind,
+        /// Number of ladder sections or line segments (about half the component count).
+        n: usize,
+        /// Output file [default: standard output].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+/// A generated model (see [`crate::generate`]).
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum GenerateKind {
+    /// RC ladder: a voltage source, N resistors in series, a capacitor to ground after each.
+    Ladder,
+    /// N volumes and orifices in series, from a flow source to a tank.
+    HydraulicLine,
 }
 
 /// Runs the parsed command line.
@@ -92,6 +112,29 @@ pub fn main(cli: Cli) -> ExitCode {
         }
         Command::Check { model } => check(&model),
         Command::Components { name } => components(name.as_deref()),
+        Command::Generate { kind, n, output } => generate(kind, n, output.as_deref()),
+    }
+}
+
+fn generate(kind: GenerateKind, n: usize, output: Option<&Path>) -> ExitCode {
+    if n == 0 {
+        eprintln!("error: N must be at least 1");
+        return ExitCode::from(EXIT_MODEL);
+    }
+    let text = match kind {
+        GenerateKind::Ladder => crate::generate::rc_ladder(n),
+        GenerateKind::HydraulicLine => crate::generate::hydraulic_line(n, Default::default()),
+    };
+    let written = match output {
+        Some(p) => std::fs::write(p, text).map_err(|e| format!("cannot write `{}`: {e}", p.display())),
+        None => std::io::stdout().lock().write_all(text.as_bytes()).map_err(|e| e.to_string()),
+    };
+    match written {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_IO)
+        }
     }
 }
 
@@ -285,9 +328,10 @@ fn print_summary(
     } else {
         let list: Vec<String> = counts.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
         println!(
-            "  {} events ({} found inside a step by the interior scan): {}",
+            "  {} events ({} found inside a step by the interior scan, which examined {} of the steps): {}",
             s.events.len(),
             s.interior_events,
+            s.steps_scanned,
             list.join(", ")
         );
     }

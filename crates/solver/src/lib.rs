@@ -155,6 +155,8 @@ pub struct Summary {
     pub interior_events: usize,
     /// Reversals of a surface within nanoseconds of its last switch, ignored as round-off.
     pub flickers_ignored: usize,
+    /// Steps whose cubic screen sent them to the full interior scan.
+    pub steps_scanned: usize,
 }
 
 impl Summary {
@@ -236,6 +238,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         rows: 0,
         interior_events: 0,
         flickers_ignored: 0,
+        steps_scanned: 0,
     };
     let dae = Rc::new(RefCell::new(dae));
     let trouble = Rc::new(RefCell::new(Trouble::default()));
@@ -376,7 +379,8 @@ impl Run<'_> {
                 let t_lo = t_last.max(tn - h);
                 let missed = {
                     let mut dae = self.dae.borrow_mut();
-                    scan.find(&ida, &mut dae, t_lo, step.t).map_err(|e| self.fail(&ida, e))?
+                    scan.screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp())
+                        .map_err(|e| self.fail(&ida, e))?
                 };
                 if let Some((ts, s, dir)) = missed {
                     let (y, yp) = (scan.y.clone(), scan.yp.clone());
@@ -388,6 +392,7 @@ impl Run<'_> {
                         t = ts;
                         t_last = ts;
                         self.restart(&mut ida, t, &y, &yp, target, &[s])?;
+                        scan.reset();
                         continue;
                     }
                 }
@@ -412,6 +417,7 @@ impl Run<'_> {
                     }
                     if !fired.is_empty() {
                         self.restart(&mut ida, t, &y, &yp, target, &fired)?;
+                        scan.reset();
                     }
                 }
                 StepKind::StopTime => {
@@ -430,11 +436,13 @@ impl Run<'_> {
                         let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
                         let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
                         self.restart(&mut ida, t, &y, &yp, next, &[])?;
+                        scan.reset();
                     }
                 }
             }
         }
         self.summary.t_end = t;
+        self.summary.steps_scanned = scan.scanned;
         let last = ida.stats().map_err(|e| self.fail(&ida, e))?;
         Ok(add_stats(self.acc, last))
     }
@@ -666,6 +674,11 @@ fn add_stats(a: Stats, b: Stats) -> Stats {
 /// extremum that a golden-section search on the interpolant pushes across zero — crossed inside
 /// the step. The first such crossing is located by bisection on the interpolant.
 struct Scan {
+    /// Surfaces and their time derivatives at the start of the current step: `(t, g, ġ)`.
+    prev: Option<(f64, Vec<f64>, Vec<f64>)>,
+    /// Steps that the cubic screen sent to the full scan, and steps screened.
+    pub scanned: usize,
+    pub screened: usize,
     y: Vec<f64>,
     yp: Vec<f64>,
     g: Vec<Vec<f64>>,
@@ -678,6 +691,9 @@ impl Scan {
 
     fn new(n: usize, nsurf: usize) -> Self {
         Scan {
+            prev: None,
+            scanned: 0,
+            screened: 0,
             y: vec![0.0; n],
             yp: vec![0.0; n],
             g: vec![vec![0.0; nsurf]; Self::SAMPLES + 1],
@@ -686,10 +702,95 @@ impl Scan {
         }
     }
 
+    /// Surfaces `g` and their rates `ġ` at a solution point `(t, y, ẏ)` (ġ by a directional
+    /// difference along ẏ over a millionth of the step `h`).
+    fn point(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
+        let mut g = vec![0.0; self.gtmp.len()];
+        dae.surface_values(t, y, yp, &mut g);
+        let d = 1e-6 * h.max(1e-300);
+        for (yk, (&y0, &p)) in self.y.iter_mut().zip(y.iter().zip(yp)) {
+            *yk = y0 + d * p;
+        }
+        dae.surface_values(t + d, &self.y, yp, &mut self.gtmp);
+        let gd = g.iter().zip(&self.gtmp).map(|(a, b)| (b - a) / d).collect();
+        (g, gd)
+    }
+
+    /// Forgets the step start (after a restart).
+    fn reset(&mut self) {
+        self.prev = None;
+    }
+
+    /// Cheap screen of the step `[t_lo, t_hi]` ending at the solution `(y, ẏ)`: a cubic Hermite
+    /// curve through each surface's values and rates at both ends. Only when, for a surface with
+    /// the same sign at both ends, that curve turns towards zero by at least half of the nearer
+    /// end's distance, is the step scanned on IDA's interpolant ([`Scan::find`]).
+    #[allow(clippy::too_many_arguments)]
+    fn screen(
+        &mut self,
+        ida: &Ida,
+        dae: &mut Dae,
+        t_lo: f64,
+        t_hi: f64,
+        y: &[f64],
+        yp: &[f64],
+    ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
+        let h = t_hi - t_lo;
+        let (g1, gd1) = self.point(dae, t_hi, y, yp, h);
+        // The previous step's end is this step's start (up to the rounding of tn − h).
+        let start = match self.prev.take() {
+            Some((t0, g0, gd0)) if (t0 - t_lo).abs() <= 1e-9 * h => Some((g0, gd0)),
+            _ => None,
+        };
+        self.prev = Some((t_hi, g1.clone(), gd1.clone()));
+        self.screened += 1;
+        let suspicious = match &start {
+            None => true,
+            Some((g0, gd0)) => (0..g1.len()).any(|s| {
+                let (a, b) = (g0[s], g1[s]);
+                if a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
+                    return false; // IDA itself reports sign changes at the step ends.
+                }
+                let side = a.signum();
+                let (da, db) = (gd0[s] * h * side, gd1[s] * h * side);
+                let (a, b) = (a * side, b * side);
+                // Hermite cubic p(u) on [0, 1]; its minimum over the interior extrema.
+                let c3 = 2.0 * a - 2.0 * b + da + db;
+                let c2 = -3.0 * a + 3.0 * b - 2.0 * da - db;
+                let p = |u: f64| ((c3 * u + c2) * u + da) * u + a;
+                let (qa, qb, qc) = (3.0 * c3, 2.0 * c2, da);
+                let mut lowest = a.min(b);
+                let mut consider = |u: f64| {
+                    if u > 0.0 && u < 1.0 {
+                        lowest = lowest.min(p(u));
+                    }
+                };
+                if qa.abs() < 1e-300 {
+                    if qb != 0.0 {
+                        consider(-qc / qb);
+                    }
+                } else {
+                    let disc = qb * qb - 4.0 * qa * qc;
+                    if disc >= 0.0 {
+                        let r = disc.sqrt();
+                        consider((-qb + r) / (2.0 * qa));
+                        consider((-qb - r) / (2.0 * qa));
+                    }
+                }
+                lowest <= 0.5 * a.min(b)
+            }),
+        };
+        if !suspicious {
+            return Ok(None);
+        }
+        self.scanned += 1;
+        self.find(ida, dae, t_lo, t_hi)
+    }
+
     /// Surfaces at time `t` on the interpolant, into `self.gtmp` (state into `self.y`, `self.yp`).
     fn eval(&mut self, ida: &Ida, dae: &mut Dae, t: f64) -> Result<(), sundials_wrapper::Error> {
+        // Surfaces read values only; the derivative is interpolated at the located point alone.
         ida.dky(t, 0, &mut self.y)?;
-        ida.dky(t, 1, &mut self.yp)?;
         dae.surface_values(t, &self.y, &self.yp, &mut self.gtmp);
         Ok(())
     }
@@ -799,6 +900,7 @@ impl Scan {
             }
         }
         self.eval(ida, dae, b)?;
+        ida.dky(b, 1, &mut self.yp)?;
         let dir = if side < 0.0 { Direction::Rising } else { Direction::Falling };
         Ok(Some((b, s, dir)))
     }
