@@ -26,8 +26,13 @@ fn simulate(name: &str, text: &str, atol_max: f64) -> kirchhoff::solver::Memory 
 
 /// Asserts the error of column `col` against `exact` and reports it.
 fn check(mem: &kirchhoff::solver::Memory, model: &str, col: &str, exact: impl Fn(f64) -> f64) -> f64 {
-    let e = max_rel_error(&mem.t, &column(mem, col), exact);
+    let e = check_quietly(mem, model, col, exact);
     eprintln!("{model}: `{col}` max relative error {e:.3e}");
+    e
+}
+
+fn check_quietly(mem: &kirchhoff::solver::Memory, model: &str, col: &str, exact: impl Fn(f64) -> f64) -> f64 {
+    let e = max_rel_error(&mem.t, &column(mem, col), exact);
     assert!(e < LIMIT, "{model}: `{col}` max relative error {e:.3e} ≥ {LIMIT:e}");
     e
 }
@@ -173,4 +178,74 @@ fn volume_drains_through_laminar_orifice_with_time_constant_v_over_beta_g() {
     assert!(e < LIMIT, "drain: p − p_tank error {e:.3e}");
     // The orifice flow (a.q, into the orifice from the chamber) is G·(p − p_tank).
     check(&mem, "drain", "q", |t| g * (p0 - pt) * (-t / tau).exp());
+}
+
+/// Exact solution of a chain of `n` equal sections with one fixed end and one free end,
+/// `u̇_m = rate·(u_{m−1} − 2·u_m + u_{m+1})`, `u_0 = 0` (fixed), `u_{n+1} = u_n` (free), from
+/// `u(0) = u0`: the sine series `u_m(t) = Σ_j a_j·e^(−rate·(2 − 2·cos θ_j)·t)·sin(m·θ_j)` with
+/// θ_j = (2j − 1)·π/(2n + 1); the sines are orthogonal, so `a_j` is a projection. Index `m` runs
+/// from the fixed end.
+fn fixed_free_chain(u0: &[f64], rate: f64) -> impl Fn(f64, usize) -> f64 {
+    let n = u0.len();
+    let modes: Vec<(f64, f64)> = (1..=n)
+        .map(|j| {
+            let theta = (2 * j - 1) as f64 * PI / (2 * n + 1) as f64;
+            let phi = |m: usize| (m as f64 * theta).sin();
+            let num: f64 = (1..=n).map(|m| u0[m - 1] * phi(m)).sum();
+            let den: f64 = (1..=n).map(|m| phi(m) * phi(m)).sum();
+            (theta, num / den)
+        })
+        .collect();
+    move |t, m| {
+        modes
+            .iter()
+            .map(|&(th, a)| a * (-rate * (2.0 - 2.0 * th.cos()) * t).exp() * (m as f64 * th).sin())
+            .sum()
+    }
+}
+
+#[test]
+fn sine_series_of_the_chain_starts_at_its_initial_value() {
+    // Checks the reference itself: at t = 0 the series reproduces an arbitrary u0.
+    let u0 = [0.3, -1.0, 2.5, 0.0, 7.0];
+    let u = fixed_free_chain(&u0, 1.0);
+    for (m, &want) in u0.iter().enumerate() {
+        assert!((u(0.0, m + 1) - want).abs() < 1e-12, "m = {}: {} vs {want}", m + 1, u(0.0, m + 1));
+    }
+}
+
+#[test]
+fn generated_rc_ladder_matches_the_sine_series() {
+    use kirchhoff::generate::{rc_ladder, LADDER_C, LADDER_R, LADDER_V};
+    // 50 sections: 102 components, 253 unknowns, so the automatic choice is KLU.
+    let n = 50;
+    let text = rc_ladder(n);
+    let mem = simulate("ladder", &text, 1e-12);
+    let (_, summary) = kirchhoff::run("ladder", &text).map_err(|e| e.to_string()).unwrap();
+    assert_eq!(summary.linear_solver, kirchhoff::solver::LinearSolver::Klu, "{} unknowns", summary.n);
+    // u_k = v_k − V, u_k(0) = −V, fixed at the source (k = 0), free after the last capacitor.
+    let u = fixed_free_chain(&vec![-LADDER_V; n], 1.0 / (LADDER_R * LADDER_C));
+    let worst =
+        (1..=n).map(|k| check(&mem, "ladder", &format!("v{k}"), |t| LADDER_V + u(t, k))).fold(0.0, f64::max);
+    eprintln!("ladder: worst over {n} capacitor voltages {worst:.3e}");
+}
+
+#[test]
+fn generated_hydraulic_line_matches_the_sine_series() {
+    use kirchhoff::generate::{
+        hydraulic_line, Inlet, LINE_BULK_MODULUS, LINE_CONDUCTANCE, LINE_OUTLET_PRESSURE, LINE_VOLUME,
+    };
+    let (n, q) = (50, 1e-5);
+    let text = hydraulic_line(n, Inlet::Flow(q));
+    let mem = simulate("line", &text, 1e-15);
+    // Steady state: q crosses the N − k + 1 orifices after volume k. u = p − p_ss starts at
+    // p_out − p_ss; the outlet end (k = N) is the fixed one, the flow inlet (k = 1) the free one.
+    let g = LINE_CONDUCTANCE;
+    let p_ss = |k: usize| LINE_OUTLET_PRESSURE + q * (n - k + 1) as f64 / g;
+    let u0: Vec<f64> = (1..=n).map(|m| LINE_OUTLET_PRESSURE - p_ss(n + 1 - m)).collect();
+    let u = fixed_free_chain(&u0, g * LINE_BULK_MODULUS / LINE_VOLUME);
+    let worst = (1..=n)
+        .map(|k| check_quietly(&mem, "line", &format!("p{k}"), |t| p_ss(k) + u(t, n + 1 - k)))
+        .fold(0.0, f64::max);
+    eprintln!("line: worst over {n} volume pressures {worst:.3e}");
 }
