@@ -20,8 +20,11 @@ pub enum LinearSolver {
     Klu,
 }
 
-/// Systems with at least this many unknowns use KLU when the choice is automatic.
-pub const KLU_THRESHOLD: usize = 40;
+/// Systems with at least this many unknowns use KLU when the choice is automatic. Measured with
+/// callgrind on RC ladders and the EHA against Debian's SUNDIALS 6.4.1 (docs/PERFORMANCE.md):
+/// dense and KLU cost the same at 5–7 unknowns, KLU is 12 % cheaper at 13, 33 % at 25, 28 % on the
+/// EHA's 30 and 64 % at 81 (Debian's dense LU is unblocked, without BLAS).
+pub const KLU_THRESHOLD: usize = 8;
 
 /// Run settings.
 #[derive(Clone, Debug)]
