@@ -50,6 +50,15 @@ pub static REGISTRY: Registry = &[
     &signal::math::GAIN,
     &signal::math::SUM,
     &signal::math::SATURATION,
+    &signal::math::PRODUCT,
+    &signal::math::DIVISION,
+    &signal::math::POWER,
+    &signal::nonlinear::DEAD_ZONE,
+    &signal::nonlinear::MAX,
+    &signal::nonlinear::MIN,
+    &signal::table::LINEAR_TABLE,
+    &signal::dynamic::INTEGRATOR,
+    &signal::dynamic::TRANSFER_FUNCTION,
 ];
 
 /// The component type called `name`.

@@ -1,6 +1,8 @@
-//! Gain, sum and saturation.
+//! Static blocks: gain, sum, product, division, power and saturation.
 
-use kirchhoff_model::{Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar};
+use kirchhoff_model::{
+    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar, Start,
+};
 
 /// `y = k·u`.
 pub struct Gain {
@@ -65,10 +67,10 @@ pub static SUM: ComponentType = ComponentType {
     doc: "y = Σ signs[k]·u(k+1)",
     params: &[ParamSpec::list(
         "signs",
-        "1",
+        "any",
         Some(&[1.0, -1.0]),
         Check::Finite,
-        "weight of each input, usually +1 or −1",
+        "weight of each input, usually +1 or −1; any gain with a unit (\"1e-13 m^3/(s*Pa)\") is allowed",
     )],
     build: |p| {
         let signs = p.list("signs").to_vec();
@@ -163,4 +165,154 @@ pub static SATURATION: ComponentType = ComponentType {
         }
         Ok(Box::new(Saturation { lo, hi }) as Box<dyn Model>)
     },
+};
+
+/// `y = u1·u2·…·un` for `n` inputs (2 by default, at most 8).
+pub struct Product {
+    n: usize,
+}
+
+impl Component for Product {
+    fn ports(&self) -> Vec<Port> {
+        let mut p: Vec<Port> = INPUTS[..self.n].iter().map(|&name| Port::input(name, "factor")).collect();
+        p.push(Port::output("y", "product of the inputs"));
+        p
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["product"]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        let mut y = e.signal(0);
+        for k in 1..self.n {
+            y *= e.signal(k);
+        }
+        r[0] = e.signal(self.n) - y;
+    }
+}
+
+/// Product.
+pub static PRODUCT: ComponentType = ComponentType {
+    name: "Product",
+    domain: "signal",
+    summary: "product of 2 to 8 inputs u1, u2, …",
+    doc: "y = u1·u2·…·un",
+    params: &[ParamSpec::with_default("n", "1", 2.0, Check::Range(2.0, 8.0), "number of inputs")],
+    build: |p| {
+        let n = p.get("n");
+        if n.fract() != 0.0 {
+            return Err(format!("`n` must be a whole number of inputs, got {n}"));
+        }
+        Ok(Box::new(Product { n: n as usize }) as Box<dyn Model>)
+    },
+};
+
+/// `y = u1/u2`, solved in the form `y·u2 = u1`.
+///
+/// The product form is smooth everywhere, so the Newton iterations of the consistent
+/// initialisation converge from rough guesses (the quotient form has a pole at the default guess
+/// 0). Before that initialisation the block guesses 1 for its denominator if nothing else
+/// initialises it (a guess only: a state's initial value always wins).
+///
+/// Near zero: no regularisation, because a regularised quotient would be a different model. The
+/// denominator is a zero-crossing surface; when it reaches zero the block's residual becomes not
+/// finite and the run stops there with an error naming this block's equation, the results up to
+/// that time kept. A quotient that grows without bound before that (`u1` not going to zero with
+/// `u2`) makes IDA shrink its steps until it gives up, naming the largest local error. A model
+/// whose denominator may reach zero needs its own limit in front of the division (a
+/// [`Saturation`] or a `Max` with a floor).
+pub struct Division;
+
+const DIVIDING: i32 = 0;
+const ZERO_DENOMINATOR: i32 = 1;
+
+impl Component for Division {
+    fn ports(&self) -> Vec<Port> {
+        vec![
+            Port::input("u1", "numerator"),
+            Port::input("u2", "denominator (must stay away from zero)"),
+            Port::output("y", "u1/u2"),
+        ]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["quotient y·u2 = u1 (the run stops where u2 reaches 0)"]
+    }
+    fn starts(&self) -> Vec<Start> {
+        vec![Start { slot: 1, value: 1.0, fixed: false }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = if e.mode(0) == ZERO_DENOMINATOR {
+            S::cst(f64::NAN)
+        } else {
+            e.signal(2) * e.signal(1) - e.signal(0)
+        };
+    }
+    fn n_modes(&self) -> usize {
+        1
+    }
+    fn mode_values(&self, _m: usize) -> Vec<i32> {
+        // The stopped mode has no equation structure to add to the pattern.
+        vec![DIVIDING]
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        vec!["denominator"]
+    }
+    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+        g[0] = e.signal(1);
+    }
+    fn on_surface(
+        &self,
+        _s: usize,
+        _dir: Direction,
+        _e: &Eval<f64>,
+        modes: &mut [i32],
+    ) -> Option<&'static str> {
+        (modes[0] == DIVIDING).then(|| {
+            modes[0] = ZERO_DENOMINATOR;
+            "denominator reached zero"
+        })
+    }
+}
+
+/// Division.
+pub static DIVISION: ComponentType = ComponentType {
+    name: "Division",
+    domain: "signal",
+    summary:
+        "quotient of two inputs; a denominator reaching zero stops the run with an error naming the block",
+    doc: "y = u1/u2, solved as y·u2 = u1; the run stops with an error where u2 reaches 0 (no regularisation)",
+    params: &[],
+    build: |_| Ok(Box::new(Division) as Box<dyn Model>),
+};
+
+/// `y = u^p`. For a non-integer exponent the input must stay positive: a negative input makes
+/// the residual not finite and the run stops with an error naming this block. Like [`Division`],
+/// the block guesses 1 for its input before the consistent initialisation (0 would be singular for
+/// a negative or fractional exponent).
+pub struct Power {
+    p: f64,
+}
+
+impl Component for Power {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::input("u", "base (> 0 for a non-integer exponent)"), Port::output("y", "u^exponent")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["power y = u^exponent"]
+    }
+    fn starts(&self) -> Vec<Start> {
+        vec![Start { slot: 0, value: 1.0, fixed: false }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.signal(1) - e.signal(0).powf(self.p);
+    }
+}
+
+/// Power.
+pub static POWER: ComponentType = ComponentType {
+    name: "Power",
+    domain: "signal",
+    summary: "raises its input to a constant exponent (input > 0 unless the exponent is whole)",
+    doc: "y = u^exponent",
+    params: &[ParamSpec::required("exponent", "1", Check::Finite, "exponent")],
+    build: |p| Ok(Box::new(Power { p: p.get("exponent") }) as Box<dyn Model>),
 };

@@ -1,4 +1,5 @@
-//! Piecewise-constant time table (command and load profiles).
+//! Time tables for command and load profiles: piecewise constant (`Table`) and piecewise linear
+//! (`LinearTable`).
 
 use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar};
 
@@ -71,3 +72,95 @@ pub static TABLE: ComponentType = ComponentType {
         Ok(Box::new(Table { times, values, before: p.get("before") }) as Box<dyn Model>)
     },
 };
+
+/// Piecewise-linear function of time through the points `(times[k], values[k])`, held constant
+/// before the first and after the last breakpoint. Every breakpoint is a time event, so IDA stops
+/// exactly at each kink; the mode is the number of breakpoints passed and selects the segment.
+pub struct LinearTable {
+    times: Vec<f64>,
+    values: Vec<f64>,
+}
+
+impl LinearTable {
+    /// Value in segment `m` (after `m` breakpoints) at time `t`.
+    fn value(&self, m: usize, t: f64) -> f64 {
+        let n = self.times.len();
+        if m == 0 {
+            return self.values[0];
+        }
+        if m >= n {
+            return self.values[n - 1];
+        }
+        let (t0, t1) = (self.times[m - 1], self.times[m]);
+        let (v0, v1) = (self.values[m - 1], self.values[m]);
+        v0 + (t - t0) * ((v1 - v0) / (t1 - t0))
+    }
+}
+
+impl Component for LinearTable {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::output("y", "interpolated value")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["linear table output"]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.signal(0) - self.value(e.mode(0) as usize, e.t);
+    }
+    fn n_modes(&self) -> usize {
+        1
+    }
+    fn mode_values(&self, _m: usize) -> Vec<i32> {
+        (0..=self.times.len() as i32).collect()
+    }
+    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+        modes[0] = self.times.partition_point(|&t| t <= e.t) as i32;
+    }
+    fn time_events(&self) -> Vec<f64> {
+        self.times.clone()
+    }
+    fn on_time_event(&self, k: usize, modes: &mut [i32]) -> &'static str {
+        modes[0] = k as i32 + 1;
+        "breakpoint"
+    }
+}
+
+/// Linear table.
+pub static LINEAR_TABLE: ComponentType = ComponentType {
+    name: "LinearTable",
+    domain: "signal",
+    summary: "piecewise-linear function of time (ramps); breakpoints are hit exactly",
+    doc: "y = values[0] for t < times[0]; linear from (times[k], values[k]) to (times[k+1], values[k+1]); y = last value after the last breakpoint",
+    params: &[
+        ParamSpec::list("times", "s", None, Check::Finite, "breakpoint times, increasing"),
+        ParamSpec::list("values", "any", None, Check::Finite, "value at each breakpoint (SI)"),
+    ],
+    build: |p| {
+        let (times, values) = (p.list("times").to_vec(), p.list("values").to_vec());
+        if times.len() != values.len() {
+            return Err(format!("`times` has {} entries but `values` has {}", times.len(), values.len()));
+        }
+        if times.is_empty() {
+            return Err("`times` needs at least one breakpoint".into());
+        }
+        if times.windows(2).any(|w| w[1] <= w[0]) {
+            return Err("`times` must be strictly increasing".into());
+        }
+        Ok(Box::new(LinearTable { times, values }) as Box<dyn Model>)
+    },
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_table_interpolates_and_holds() {
+        let t = LinearTable { times: vec![1.0, 3.0, 4.0], values: vec![0.0, 4.0, -2.0] };
+        assert_eq!(t.value(0, 0.5), 0.0);
+        assert_eq!(t.value(1, 2.0), 2.0);
+        assert_eq!(t.value(1, 3.0), 4.0);
+        assert_eq!(t.value(2, 3.5), 1.0);
+        assert_eq!(t.value(3, 9.0), -2.0);
+    }
+}

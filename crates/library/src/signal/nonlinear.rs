@@ -1,0 +1,184 @@
+//! Piecewise-linear blocks with event-located kinks: dead zone, maximum and minimum (the
+//! saturation is in [`super::math`]). Each kink is a zero-crossing surface and a mode; within a
+//! mode the block is linear, so IDA never steps across a kink it has not located.
+//!
+//! The mode at the start is chosen from the values the solver holds before its consistent
+//! initialisation: the initial values of states, and the guesses of algebraic signals (a
+//! [`super::Constant`] guesses its value, other blocks 0).
+
+use kirchhoff_model::{Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar};
+
+const DEAD: i32 = 0;
+const ABOVE: i32 = 1;
+const BELOW: i32 = 2;
+
+/// `y = 0` for `min ≤ u ≤ max`, `y = u − max` above, `y = u − min` below. Mode 0 dead band,
+/// 1 above, 2 below; surfaces `u − max` and `u − min`.
+pub struct DeadZone {
+    lo: f64,
+    hi: f64,
+}
+
+impl Component for DeadZone {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::input("u", "input"), Port::output("y", "input minus the dead band")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["dead zone"]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        let (u, y) = (e.signal(0), e.signal(1));
+        r[0] = match e.mode(0) {
+            ABOVE => y - (u - self.hi),
+            BELOW => y - (u - self.lo),
+            _ => y,
+        };
+    }
+    fn n_modes(&self) -> usize {
+        1
+    }
+    fn mode_values(&self, _m: usize) -> Vec<i32> {
+        vec![DEAD, ABOVE, BELOW]
+    }
+    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+        let u = e.signal(0);
+        modes[0] = if u > self.hi {
+            ABOVE
+        } else if u < self.lo {
+            BELOW
+        } else {
+            DEAD
+        };
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        vec!["end of dead zone", "start of dead zone"]
+    }
+    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+        let u = e.signal(0);
+        g[0] = u - self.hi;
+        g[1] = u - self.lo;
+    }
+    fn on_surface(
+        &self,
+        s: usize,
+        dir: Direction,
+        _e: &Eval<f64>,
+        modes: &mut [i32],
+    ) -> Option<&'static str> {
+        let (new, what) = match (s, dir, modes[0]) {
+            (0, Direction::Rising, DEAD) => (ABOVE, "leave dead zone above"),
+            (0, Direction::Falling, ABOVE) => (DEAD, "enter dead zone from above"),
+            (1, Direction::Falling, DEAD) => (BELOW, "leave dead zone below"),
+            (1, Direction::Rising, BELOW) => (DEAD, "enter dead zone from below"),
+            _ => return None,
+        };
+        modes[0] = new;
+        Some(what)
+    }
+}
+
+/// Dead zone.
+pub static DEAD_ZONE: ComponentType = ComponentType {
+    name: "DeadZone",
+    domain: "signal",
+    summary: "zero output inside [min, max], offset linear outside; the kinks are located as events",
+    doc: "y = 0 for min ≤ u ≤ max; y = u − max for u > max; y = u − min for u < min",
+    params: &[
+        ParamSpec::required("max", "any", Check::Finite, "end of the dead zone (SI)"),
+        ParamSpec::required("min", "any", Check::Finite, "start of the dead zone (SI)"),
+    ],
+    build: |p| {
+        let (lo, hi) = (p.get("min"), p.get("max"));
+        if lo >= hi {
+            return Err(format!("min ({lo}) must be below max ({hi})"));
+        }
+        Ok(Box::new(DeadZone { lo, hi }) as Box<dyn Model>)
+    },
+};
+
+const FIRST: i32 = 0;
+const SECOND: i32 = 1;
+
+/// `y = max(u1, u2)` (or `min`): mode 0 passes `u1`, mode 1 passes `u2`; the surface is
+/// `u1 − u2`. At the start a tie selects `u2`.
+pub struct Extremum {
+    max: bool,
+}
+
+impl Extremum {
+    /// Whether `u1` is the selected input for the surface value `g = u1 − u2`.
+    fn first_selected(&self, g: f64) -> bool {
+        if self.max {
+            g > 0.0
+        } else {
+            g < 0.0
+        }
+    }
+}
+
+impl Component for Extremum {
+    fn ports(&self) -> Vec<Port> {
+        let doc = if self.max { "the larger input" } else { "the smaller input" };
+        vec![Port::input("u1", "first input"), Port::input("u2", "second input"), Port::output("y", doc)]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec![if self.max { "maximum" } else { "minimum" }]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        let pick = if e.mode(0) == SECOND { e.signal(1) } else { e.signal(0) };
+        r[0] = e.signal(2) - pick;
+    }
+    fn n_modes(&self) -> usize {
+        1
+    }
+    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+        modes[0] = if self.first_selected(e.signal(0) - e.signal(1)) { FIRST } else { SECOND };
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        vec!["u1 − u2"]
+    }
+    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+        g[0] = e.signal(0) - e.signal(1);
+    }
+    fn on_surface(
+        &self,
+        _s: usize,
+        dir: Direction,
+        _e: &Eval<f64>,
+        modes: &mut [i32],
+    ) -> Option<&'static str> {
+        // Max: u1 takes over when u1 − u2 rises through 0; min: when it falls through 0.
+        let to_first = (dir == Direction::Rising) == self.max;
+        match (to_first, modes[0]) {
+            (true, SECOND) => {
+                modes[0] = FIRST;
+                Some("select u1")
+            }
+            (false, FIRST) => {
+                modes[0] = SECOND;
+                Some("select u2")
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Maximum.
+pub static MAX: ComponentType = ComponentType {
+    name: "Max",
+    domain: "signal",
+    summary: "larger of two inputs; the switch is located as an event",
+    doc: "y = max(u1, u2); switches where u1 − u2 crosses 0",
+    params: &[],
+    build: |_| Ok(Box::new(Extremum { max: true }) as Box<dyn Model>),
+};
+
+/// Minimum.
+pub static MIN: ComponentType = ComponentType {
+    name: "Min",
+    domain: "signal",
+    summary: "smaller of two inputs; the switch is located as an event",
+    doc: "y = min(u1, u2); switches where u1 − u2 crosses 0",
+    params: &[],
+    build: |_| Ok(Box::new(Extremum { max: false }) as Box<dyn Model>),
+};
