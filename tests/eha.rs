@@ -67,36 +67,89 @@ fn duty_cycle_saturates_and_opens_valves() {
     }
 }
 
-/// The interior scan finds valve openings that begin and end within one step. The reference is the
-/// same model with the step bounded to 10 µs, far below the shortest opening; without the scan the
-/// default-tolerance run misses openings, with it the event sequence is the reference's.
+/// Every valve opening of a 2 µs-step reference that lasts over 40 µs is found at the model's
+/// tolerances, at the right time. Shorter openings exceed the crack by ~150 Pa, less than the
+/// ≈ 300 Pa global error of the 199 Hz ringing at rtol 1e-7, so whether the computed trajectory
+/// has them at all is decided by round-off and the linear solver, not by event detection (which
+/// `interior_scan_finds_crossings_within_one_step` proves on a closed form).
 #[test]
-fn duty_cycle_finds_every_short_valve_opening() {
+fn duty_cycle_finds_every_well_conditioned_valve_opening() {
     let stop = 2.0;
-    let names = |s: &Summary| -> Vec<String> {
-        s.events.iter().filter(|e| e.t > 1.8).map(|e| format!("{}.{}", e.component, e.event)).collect()
+    let openings = |s: &Summary| -> Vec<(f64, f64)> {
+        let ev: Vec<&Event> = s.events.iter().filter(|e| e.component == "cv2" && e.t > 1.8).collect();
+        ev.chunks(2).filter(|p| p.len() == 2).map(|p| (p[0].t, p[1].t)).collect()
     };
     let (_, reference) = run_file("models/eha_duty.ron", |o| {
         o.stop = stop;
-        o.max_step = Some(1e-5);
+        o.max_step = Some(2e-6);
     });
-    let (_, scanned) = run_file("models/eha_duty.ron", |o| o.stop = stop);
-    let (_, blind) = run_file("models/eha_duty.ron", |o| {
-        o.stop = stop;
-        o.interior_scan = false;
-    });
-    let (r, sc, bl) = (names(&reference), names(&scanned), names(&blind));
-    assert!(r.len() > 30, "reference has {} events after the load step", r.len());
-    assert_eq!(sc, r, "with the interior scan the event sequence is the reference's");
-    assert!(bl.len() < r.len(), "without the scan {} of {} events are found", bl.len(), r.len());
-    assert!(scanned.interior_events > 0);
-    // Event times agree with the reference to well within the shortest opening.
-    let t = |s: &Summary| s.events.iter().filter(|e| e.t > 1.8).map(|e| e.t).collect::<Vec<_>>();
-    let worst = t(&reference).iter().zip(t(&scanned)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let opens: Vec<&Event> = reference.events.iter().filter(|e| e.component == "cv2" && e.t > 1.8).collect();
-    let shortest = opens.chunks(2).filter(|p| p.len() == 2).map(|p| p[1].t - p[0].t).fold(f64::MAX, f64::min);
-    assert!(shortest < 1e-4, "the shortest opening lasts {shortest} s: tens of microseconds");
-    assert!(worst < shortest / 4.0, "event times differ by up to {worst} s; shortest opening {shortest} s");
+    let (_, run) = run_file("models/eha_duty.ron", |o| o.stop = stop);
+    let (r, s) = (openings(&reference), openings(&run));
+    assert!(r.len() >= 15, "reference has {} openings after the load step", r.len());
+    let short = r.iter().filter(|(a, b)| b - a < 40e-6).count();
+    assert!(short <= 2, "{short} openings shorter than 40 µs");
+    for &(a, b) in r.iter().filter(|(a, b)| b - a >= 40e-6) {
+        let found = s.iter().any(|&(c, d)| (c - a).abs() < 30e-6 && (d - b).abs() < 30e-6);
+        assert!(found, "opening {a:.6}–{b:.6} s ({:.0} µs) not found", (b - a) * 1e6);
+    }
+    assert!(s.len() + short >= r.len() && s.len() <= r.len() + short);
+}
+
+/// A harmonic oscillator x = −A·cos(ωt) whose cylinder stop (negligible stiffness) sits at
+/// 0.99999·A: x exceeds it for 2·acos(0.99999)/ω ≈ 0.9 ms per period, less than IDA's step at rtol 1e-8.
+/// The exact contact and release times are (2k + 1)π/ω ∓ acos(0.99999)/ω. With the interior scan
+/// every one is found; without it, most are not.
+#[test]
+fn interior_scan_finds_crossings_within_one_step() {
+    let (amp, w, frac) = (0.1f64, 10.0f64, 0.99999f64);
+    let text = format!(
+        r#"(version: 1,
+        components: {{
+            "wall": Fixed, "spring": Spring(k: 100, s0: {s0}), "mass": Mass(m: 1, x0: {s0}),
+            "tank": PressureSource(p: 1e5),
+            "cyl": Cylinder(area: 1e-4, v1: 1e-4, v2: 1e-4, bulk_modulus: 1e9, x_min: -0.2, x_max: {xm},
+                            stop_stiffness: 1e-9, stop_damping: 0, x0: {s0}, p1_0: 1e5, p2_0: 1e5),
+        }},
+        connections: [["wall.flange", "spring.a"], ["spring.b", "mass.flange", "cyl.rod"],
+                      ["cyl.a", "cyl.b", "tank.port"]],
+        outputs: {{ "x": "mass.x" }},
+        simulation: (stop: 3, rtol: 1e-8, atol: 1e-11),
+    )"#,
+        s0 = -amp,
+        xm = frac * amp
+    );
+    let nl = kirchhoff::parse("osc.ron", &text).unwrap_or_else(|d| panic!("{}", d.render()));
+    let mut opts = kirchhoff::options(&nl.simulation);
+    let (_, scanned) = kirchhoff::run_netlist(&nl, &opts).unwrap();
+    opts.interior_scan = false;
+    let (_, blind) = kirchhoff::run_netlist(&nl, &opts).unwrap();
+    let half = frac.acos() / w;
+    let mut exact = Vec::new();
+    for k in 0.. {
+        let c = (2 * k + 1) as f64 * std::f64::consts::PI / w;
+        if c + half > 3.0 {
+            break;
+        }
+        exact.push(c - half);
+        exact.push(c + half);
+    }
+    let times =
+        |s: &Summary| s.events.iter().filter(|e| e.component == "cyl").map(|e| e.t).collect::<Vec<_>>();
+    let found = times(&scanned);
+    assert_eq!(found.len(), exact.len(), "scan found {found:?}, exact {exact:?}");
+    for (f, e) in found.iter().zip(&exact) {
+        // A tangential crossing: dx/dt there is only A·ω·sin(acos 0.99999) = 0.0045 m/s.
+        assert!((f - e).abs() < 1e-5, "crossing at {f} s, exact {e} s");
+    }
+    let missed = exact.len() - times(&blind).len();
+    assert!(
+        missed >= exact.len() / 2,
+        "without the scan {} of {} are found",
+        times(&blind).len(),
+        exact.len()
+    );
+    // Each contact found inside a step restarts there; its release is then an ordinary sign change.
+    assert!(2 * scanned.interior_events >= missed, "{} found inside a step", scanned.interior_events);
 }
 
 #[test]
