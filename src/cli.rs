@@ -19,6 +19,10 @@ pub const EXIT_MODEL: u8 = 1;
 pub const EXIT_SOLVER: u8 = 3;
 /// Exit code for an I/O problem writing results.
 pub const EXIT_IO: u8 = 4;
+/// Exit code of `compare` when a `--tol` is exceeded.
+pub const EXIT_TOLERANCE: u8 = 5;
+/// Exit code for command-line arguments that cannot be used (a malformed `--map`, an unknown signal).
+pub const EXIT_USAGE: u8 = 2;
 
 /// Acausal multi-domain physical modelling, solved with SUNDIALS IDA.
 #[derive(Parser, Debug)]
@@ -68,10 +72,15 @@ pub enum Command {
         /// Write the event log as CSV (`t,component,event,direction`).
         #[arg(long)]
         events: Option<PathBuf>,
+        /// Plot the outputs, one panel per output (`.png` or `.svg`).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Compare two runs signal by signal; each is a model (simulated now) or a results CSV.
+    Compare(CompareArgs),
     /// Compile a model without solving and print its structure.
     Check {
         /// Model file (RON).
@@ -107,9 +116,21 @@ pub enum GenerateKind {
 /// Runs the parsed command line.
 pub fn main(cli: Cli) -> ExitCode {
     match cli.command {
-        Command::Simulate { model, output, stop, rtol, atol, set, linear_solver, events, quiet } => {
-            simulate(SimulateArgs { model, output, stop, rtol, atol, set, linear_solver, events, quiet })
+        Command::Simulate { model, output, stop, rtol, atol, set, linear_solver, events, plot, quiet } => {
+            simulate(SimulateArgs {
+                model,
+                output,
+                stop,
+                rtol,
+                atol,
+                set,
+                linear_solver,
+                events,
+                plot,
+                quiet,
+            })
         }
+        Command::Compare(args) => compare(&args),
         Command::Check { model } => check(&model),
         Command::Components { name } => components(name.as_deref()),
         Command::Generate { kind, n, output } => generate(kind, n, output.as_deref()),
@@ -152,6 +173,7 @@ struct SimulateArgs {
     set: Vec<String>,
     linear_solver: Option<LinearSolverArg>,
     events: Option<PathBuf>,
+    plot: Option<PathBuf>,
     quiet: bool,
 }
 
@@ -272,7 +294,11 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             return ExitCode::from(EXIT_IO);
         }
     };
-    let result = solver::simulate(dae, &opts, &mut sink);
+    let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
+    let result = match memory.as_mut() {
+        Some(mem) => solver::simulate(dae, &opts, &mut Tee { first: &mut sink, second: mem }),
+        None => solver::simulate(dae, &opts, &mut sink),
+    };
     drop(sink);
     match result {
         Ok(s) => {
@@ -282,6 +308,9 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             }
             if !a.quiet {
                 print_summary(&a.model, &out, &s, t_parse, t_compile, t0.elapsed());
+            }
+            if let (Some(path), Some(mem)) = (&a.plot, &memory) {
+                return plot_outputs(path, &a.model, mem, a.quiet);
             }
             ExitCode::SUCCESS
         }
@@ -322,7 +351,15 @@ fn print_summary(
         "  {} unknowns, {:?} linear solver; {} steps (last h = {:.3e} s, order {}), {} residual and {} Jacobian evaluations, {} nonlinear iterations ({} failures), {} error-test failures",
         s.n, s.linear_solver, st.steps, st.last_step, st.last_order, st.residual_evals, st.jacobian_evals, st.nonlinear_iters, st.nonlinear_conv_fails, st.error_test_fails
     );
-    let counts = s.event_counts();
+    let mut counts = s.event_counts();
+    if counts.len() > 12 {
+        // Many components: count by kind of event instead.
+        let mut by_kind: std::collections::BTreeMap<String, usize> = Default::default();
+        for e in &s.events {
+            *by_kind.entry(e.event.clone()).or_default() += 1;
+        }
+        counts = by_kind.into_iter().collect();
+    }
     if counts.is_empty() {
         println!("  no events");
     } else {
@@ -466,4 +503,310 @@ fn components(name: Option<&str>) -> ExitCode {
         }
     }
     ExitCode::SUCCESS
+}
+
+/// Arguments of `kirchhoff compare`.
+#[derive(clap::Args, Debug)]
+pub struct CompareArgs {
+    /// Reference run: a model file (`.ron`, simulated now) or a results CSV.
+    pub a: PathBuf,
+    /// Compared run: a model file (`.ron`) or a results CSV, interpolated onto A's times.
+    pub b: PathBuf,
+    /// Compare signal NAME_A of A with NAME_B of B (signals with equal names pair up by themselves).
+    #[arg(long = "map", value_name = "NAME_A=NAME_B")]
+    pub map: Vec<String>,
+    /// Fail with exit code 5 when max |A − B| of SIGNAL exceeds VALUE (SI, or with a unit: "10 Pa").
+    #[arg(long = "tol", value_name = "SIGNAL=VALUE")]
+    pub tol: Vec<String>,
+    /// Step metrics for every signal (by default only for those that look like a step response).
+    #[arg(long)]
+    pub step: bool,
+    /// Time of the input step [s] for the step metrics (default: where each response starts).
+    #[arg(long, value_name = "T")]
+    pub step_time: Option<f64>,
+    /// Relative tolerance for simulating model files, overriding theirs.
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance for simulating model files, overriding theirs.
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Plot each signal of both runs overlaid, with the difference underneath (`.png` or `.svg`).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Sends the run to two sinks: the CSV file and memory (for the plot).
+struct Tee<'a> {
+    first: &'a mut dyn Sink,
+    second: &'a mut dyn Sink,
+}
+
+impl Sink for Tee<'_> {
+    fn header(&mut self, names: &[String], units: &[String]) -> std::io::Result<()> {
+        self.first.header(names, units)?;
+        self.second.header(names, units)
+    }
+    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.first.row(t, values)?;
+        self.second.row(t, values)
+    }
+    fn event(&mut self, e: &Event) -> std::io::Result<()> {
+        self.first.event(e)?;
+        self.second.event(e)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.first.finish()?;
+        self.second.finish()
+    }
+}
+
+fn plot_outputs(path: &Path, model: &Path, mem: &solver::Memory, quiet: bool) -> ExitCode {
+    let results = match crate::results(mem) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {}: {e}", model.display());
+            return ExitCode::from(EXIT_MODEL);
+        }
+    };
+    let title = model.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    match crate::analysis::plot::plot_results(path, &results, &title) {
+        Ok(()) => {
+            if !quiet {
+                println!("  plot of {} outputs written to {}", results.signals.len(), path.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_IO)
+        }
+    }
+}
+
+/// One side of a comparison: its results and how they were obtained.
+struct Side {
+    results: crate::analysis::Results,
+    what: String,
+}
+
+/// Simulates a model file or reads a CSV; `Err` is the exit code after the error was printed.
+fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>) -> Result<Side, ExitCode> {
+    let is_model = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ron"));
+    if !is_model {
+        return match crate::analysis::Results::read_csv(path) {
+            Ok(results) => {
+                let what = format!("results file, {} rows", results.t.len());
+                Ok(Side { results, what })
+            }
+            Err(e @ crate::analysis::Error::Io { .. }) => {
+                eprintln!("error: {e}");
+                Err(ExitCode::from(EXIT_IO))
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                Err(ExitCode::from(EXIT_MODEL))
+            }
+        };
+    }
+    let mut nl = crate::load(path).map_err(|d| model_error(&d))?;
+    if let Some(r) = rtol {
+        nl.simulation.rtol = r;
+    }
+    if let Some(a) = atol {
+        nl.simulation.atol = a;
+    }
+    let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
+    match crate::run_netlist(&nl, &crate::options(&nl.simulation)) {
+        Ok((mem, summary)) => {
+            let results = crate::results(&mem).map_err(|e| {
+                eprintln!("error: {}: {e}", path.display());
+                ExitCode::from(EXIT_MODEL)
+            })?;
+            let what = format!(
+                "simulated at rtol {rt:e}, atol {at:e}: {} rows, {} steps, {} events",
+                results.t.len(),
+                summary.stats.steps,
+                summary.events.len()
+            );
+            Ok(Side { results, what })
+        }
+        Err(crate::RunError::Model(d)) => Err(model_error(&d)),
+        Err(crate::RunError::Solve(f)) => {
+            eprintln!("error: {}: {}", path.display(), f.error);
+            Err(ExitCode::from(EXIT_SOLVER))
+        }
+    }
+}
+
+fn usage_error(message: String) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(EXIT_USAGE)
+}
+
+/// `NAME=VALUE` split at the first `=`, both sides trimmed and non-empty.
+fn split_assignment<'a>(flag: &str, s: &'a str) -> Result<(&'a str, &'a str), String> {
+    match s.split_once('=') {
+        Some((a, b)) if !a.trim().is_empty() && !b.trim().is_empty() => Ok((a.trim(), b.trim())),
+        _ => Err(format!("{flag} {s}: expected NAME=VALUE")),
+    }
+}
+
+fn compare_options(a: &CompareArgs) -> Result<crate::analysis::Options, String> {
+    let mut opts = crate::analysis::Options {
+        step: if a.step { crate::analysis::StepSelection::All } else { crate::analysis::StepSelection::Auto },
+        step_time: a.step_time,
+        ..Default::default()
+    };
+    for m in &a.map {
+        let (x, y) = split_assignment("--map", m)?;
+        opts.map.push((x.to_string(), y.to_string()));
+    }
+    for t in &a.tol {
+        let (name, value) = split_assignment("--tol", t)?;
+        let v = crate::model::units::parse_quantity_any(value)
+            .map(|(v, _)| v)
+            .map_err(|e| format!("--tol {t}: {e}"))?;
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(format!("--tol {t}: a tolerance must be a finite number ≥ 0"));
+        }
+        opts.tolerances.push((name.to_string(), v));
+    }
+    for (flag, v) in [("--rtol", a.rtol), ("--atol", a.atol)] {
+        if let Some(v) = v {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!("{flag} must be a positive number, got {v}"));
+            }
+        }
+    }
+    Ok(opts)
+}
+
+fn compare(args: &CompareArgs) -> ExitCode {
+    let opts = match compare_options(args) {
+        Ok(o) => o,
+        Err(m) => return usage_error(m),
+    };
+    let a = match load_side(&args.a, args.rtol, args.atol) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let b = match load_side(&args.b, args.rtol, args.atol) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let c = match crate::analysis::compare(&a.results, &b.results, &opts) {
+        Ok(c) => c,
+        Err(e) => return usage_error(e.to_string()),
+    };
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "A: {} ({})", args.a.display(), a.what);
+    let _ = writeln!(out, "B: {} ({})", args.b.display(), b.what);
+    let (t0, t1) = (c.t[0], c.t[c.t.len() - 1]);
+    let _ = writeln!(out, "{} common times from {t0} s to {t1} s (A's times within B's range)\n", c.t.len());
+    print_comparison(&mut out, &c);
+    if let Some(path) = &args.plot {
+        let name = |p: &Path| p.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        let (la, lb) = (format!("A: {}", name(&args.a)), format!("B: {}", name(&args.b)));
+        let title = format!("{} vs {}", name(&args.a), name(&args.b));
+        if let Err(e) = crate::analysis::plot::plot_comparison(path, &c, &la, &lb, &title) {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_IO);
+        }
+        let _ = writeln!(out, "\nplot written to {}", path.display());
+    }
+    let failures = c.failures();
+    if failures.is_empty() {
+        return ExitCode::SUCCESS;
+    }
+    for s in &failures {
+        eprintln!(
+            "error: `{}` differs by up to {:.3e} {} (at t = {} s), more than its tolerance {:e}",
+            s.name_a,
+            s.max_abs,
+            s.unit,
+            s.t_max_abs,
+            s.tolerance.unwrap_or(0.0)
+        );
+    }
+    ExitCode::from(EXIT_TOLERANCE)
+}
+
+/// Prints rows as columns: the first left-aligned, the others right-aligned, each as wide as its
+/// widest cell.
+fn print_table(out: &mut impl Write, rows: &[Vec<String>]) {
+    let ncol = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let width: Vec<usize> = (0..ncol)
+        .map(|j| rows.iter().filter_map(|r| r.get(j)).map(|c| c.chars().count()).max().unwrap_or(0))
+        .collect();
+    for r in rows {
+        let mut line = String::new();
+        for (j, c) in r.iter().enumerate() {
+            let pad = width[j] - c.chars().count();
+            if j == 0 {
+                line.push_str(c);
+                line.push_str(&" ".repeat(pad));
+            } else {
+                line.push_str("   ");
+                line.push_str(&" ".repeat(pad));
+                line.push_str(c);
+            }
+        }
+        let _ = writeln!(out, "{}", line.trim_end());
+    }
+}
+
+fn print_comparison(out: &mut impl Write, c: &crate::analysis::Comparison) {
+    let name = |s: &crate::analysis::SignalComparison| {
+        if s.name_a == s.name_b {
+            s.name_a.clone()
+        } else {
+            format!("{}={}", s.name_a, s.name_b)
+        }
+    };
+    let mut rows = vec![["signal", "unit", "max |A−B|", "at t [s]", "max rel", "RMS A−B", "tolerance"]
+        .map(String::from)
+        .to_vec()];
+    for s in &c.signals {
+        let tol = match s.tolerance {
+            Some(t) if s.within_tolerance() => format!("{t:.1e} ok"),
+            Some(t) => format!("{t:.1e} EXCEEDED"),
+            None => "-".into(),
+        };
+        rows.push(vec![
+            name(s),
+            if s.unit.is_empty() { "-".into() } else { s.unit.clone() },
+            format!("{:.3e}", s.max_abs),
+            format!("{:.6}", s.t_max_abs),
+            format!("{:.2e}", s.max_rel),
+            format!("{:.3e}", s.rms),
+            tol,
+        ]);
+    }
+    print_table(out, &rows);
+    if !c.only_a.is_empty() {
+        let _ = writeln!(out, "only in A (not compared): {}", c.only_a.join(", "));
+    }
+    if !c.only_b.is_empty() {
+        let _ = writeln!(out, "only in B (not compared): {}", c.only_b.join(", "));
+    }
+    let steps: Vec<_> = c.signals.iter().filter_map(|s| s.step.map(|m| (s, m))).collect();
+    if steps.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "\nstep responses, A | B (rise 10–90 %, settling to 2 % from the step time):");
+    let mut rows =
+        vec![["signal", "step at [s]", "rise time [s]", "overshoot [%]", "settling time [s]", "final value"]
+            .map(String::from)
+            .to_vec()];
+    for (s, (a, b)) in steps {
+        rows.push(vec![
+            name(s),
+            format!("{:.4} | {:.4}", a.t_step, b.t_step),
+            format!("{:.5} | {:.5}", a.rise_time, b.rise_time),
+            format!("{:.3} | {:.3}", a.overshoot, b.overshoot),
+            format!("{:.5} | {:.5}", a.settling_time, b.settling_time),
+            format!("{:.6e} | {:.6e}", a.final_value, b.final_value),
+        ]);
+    }
+    print_table(out, &rows);
 }
