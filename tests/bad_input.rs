@@ -408,7 +408,7 @@ fn inductor_in_series_with_a_current_source_is_high_index() {
         Loc::First(r#""source": Current"#, 0),
         &[
             "index > 1",
-            "CurrentSource `source` (source current) constrains the state `source.p.i` (the state of Inductor \
+            "CurrentSource `source` (source current) constrains the state `coil.p.i` (the state of Inductor \
              `coil`) algebraically",
         ],
     );

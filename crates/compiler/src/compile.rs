@@ -3,7 +3,7 @@
 use std::collections::HashMap;
 
 use kirchhoff_model::{Alias, Causality, Domain, Eval, Model, Pattern, Port, Start};
-use kirchhoff_netlist::{did_you_mean, Diagnostic, Netlist, PortRef, Span};
+use kirchhoff_netlist::{did_you_mean, ComponentDecl, Diagnostic, Netlist, PortRef, Span};
 
 use crate::dae::{
     CompiledComponent, Csc, Dae, NodeSum, Origin, Output, SlotRef, StructureStats, SurfaceInfo, TimeEvent,
@@ -97,11 +97,15 @@ fn err(code: &'static str, message: String, netlist: &Netlist) -> Diagnostic {
 
 /// Compiles a netlist into a DAE, or explains in the netlist's words why it cannot.
 pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
-    // 1. Instantiate.
-    let mut insts = Vec::with_capacity(netlist.components.len());
+    // 1. Instantiate, in the canonical order of component names: the unknowns, the equations
+    // and their signs then do not depend on the order of the file (components, connections,
+    // ports within a connection), and neither do the results, to the last bit.
+    let mut decls: Vec<&ComponentDecl> = netlist.components.iter().collect();
+    decls.sort_by(|a, b| a.name.cmp(&b.name));
+    let mut insts = Vec::with_capacity(decls.len());
     let mut offset = 0;
-    let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(netlist.components.len());
-    for (ci, decl) in netlist.components.iter().enumerate() {
+    let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(decls.len());
+    for (ci, decl) in decls.iter().enumerate() {
         let model = (decl.ty.build)(&decl.params).map_err(|m| {
             err("kirchhoff::invalid_parameters", format!("{} `{}`: {m}", decl.ty.name, decl.name), netlist)
                 .label(decl.span.clone(), "this component")
@@ -178,7 +182,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         let inst = &insts[ci];
         let Some(pi) = inst.ports.iter().position(|p| p.name == r.port) else {
             let names: Vec<&str> = inst.ports.iter().map(|p| p.name).collect();
-            let ty = netlist.components[ci].ty.name;
+            let ty = decls[ci].ty.name;
             let help = match did_you_mean(&r.port, names.iter().copied()) {
                 Some(s) => {
                     format!("did you mean `{}.{s}`? {ty} has ports: {}", r.component, names.join(", "))
@@ -261,8 +265,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
             nodes[n].push((ci, pi));
         }
     }
-    let pname =
-        |ci: usize, pi: usize| format!("{}.{}", netlist.components[ci].name, insts[ci].ports[pi].name);
+    let pname = |ci: usize, pi: usize| format!("{}.{}", decls[ci].name, insts[ci].ports[pi].name);
     let pspan = |ci: usize, pi: usize| {
         first_ref[port_base[ci] + pi].clone().unwrap_or_else(|| insts[ci].span.clone())
     };
@@ -273,7 +276,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         let ci = insts.partition_point(|i| i.offset <= slot) - 1;
         let inst = &insts[ci];
         let k = slot - inst.offset;
-        let cname = &netlist.components[ci].name;
+        let cname = &decls[ci].name;
         if k >= inst.var_base {
             return format!("{cname}.{}", inst.var_names[k - inst.var_base].0);
         }
@@ -348,19 +351,16 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
             node_sums_raw.push((n, ports.iter().map(|p| (slot(p) + 1, 1.0)).collect()));
         }
     }
-    // Unconnected ports.
-    for (ci, inst) in insts.iter().enumerate() {
+    // Unconnected ports: the errors in file order, then the defaults of unconnected inputs.
+    for decl in &netlist.components {
+        let ci = by_name[decl.name.as_str()];
+        let inst = &insts[ci];
         for (pi, p) in inst.ports.iter().enumerate() {
             if connected[port_base[ci] + pi] {
                 continue;
             }
-            let s = inst.offset + inst.port_slot[pi] as usize;
             match p.causality {
-                Causality::Output => {}
-                Causality::Input { default: Some(v) } => {
-                    cls.bind(s, v).map_err(conflict)?;
-                    n_node_eqs += 1;
-                }
+                Causality::Output | Causality::Input { default: Some(_) } => {}
                 Causality::Input { default: None } => {
                     return Err(err(
                         "kirchhoff::unconnected_input",
@@ -383,6 +383,17 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
                         p.domain.name()
                     )));
                 }
+            }
+        }
+    }
+    for (ci, inst) in insts.iter().enumerate() {
+        for (pi, p) in inst.ports.iter().enumerate() {
+            if connected[port_base[ci] + pi] {
+                continue;
+            }
+            if let Causality::Input { default: Some(v) } = p.causality {
+                cls.bind(inst.offset + inst.port_slot[pi] as usize, v).map_err(conflict)?;
+                n_node_eqs += 1;
             }
         }
     }
@@ -435,30 +446,39 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
                 members.entry(r).or_default().push((ci, pi));
             }
         }
-        let mut floating: Vec<_> = grounded.iter().filter(|(_, &g)| !g).map(|(&r, _)| r).collect();
-        floating.sort();
-        if let Some(r) = floating.first() {
-            let m = &members[r];
-            let mut comps: Vec<&str> = m.iter().map(|&(c, _)| netlist.components[c].name.as_str()).collect();
-            comps.dedup();
+        // Report the floating circuit, and its components, in the order of the file.
+        let in_file_order = |cs: &mut Vec<usize>| {
+            cs.sort_by_key(|&c| (decls[c].span.start, c));
+            cs.dedup();
+        };
+        let mut floating: Vec<(usize, usize)> = grounded
+            .iter()
+            .filter(|(_, &g)| !g)
+            .map(|(&r, _)| (members[&r].iter().map(|&(c, _)| decls[c].span.start).min().unwrap_or(0), r))
+            .collect();
+        floating.sort_unstable();
+        if let Some(&(_, r)) = floating.first() {
+            let mut cs: Vec<usize> = members[&r].iter().map(|&(c, _)| c).collect();
+            in_file_order(&mut cs);
             let mut d = err(
                 "kirchhoff::floating_circuit",
                 format!(
                     "the circuit of {} has no ground: its potentials are not fixed",
-                    comps.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(", ")
+                    cs.iter().map(|&c| format!("`{}`", decls[c].name)).collect::<Vec<_>>().join(", ")
                 ),
                 netlist,
             )
             .help("add a `Ground` component and connect its `p` to one node of this circuit");
-            for &(c, _) in m.iter().take(1) {
-                d = d.label(insts[c].span.clone(), "part of the floating circuit");
-            }
+            d = d.label(insts[cs[0]].span.clone(), "part of the floating circuit");
             return Err(d);
         }
     }
 
     // 5. Classes → unknowns.
+    // Each unknown is the value of the first slot of its class (which slot is the union-find
+    // root depends on the order of the unions, that is of the file): its name and its sign.
     let mut unknown_of_root: Vec<u32> = vec![u32::MAX; nraw];
+    let mut first_sign: Vec<f64> = vec![1.0; nraw];
     let mut names = Vec::new();
     let mut units = Vec::new();
     let mut slot_ref = Vec::with_capacity(nraw);
@@ -469,10 +489,12 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         } else {
             if unknown_of_root[r] == u32::MAX {
                 unknown_of_root[r] = names.len() as u32;
+                first_sign[r] = sign;
                 names.push(raw_name(s));
                 units.push(raw_unit(&insts, s));
             }
-            SlotRef::Var { idx: unknown_of_root[r], sign }
+            // value(s) = sign·value(root) and value(root) = first_sign·value(first slot).
+            SlotRef::Var { idx: unknown_of_root[r], sign: sign * first_sign[r] }
         };
         slot_ref.push(sr);
     }
@@ -496,13 +518,13 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
                 let v = sign * value;
                 if fx {
                     if fixed[i] && (y0[i] - v).abs() > 1e-12 * v.abs().max(1.0) {
-                        let other = start_owner[i]
-                            .map_or(String::new(), |o| format!(" and `{}`", netlist.components[o].name));
+                        let other =
+                            start_owner[i].map_or(String::new(), |o| format!(" and `{}`", decls[o].name));
                         return Err(err(
                             "kirchhoff::conflicting_start",
                             format!(
                                 "`{}` starts at {} in `{}`{other} says {}",
-                                names[i], v, netlist.components[ci].name, y0[i]
+                                names[i], v, decls[ci].name, y0[i]
                             ),
                             netlist,
                         )
@@ -587,8 +609,8 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
             time_events.push(TimeEvent { t, comp: ci, local });
         }
         comps.push(CompiledComponent {
-            name: netlist.components[ci].name.clone(),
-            type_name: netlist.components[ci].ty.name,
+            name: decls[ci].name.clone(),
+            type_name: decls[ci].ty.name,
             model: Box::new(NoModel),
             slots,
             port_slot: inst.port_slot.clone(),
@@ -609,12 +631,18 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         let row = origins.len();
         let ports: Vec<String> = nodes[*node].iter().map(|&(c, p)| format!("`{}`", pname(c, p))).collect();
         origins.push(Origin::Node { ports: ports.join(", ") });
-        let mut t: Vec<(u32, f64)> = Vec::new();
+        // Terms merged per unknown, in order of first appearance. A ground node can have as many
+        // ports as the model has components: look terms up in a map, not by scanning.
+        let mut t: Vec<(u32, f64)> = Vec::with_capacity(terms.len());
+        let mut at: HashMap<u32, usize> = HashMap::with_capacity(terms.len());
         for &(s, sg) in terms {
             if let SlotRef::Var { idx, sign } = slot_ref[s] {
-                match t.iter_mut().find(|(u, _)| *u == idx) {
-                    Some(e) => e.1 += sg * sign,
-                    None => t.push((idx, sg * sign)),
+                match at.get(&idx) {
+                    Some(&k) => t[k].1 += sg * sign,
+                    None => {
+                        at.insert(idx, t.len());
+                        t.push((idx, sg * sign));
+                    }
                 }
             }
         }
@@ -651,11 +679,19 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         }
         v.join(", ")
     };
+    // Diagnostics list equations in the order of the file (components are compiled in name
+    // order); node sums come last.
+    let row_file_pos = |r: usize| match origins[r] {
+        Origin::Component { comp, .. } => decls[comp].span.start,
+        Origin::Node { .. } => usize::MAX,
+    };
     let full: Vec<Vec<u32>> = rows.iter().map(|r| r.iter().map(|&(u, _, _)| u).collect()).collect();
     let m = maximum_matching(&full, n);
     if neq != n || m.iter().any(Option::is_none) {
-        let (over_rows, over_cols) = over_determined(&full, n, &m);
-        let (under_rows, under_cols) = under_determined(&full, n, &m);
+        let (mut over_rows, over_cols) = over_determined(&full, n, &m);
+        let (mut under_rows, under_cols) = under_determined(&full, n, &m);
+        over_rows.sort_by_key(|&r| (row_file_pos(r), r));
+        under_rows.sort_by_key(|&r| (row_file_pos(r), r));
         let mut msg = if neq == n {
             format!("the model's {n} equations cannot determine its {n} unknowns (structurally singular)")
         } else {
@@ -697,7 +733,7 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
                 return d;
             }
             labelled.push(comp);
-            d.label(netlist.components[comp].span.clone(), text)
+            d.label(decls[comp].span.clone(), text)
         };
         for &r in &over_rows {
             if let Origin::Component { comp, what } = origins[r] {
@@ -725,7 +761,8 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
     if m1.iter().any(Option::is_none) {
         // The equations that cannot be solved for the derivatives and algebraic unknowns: they
         // constrain states (differential unknowns) without involving any derivative.
-        let (bad, _) = over_determined(&index_rows, n, &m1);
+        let (mut bad, _) = over_determined(&index_rows, n, &m1);
+        bad.sort_by_key(|&r| (row_file_pos(r), r));
         let mut states: Vec<usize> = bad
             .iter()
             .flat_map(|&r| {
@@ -778,14 +815,14 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
             if let Origin::Component { comp, what } = origins[r] {
                 if !labelled.contains(&comp) && labelled.len() < 6 {
                     labelled.push(comp);
-                    d = d.label(netlist.components[comp].span.clone(), format!("constraint ({what})"));
+                    d = d.label(decls[comp].span.clone(), format!("constraint ({what})"));
                 }
             }
         }
         for &comp in &holders {
             if !labelled.contains(&comp) && labelled.len() < 6 {
                 labelled.push(comp);
-                d = d.label(netlist.components[comp].span.clone(), "its state");
+                d = d.label(decls[comp].span.clone(), "its state");
             }
         }
         return Err(d);
@@ -826,7 +863,8 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
     time_events.sort_by(|a, b| a.t.total_cmp(&b.t));
 
     // 9. Outputs.
-    let outputs = resolve_outputs(netlist, &comps, &names, &units, &slot_ref_by_comp(&comps))?;
+    let file_order: Vec<usize> = netlist.components.iter().map(|d| by_name[d.name.as_str()]).collect();
+    let outputs = resolve_outputs(netlist, &comps, &file_order)?;
 
     let ndiff = differential.iter().filter(|&&d| d).count();
     let stats = StructureStats {
@@ -865,10 +903,6 @@ fn owner_of_unknown(comps: &[CompiledComponent], u: usize) -> Option<usize> {
     comps
         .iter()
         .position(|c| c.slots.iter().any(|s| matches!(s, SlotRef::Var { idx, .. } if *idx as usize == u)))
-}
-
-fn slot_ref_by_comp(comps: &[CompiledComponent]) -> Vec<&[SlotRef]> {
-    comps.iter().map(|c| c.slots.as_slice()).collect()
 }
 
 fn describe_origin(origins: &[Origin], comps: &[CompiledComponent], r: usize) -> String {
@@ -918,32 +952,33 @@ pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, String)> {
     out
 }
 
+/// The outputs the model names, or every variable of every component in file order.
+/// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component.
 fn resolve_outputs(
     netlist: &Netlist,
     comps: &[CompiledComponent],
-    _names: &[String],
-    _units: &[String],
-    slots: &[&[SlotRef]],
+    file_order: &[usize],
 ) -> Result<Vec<Output>, Diagnostic> {
     let mut outputs = Vec::new();
     if netlist.outputs.is_empty() {
-        for (ci, c) in comps.iter().enumerate() {
+        for &ci in file_order {
+            let c = &comps[ci];
             for (path, k, unit) in variable_paths(c) {
-                outputs.push(Output { name: format!("{}.{path}", c.name), slot: slots[ci][k], unit });
+                outputs.push(Output { name: format!("{}.{path}", c.name), slot: c.slots[k], unit });
             }
         }
         return Ok(outputs);
     }
     for o in &netlist.outputs {
         let (comp, rest) = o.path.split_once('.').unwrap_or((o.path.as_str(), ""));
-        let Some(ci) = comps.iter().position(|c| c.name == comp) else {
+        let Ok(ci) = comps.binary_search_by(|c| c.name.as_str().cmp(comp)) else {
             let mut d = err(
                 "kirchhoff::unknown_output",
                 format!("output `{}`: no component `{comp}`", o.name),
                 netlist,
             )
             .label(o.span.clone(), "unknown component");
-            if let Some(s) = did_you_mean(comp, comps.iter().map(|c| c.name.as_str())) {
+            if let Some(s) = did_you_mean(comp, netlist.components.iter().map(|c| c.name.as_str())) {
                 d = d.help(format!("did you mean `{s}`?"));
             }
             return Err(d);
@@ -963,7 +998,7 @@ fn resolve_outputs(
             .label(o.span.clone(), "unknown variable")
             .help(help));
         };
-        outputs.push(Output { name: o.name.clone(), slot: slots[ci][*k], unit: unit.clone() });
+        outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[*k], unit: unit.clone() });
     }
     Ok(outputs)
 }
@@ -1012,9 +1047,10 @@ mod tests {
         assert_eq!(dae.n, 5);
         assert_eq!((dae.stats.differential, dae.stats.algebraic), (1, 4));
         assert_eq!(dae.stats.nodes, 3);
-        let mut names = dae.names.clone();
-        names.sort();
-        assert_eq!(names, ["c.v", "gnd.p.i", "r.n.v", "source.p.i", "source.p.v"]);
+        // Each unknown is named after the first slot of its class in name order (c, gnd, r,
+        // source): the node r.n = c.p, the loop current, c.v, the ground current, the node
+        // source.p = r.p.
+        assert_eq!(dae.names, ["c.p.v", "c.p.i", "c.v", "gnd.p.i", "r.p.v"]);
         // Equations: source, resistor, capacitor (2), one node sum.
         assert_eq!(dae.origins.len(), 5);
         assert_eq!(dae.node_sums.len(), 1);
@@ -1052,7 +1088,7 @@ mod tests {
 
     #[test]
     fn rc_jacobian_pattern_matches_a_hand_count() {
-        // Unknowns v1 = source.p.v, v2 = r.n.v, i = source.p.i, ig = gnd.p.i, c.v. Rows:
+        // Unknowns v1 = r.p.v (= source.p.v), v2 = c.p.v, i = c.p.i, ig = gnd.p.i, c.v. Rows:
         // source {v1}; resistor {v1, v2, i}; c "voltage across" {c.v, v2}; c "charge balance"
         // {c.v (ẏ), i}; ground node sum {ig}: c.n.i = i and source.n.i = −i cancel. 9 entries.
         let dae = compile_text(RC).unwrap();
