@@ -21,6 +21,7 @@
 mod common;
 
 use common::{repo_path, Lcg};
+use kirchhoff::generate::{hydraulic_line, rc_ladder, Inlet};
 use kirchhoff::model::param::Default as ParamDefault;
 use kirchhoff::model::{Check, Domain, Dual, Eval, Kind, Model, Params, Pattern, Value};
 
@@ -328,6 +329,9 @@ fn dae_models() -> Vec<(String, String)> {
         file("models/msd.ron"),
         file("models/eha.ron"),
         ("all_domains".to_string(), ALL_DOMAINS.to_string()),
+        ("ladder(20)".to_string(), rc_ladder(20)),
+        ("hydraulic_line(10, flow)".to_string(), hydraulic_line(10, Inlet::Flow(1e-5))),
+        ("hydraulic_line(10, pressure)".to_string(), hydraulic_line(10, Inlet::Pressure(1e7))),
     ]
 }
 
