@@ -3,8 +3,8 @@
 //! 1. Every component type in the registry (iterated, so new types are covered without touching
 //!    this file), at seeded random admissible parameters and points, in every combination of its
 //!    mode values: the dual-number columns `∂r/∂x_k` and `∂r/∂ẋ_k` equal central differences of the
-//!    `f64` residual, the dual values equal the `f64` residual, and the structural pattern covers
-//!    every nonzero.
+//!    `f64` residual, the dual values equal the `f64` residual, and the structural pattern, taken at
+//!    another point, covers every nonzero (the compiler takes it once, at the start values).
 //! 2. Whole compiled models: `Dae::jacobian_dense` and `Dae::jacobian_sparse` equal central
 //!    differences of `Dae::residual` along `(e_k, cj·e_k)`, which also checks the compiler's alias
 //!    signs, seeds and sparse positions.
@@ -211,14 +211,19 @@ fn every_component_jacobian_matches_central_differences() {
                 (0..ns).map(|k| sample(&mut rng, start[k], l.scale[k].0, l.scale[k].1)).collect();
             let dx: Vec<f64> = (0..ns).map(|k| sample(&mut rng, None, l.scale[k].0, false)).collect();
             let t = rng.range(0.0, 2.0);
+            // The compiler evaluates the structure once, at the start values: it must not depend
+            // on the point. Take it at a second, independent point.
+            let xq: Vec<f64> =
+                (0..ns).map(|k| sample(&mut rng, start[k], l.scale[k].0, l.scale[k].1)).collect();
+            let dxq: Vec<f64> = (0..ns).map(|k| sample(&mut rng, None, l.scale[k].0, false)).collect();
             for modes in mode_combinations(m) {
                 let ctx = format!("{} (point {point}, modes {modes:?})", ty.name);
                 let r0 = eval_f64(m, &l, t, &x, &dx, &modes);
                 assert!(r0.iter().all(|v| v.is_finite()), "{ctx}: residual {r0:?} at x = {x:?}");
 
-                // Structure at this point.
-                let xp: Vec<Pattern> = (0..ns).map(|k| Pattern::var(x[k], k)).collect();
-                let dxp: Vec<Pattern> = (0..ns).map(|k| Pattern::der(dx[k], k)).collect();
+                // Structure, at the other point.
+                let xp: Vec<Pattern> = (0..ns).map(|k| Pattern::var(xq[k], k)).collect();
+                let dxp: Vec<Pattern> = (0..ns).map(|k| Pattern::der(dxq[k], k)).collect();
                 let mut rp = vec![Pattern::default(); neq];
                 m.residuals_pattern(&Eval::new(t, &xp, &dxp, &l.port_slot, l.var_base, &modes), &mut rp);
 
