@@ -2,9 +2,11 @@
 //!
 //! This facade re-exports the crates in data-flow order: [`model`] (the component contract),
 //! [`library`] (the components), [`netlist`] (RON files), [`compiler`] (netlist → DAE) and
-//! [`solver`] (DAE → results). [`load`] and [`run`] are the short path used by the CLI and tests.
+//! [`solver`] (DAE → results), then [`analysis`] (results → comparisons, step metrics, plots).
+//! [`load`] and [`run`] are the short path used by the CLI and tests.
 #![warn(missing_docs)]
 
+pub use kirchhoff_analysis as analysis;
 pub use kirchhoff_compiler as compiler;
 pub use kirchhoff_library as library;
 pub use kirchhoff_model as model;
@@ -83,4 +85,10 @@ pub fn run_netlist(
     let mut mem = solver::Memory::default();
     let summary = solver::simulate(dae, opts, &mut mem).map_err(RunError::Solve)?;
     Ok((mem, summary))
+}
+
+/// The outputs of a run as [`analysis::Results`] (for comparisons and plots): names and units from
+/// the solver, a unit in brackets in an output's name (`"U [V]"`) where the solver's unit is `1`.
+pub fn results(mem: &solver::Memory) -> Result<analysis::Results, String> {
+    analysis::Results::from_rows(&mem.names, &mem.units, mem.t.clone(), &mem.rows)
 }

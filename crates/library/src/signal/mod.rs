@@ -69,6 +69,10 @@ impl Component for Step {
     fn equations(&self) -> Vec<&'static str> {
         vec!["step output"]
     }
+    fn starts(&self) -> Vec<Start> {
+        // A guess, as for `Constant`.
+        vec![Start { slot: 0, value: self.step.before, fixed: false }]
+    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.step.value::<S>(e.mode(0));
     }

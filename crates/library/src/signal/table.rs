@@ -1,7 +1,7 @@
 //! Time tables for command and load profiles: piecewise constant (`Table`) and piecewise linear
 //! (`LinearTable`).
 
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar};
+use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar, Start};
 
 /// `y = before` for `t < times[0]`, `y = values[k]` for `times[k] ≤ t < times[k+1]`. Every breakpoint
 /// is a time event, hit exactly; the mode is the number of breakpoints passed.
@@ -17,6 +17,11 @@ impl Component for Table {
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["table output"]
+    }
+    fn starts(&self) -> Vec<Start> {
+        // A guess (the value before the first breakpoint) for blocks that choose their mode from
+        // their inputs before the consistent initialisation.
+        vec![Start { slot: 0, value: self.before, fixed: false }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let m = e.mode(0) as usize;
@@ -76,6 +81,11 @@ pub static TABLE: ComponentType = ComponentType {
 /// Piecewise-linear function of time through the points `(times[k], values[k])`, held constant
 /// before the first and after the last breakpoint. Every breakpoint is a time event, so IDA stops
 /// exactly at each kink; the mode is the number of breakpoints passed and selects the segment.
+///
+/// A ramp is an algebraic signal that changes with time. IDA starts the rate of every algebraic
+/// unknown from zero at the start and after each event, and its error test on algebraic unknowns
+/// (`error_control: "all"`, the default) then rejects the first step again and again: a model
+/// driven by a ramp needs `error_control: "states"` (or a ramp made by an `Integrator`).
 pub struct LinearTable {
     times: Vec<f64>,
     values: Vec<f64>,
@@ -103,6 +113,10 @@ impl Component for LinearTable {
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["linear table output"]
+    }
+    fn starts(&self) -> Vec<Start> {
+        // A guess, as for `Table`.
+        vec![Start { slot: 0, value: self.values[0], fixed: false }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.value(e.mode(0) as usize, e.t);

@@ -1,0 +1,54 @@
+//! Analysis of simulation results: the last stage of the data flow, after the solver.
+//!
+//! - [`Results`]: named time series with units, from a solver run or read from a CSV file
+//!   (Kirchhoff's own, or one exported from Simulink or Amesim: time column `t` or `time`, any
+//!   column order, units in brackets after a name, `x [m]`).
+//! - [`compare()`]: two results side by side on common times, signal by signal: maximum absolute and
+//!   relative difference, RMS difference, time of the largest difference, tolerances.
+//! - [`step`]: rise time, overshoot, settling time and final value of step responses.
+//! - [`plot`]: PNG or SVG plots of results and of comparisons (plotters).
+//!
+//! This crate knows nothing of models or solvers: it works on numbers, names and units.
+#![warn(missing_docs)]
+
+pub mod compare;
+pub mod plot;
+pub mod results;
+pub mod step;
+
+pub use compare::{compare, Comparison, Options, SignalComparison, StepSelection};
+pub use results::{split_unit, Results, Signal};
+pub use step::StepMetrics;
+
+/// What can go wrong reading, comparing or plotting results.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A results file could not be read.
+    #[error("cannot read `{path}`: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A results file is not a valid table.
+    #[error("{path}: {message}")]
+    Format {
+        /// File (or the name given for the text).
+        path: String,
+        /// What is wrong, with the line where it helps.
+        message: String,
+    },
+    /// Results that cannot be compared as asked (no overlap, unknown signal in a map or tolerance).
+    #[error("{0}")]
+    Compare(String),
+    /// Writing a plot failed.
+    #[error("cannot plot to `{path}`: {message}")]
+    Plot {
+        /// Output file.
+        path: String,
+        /// Cause.
+        message: String,
+    },
+}

@@ -1,0 +1,275 @@
+//! Named time series with units, and the CSV reader.
+
+use std::path::Path;
+
+use crate::Error;
+
+/// One result column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Signal {
+    /// Name, without any unit (`x`, `P1`).
+    pub name: String,
+    /// SI unit as known (`m`, `Pa`); empty when unknown.
+    pub unit: String,
+    /// One value per time of [`Results::t`].
+    pub values: Vec<f64>,
+}
+
+/// A table of signals over time. Times are non-decreasing; a time may repeat (a row before and
+/// one after an event), and the later row is then the value from that time on.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Results {
+    /// Times [s].
+    pub t: Vec<f64>,
+    /// Signals, in column order.
+    pub signals: Vec<Signal>,
+}
+
+/// Splits `"x [m]"` into `("x", Some("m"))`; a name without brackets has no unit. Surrounding
+/// whitespace is removed from both.
+pub fn split_unit(header: &str) -> (String, Option<String>) {
+    let h = header.trim();
+    if let (Some(open), true) = (h.rfind('['), h.ends_with(']')) {
+        let name = h[..open].trim();
+        if !name.is_empty() {
+            return (name.to_string(), Some(h[open + 1..h.len() - 1].trim().to_string()));
+        }
+    }
+    (h.to_string(), None)
+}
+
+/// The unit shown for a solver unit: signals and dimensionless quantities have unit `1`, which says
+/// nothing on an axis, so it becomes "unknown" (empty).
+fn known_unit(u: &str) -> String {
+    let u = u.trim();
+    if u == "1" {
+        String::new()
+    } else {
+        u.to_string()
+    }
+}
+
+impl Results {
+    /// Checks and assembles results: every signal has one value per time, times are finite and
+    /// non-decreasing, names are unique.
+    pub fn new(t: Vec<f64>, signals: Vec<Signal>) -> Result<Self, String> {
+        if let Some(k) = t.iter().position(|v| !v.is_finite()) {
+            return Err(format!("time {} (row {}) is not finite", t[k], k + 1));
+        }
+        if let Some(k) = t.windows(2).position(|w| w[1] < w[0]) {
+            return Err(format!("times decrease at data row {}: {} after {}", k + 2, t[k + 1], t[k]));
+        }
+        for (i, s) in signals.iter().enumerate() {
+            if s.values.len() != t.len() {
+                return Err(format!("`{}` has {} values for {} times", s.name, s.values.len(), t.len()));
+            }
+            if signals[..i].iter().any(|o| o.name == s.name) {
+                return Err(format!("two columns are called `{}`", s.name));
+            }
+        }
+        Ok(Results { t, signals })
+    }
+
+    /// Results from a solver's column-wise names and units and its rows (`rows[k][j]` is signal
+    /// `j` at time `t[k]`). A name may carry its unit in brackets (`"U [V]"`), which then takes the
+    /// place of an unknown (`1`) unit.
+    pub fn from_rows(
+        names: &[String],
+        units: &[String],
+        t: Vec<f64>,
+        rows: &[Vec<f64>],
+    ) -> Result<Self, String> {
+        let signals = names
+            .iter()
+            .enumerate()
+            .map(|(j, n)| {
+                let (name, bracket) = split_unit(n);
+                let unit = known_unit(units.get(j).map_or("", String::as_str));
+                let unit = if unit.is_empty() { bracket.unwrap_or_default() } else { unit };
+                Signal { name, unit, values: rows.iter().map(|r| r[j]).collect() }
+            })
+            .collect();
+        Results::new(t, signals)
+    }
+
+    /// Reads a CSV file (see [`Results::parse_csv`]).
+    pub fn read_csv(path: &Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        Results::parse_csv(&path.display().to_string(), &text)
+    }
+
+    /// Parses CSV text: a header row, then one row per time. The time column is the one called
+    /// `t` or `time` (any case, a unit in brackets allowed: `time [s]`), wherever it stands; every
+    /// other column is a signal, its unit taken from brackets after its name (`x [m]`). Fields are
+    /// separated by commas, or by semicolons or tabs when the header has no comma. `path` names the
+    /// text in errors.
+    pub fn parse_csv(path: &str, text: &str) -> Result<Self, Error> {
+        let bad = |message: String| Error::Format { path: path.to_string(), message };
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let first = text.lines().next().unwrap_or("");
+        let delimiter = if first.contains(',') {
+            b','
+        } else if first.contains(';') {
+            b';'
+        } else if first.contains('\t') {
+            b'\t'
+        } else {
+            b','
+        };
+        let mut rdr = csv::ReaderBuilder::new()
+            .delimiter(delimiter)
+            .trim(csv::Trim::All)
+            .comment(Some(b'#'))
+            .from_reader(text.as_bytes());
+        let header = rdr.headers().map_err(|e| bad(format!("cannot read the header: {e}")))?.clone();
+        if header.is_empty() || header.iter().all(str::is_empty) {
+            return Err(bad("the file is empty: expected a header row naming the columns".into()));
+        }
+        let cols: Vec<(String, Option<String>)> = header.iter().map(split_unit).collect();
+        let is_time = |n: &str| n.eq_ignore_ascii_case("t") || n.eq_ignore_ascii_case("time");
+        let times: Vec<usize> = (0..cols.len()).filter(|&j| is_time(&cols[j].0)).collect();
+        let tcol = match times.as_slice() {
+            [k] => *k,
+            [] => {
+                return Err(bad(format!(
+                    "no time column: expected one called `t` or `time`; the columns are {}",
+                    cols.iter().map(|c| format!("`{}`", c.0)).collect::<Vec<_>>().join(", ")
+                )))
+            }
+            _ => return Err(bad("more than one time column (`t`, `time`)".into())),
+        };
+        let mut t = Vec::new();
+        let mut values: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
+        for (k, rec) in rdr.records().enumerate() {
+            let rec = rec.map_err(|e| bad(format!("row {}: {e}", k + 2)))?;
+            if rec.iter().all(str::is_empty) {
+                continue;
+            }
+            let line = rec.position().map_or(k as u64 + 2, |p| p.line());
+            if rec.len() != cols.len() {
+                return Err(bad(format!("line {line}: {} fields, the header has {}", rec.len(), cols.len())));
+            }
+            for (j, field) in rec.iter().enumerate() {
+                let v: f64 = field.parse().map_err(|_| {
+                    bad(format!("line {line}, column `{}`: `{field}` is not a number", cols[j].0))
+                })?;
+                if !v.is_finite() {
+                    return Err(bad(format!("line {line}, column `{}`: {v} is not finite", cols[j].0)));
+                }
+                if j == tcol {
+                    t.push(v);
+                } else {
+                    values[j].push(v);
+                }
+            }
+        }
+        if t.is_empty() {
+            return Err(bad("no data rows after the header".into()));
+        }
+        let signals = cols
+            .into_iter()
+            .zip(values)
+            .enumerate()
+            .filter(|&(j, _)| j != tcol)
+            .map(|(_, ((name, unit), values))| Signal { name, unit: unit.unwrap_or_default(), values })
+            .collect();
+        Results::new(t, signals).map_err(bad)
+    }
+
+    /// The signal called `name` (without unit).
+    pub fn get(&self, name: &str) -> Option<&Signal> {
+        self.signals.iter().find(|s| s.name == name)
+    }
+
+    /// Names of all signals, in column order.
+    pub fn names(&self) -> Vec<&str> {
+        self.signals.iter().map(|s| s.name.as_str()).collect()
+    }
+
+    /// Value of `values` (one per [`Results::t`]) at time `t`, interpolated linearly; `None`
+    /// outside the time range. At a repeated time the later row counts.
+    pub fn interpolate(&self, values: &[f64], t: f64) -> Option<f64> {
+        interpolate(&self.t, values, t)
+    }
+}
+
+/// Linear interpolation of `(ts, ys)` at `t`; `None` outside `[ts[0], ts[last]]`. At a repeated
+/// time the last row with that time counts.
+pub fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> Option<f64> {
+    let (&first, &last) = (ts.first()?, ts.last()?);
+    if !(first..=last).contains(&t) {
+        return None;
+    }
+    // First index with ts[k] > t; the segment is [k − 1, k].
+    let k = ts.partition_point(|&x| x <= t);
+    if k == ts.len() {
+        return Some(ys[ts.len() - 1]);
+    }
+    let (t0, t1) = (ts[k - 1], ts[k]);
+    let (y0, y1) = (ys[k - 1], ys[k]);
+    if t == t0 {
+        return Some(y0);
+    }
+    Some(y0 + (y1 - y0) * ((t - t0) / (t1 - t0)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_in_brackets_are_split_off() {
+        assert_eq!(split_unit(" x [m] "), ("x".into(), Some("m".into())));
+        assert_eq!(split_unit("P1[Pa]"), ("P1".into(), Some("Pa".into())));
+        assert_eq!(split_unit("omega"), ("omega".into(), None));
+        assert_eq!(split_unit("[m]"), ("[m]".into(), None));
+    }
+
+    #[test]
+    fn csv_with_time_column_anywhere_units_and_semicolons() {
+        let r = Results::parse_csv("a.csv", "x [m];Time [s];v\n1;0;5\n2;0.5;6\n4;1;7\n").unwrap();
+        assert_eq!(r.t, vec![0.0, 0.5, 1.0]);
+        assert_eq!(r.names(), vec!["x", "v"]);
+        assert_eq!(r.get("x").unwrap().unit, "m");
+        assert_eq!(r.get("v").unwrap().values, vec![5.0, 6.0, 7.0]);
+    }
+
+    #[test]
+    fn csv_errors_name_the_line_and_column() {
+        let e = Results::parse_csv("a.csv", "t,x\n0,1\n1,oops\n").unwrap_err().to_string();
+        assert!(e.contains("line 3") && e.contains("`x`") && e.contains("oops"), "{e}");
+        let e = Results::parse_csv("a.csv", "s,x\n0,1\n").unwrap_err().to_string();
+        assert!(e.contains("no time column"), "{e}");
+        let e = Results::parse_csv("a.csv", "t,x\n1,1\n0,1\n").unwrap_err().to_string();
+        assert!(e.contains("times decrease at data row 2"), "{e}");
+        let e = Results::parse_csv("a.csv", "t,x\n0,1,2\n").unwrap_err().to_string();
+        assert!(e.contains("3 fields"), "{e}");
+    }
+
+    #[test]
+    fn interpolation_is_linear_and_right_continuous_at_repeated_times() {
+        let ts = [0.0, 1.0, 1.0, 3.0];
+        let ys = [0.0, 2.0, 10.0, 20.0];
+        assert_eq!(interpolate(&ts, &ys, 0.25), Some(0.5));
+        assert_eq!(interpolate(&ts, &ys, 1.0), Some(10.0));
+        assert_eq!(interpolate(&ts, &ys, 2.0), Some(15.0));
+        assert_eq!(interpolate(&ts, &ys, 3.0), Some(20.0));
+        assert_eq!(interpolate(&ts, &ys, 3.5), None);
+        assert_eq!(interpolate(&ts, &ys, -0.1), None);
+    }
+
+    #[test]
+    fn solver_unit_one_yields_to_a_bracketed_unit() {
+        let r = Results::from_rows(
+            &["U [V]".into(), "x".into(), "s".into()],
+            &["1".into(), "m".into(), "1".into()],
+            vec![0.0],
+            &[vec![1.0, 2.0, 3.0]],
+        )
+        .unwrap();
+        let units: Vec<&str> = r.signals.iter().map(|s| s.unit.as_str()).collect();
+        assert_eq!(r.names(), vec!["U", "x", "s"]);
+        assert_eq!(units, vec!["V", "m", ""]);
+    }
+}

@@ -1,0 +1,272 @@
+//! `compare`: the acausal EHA against its block diagram, a model against an independently written
+//! CSV on another time grid, and the `kirchhoff compare` / `simulate --plot` commands themselves.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use common::repo_path;
+use kirchhoff::analysis::{self, Comparison, Results};
+use kirchhoff::solver::Summary;
+
+/// Simulates a model file at the given tolerances.
+fn simulate(rel: &str, rtol: f64, atol: f64) -> (Results, Summary) {
+    let mut nl = kirchhoff::load(&repo_path(rel)).unwrap_or_else(|d| panic!("{}", d.render()));
+    nl.simulation.rtol = rtol;
+    nl.simulation.atol = atol;
+    let (mem, summary) = kirchhoff::run_netlist(&nl, &kirchhoff::options(&nl.simulation))
+        .unwrap_or_else(|e| panic!("{rel}: {e}"));
+    (kirchhoff::results(&mem).expect("valid results"), summary)
+}
+
+fn compare_models(a: &str, b: &str, rtol: f64, atol: f64) -> (Comparison, Summary, Summary) {
+    let ((ra, sa), (rb, sb)) = (simulate(a, rtol, atol), simulate(b, rtol, atol));
+    let c = analysis::compare(&ra, &rb, &analysis::Options::default()).expect("comparable");
+    (c, sa, sb)
+}
+
+fn max_abs(c: &Comparison, name: &str) -> f64 {
+    c.signals.iter().find(|s| s.name_a == name).unwrap_or_else(|| panic!("`{name}` not compared")).max_abs
+}
+
+const OUTPUTS: [&str; 8] = ["x", "v", "i", "omega", "P1", "P2", "Pac", "U"];
+
+/// Every EHA output is compared, on the full 1 ms grid.
+fn assert_all_outputs(c: &Comparison, rows: usize) {
+    let names: Vec<&str> = c.signals.iter().map(|s| s.name_a.as_str()).collect();
+    assert_eq!(names, OUTPUTS);
+    assert!(c.only_a.is_empty() && c.only_b.is_empty());
+    assert_eq!(c.t.len(), rows);
+}
+
+#[test]
+fn eha_blocks_agrees_with_the_acausal_eha_at_rtol_1e9() {
+    let (c, sa, sb) = compare_models("models/eha.ron", "models/eha_blocks.ron", 1e-9, 1e-12);
+    assert_all_outputs(&c, 2001);
+    let (dx, dp1, dp2) = (max_abs(&c, "x"), max_abs(&c, "P1"), max_abs(&c, "P2"));
+    eprintln!(
+        "eha vs eha_blocks at rtol 1e-9: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa, |ΔP2| = {dp2:.3e} Pa"
+    );
+    assert!(dx < 1e-9, "max |Δx| = {dx:e} m");
+    // ΔP1 follows Δx through the oil column's stiffness, B·A/V10 ≈ 8e9 Pa/m: at this tolerance
+    // each model is ≈ 1 Pa from the converged solution, the two ≈ 0.2 Pa from each other. The
+    // 0.1 Pa agreement needs rtol 1e-10 (next test).
+    assert!(dp1 < 0.5 && dp2 < 0.5, "max |ΔP1| = {dp1:e} Pa, |ΔP2| = {dp2:e} Pa");
+    // Both runs see exactly one event, the command step.
+    assert_eq!((sa.events.len(), sb.events.len()), (1, 1));
+}
+
+#[test]
+fn eha_blocks_agrees_with_the_acausal_eha_to_a_tenth_of_a_pascal_at_rtol_1e10() {
+    let (c, _, _) = compare_models("models/eha.ron", "models/eha_blocks.ron", 1e-10, 1e-13);
+    assert_all_outputs(&c, 2001);
+    let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
+    eprintln!("eha vs eha_blocks at rtol 1e-10: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
+    assert!(dx < 1e-10, "max |Δx| = {dx:e} m");
+    assert!(dp1 < 0.1, "max |ΔP1| = {dp1:e} Pa");
+    // The same step response, side by side: the paper's ≈ 0.5 s rise time in both.
+    let x = c.signals.iter().find(|s| s.name_a == "x").unwrap();
+    let (a, b) = x.step.expect("x is detected as a step response");
+    assert!((a.rise_time - 0.50).abs() < 0.01, "rise time {}", a.rise_time);
+    assert!((a.rise_time - b.rise_time).abs() < 1e-6 && (a.settling_time - b.settling_time).abs() < 1e-6);
+}
+
+#[test]
+fn eha_duty_blocks_agrees_with_the_acausal_duty_cycle() {
+    let (c, sa, sb) = compare_models("models/eha_duty.ron", "models/eha_duty_blocks.ron", 1e-9, 1e-12);
+    assert_all_outputs(&c, 2501);
+    let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
+    eprintln!("eha_duty vs eha_duty_blocks at rtol 1e-9: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
+    assert!(dx < 1e-9, "max |Δx| = {dx:e} m");
+    // Over a hundred valve openings under the 10 kN load, each relocated by each model's own
+    // root finding: the pressures agree to a few pascals of 10 MPa (see the closing report).
+    assert!(dp1 < 5.0, "max |ΔP1| = {dp1:e} Pa");
+    // The same events in the same order at the same times: CheckValve `cvK` open/close is the
+    // Max block `maxK` selecting u1/u2, `limit` is `U`, `fex` is `Fex`.
+    let rename = |c: &str, e: &str| -> (String, String) {
+        let c = match c {
+            "cv1" => "max1",
+            "cv2" => "max2",
+            "limit" => "U",
+            "fex" => "Fex",
+            other => other,
+        };
+        let e = match e {
+            "open" => "select u1",
+            "close" => "select u2",
+            other => other,
+        };
+        (c.to_string(), e.to_string())
+    };
+    assert_eq!(sa.events.len(), sb.events.len());
+    assert!(sa.events.len() > 200, "{} events", sa.events.len());
+    let mut worst: f64 = 0.0;
+    for (ea, eb) in sa.events.iter().zip(&sb.events) {
+        assert_eq!(
+            rename(&ea.component, &ea.event),
+            (eb.component.clone(), eb.event.clone()),
+            "at t = {}",
+            ea.t
+        );
+        worst = worst.max((ea.t - eb.t).abs());
+    }
+    eprintln!("{} events, largest difference of event times {worst:.2e} s", sa.events.len());
+    assert!(worst < 1e-6, "event times differ by up to {worst:e} s");
+}
+
+/// RC charge of models/rc.ron: v = 10·(1 − e^(−t/τ)), τ = 1 s; the current through the resistor,
+/// i = (10 − v)/R = 10 mA·e^(−t/τ).
+fn rc_exact(t: f64) -> (f64, f64) {
+    (10.0 * (1.0 - (-t).exp()), 0.01 * (-t).exp())
+}
+
+/// A CSV written from the closed form on a 1.7 ms grid over 0…4.5 s, the time column in the
+/// middle and called `time [s]`, units in brackets, an extra column the model does not have.
+fn write_rc_csv(path: &Path) {
+    let mut text = String::from("i [A],time [s],v [V]\n");
+    for k in 0..=(4.5f64 / 1.7e-3) as usize {
+        let t = k as f64 * 1.7e-3;
+        let (v, i) = rc_exact(t);
+        text.push_str(&format!("{i:.15e},{t:.6},{v:.15e}\n"));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("kirchhoff-compare-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn model_against_a_csv_on_another_grid_with_units_and_columns_in_another_order() {
+    let dir = scratch("csv");
+    let csv = dir.join("rc_exact.csv");
+    write_rc_csv(&csv);
+    let b = Results::read_csv(&csv).unwrap();
+    assert_eq!(b.names(), vec!["i", "v"]);
+    assert_eq!(b.get("v").unwrap().unit, "V");
+    let (a, _) = simulate("models/rc.ron", 1e-8, 1e-10);
+    let c = analysis::compare(&a, &b, &analysis::Options::default()).unwrap();
+    // A's 10 ms grid within B's 0…4.4999 s range: t = 0, 0.01, …, 4.49.
+    assert_eq!(c.t.len(), 450);
+    assert_eq!(c.t.last().copied(), Some(4.49));
+    assert_eq!((c.only_a.len(), c.only_b.clone()), (0, vec!["i".to_string()]));
+    let v = &c.signals[0];
+    assert_eq!((v.name_a.as_str(), v.unit.as_str()), ("v", "V"));
+    // B interpolated linearly between its 1.7 ms samples: error ≤ h²/8·max|v''| = 3.6e-6 V, plus
+    // the solver's own error (≈ 1e-7 V at rtol 1e-8).
+    assert!(v.max_abs < 4e-6, "max |Δv| = {:e}", v.max_abs);
+    // The interpolation itself is checked: B's values at A's times are the closed form within
+    // the same bound.
+    let interp_err = c.t.iter().zip(&v.b).map(|(&t, &b)| (b - rc_exact(t).0).abs()).fold(0.0, f64::max);
+    assert!(interp_err <= (1.7e-3f64).powi(2) / 8.0 * 10.0 + 1e-12, "{interp_err:e}");
+    // Step metrics of both: the charge is detected as a step; with the final value taken at
+    // 4.49 s, 10 % and 90 % of the way are reached at −ln(1 − p·(1 − e^(−4.49))).
+    let (ma, mb) = v.step.expect("the RC charge is a step response");
+    let reach = |p: f64| -(1.0 - p * (1.0 - (-4.49f64).exp())).ln();
+    let rise = reach(0.9) - reach(0.1);
+    assert!((ma.rise_time - rise).abs() < 1e-4 && (mb.rise_time - rise).abs() < 1e-4, "{ma:?} {mb:?}");
+    // The same through the command line, with a tolerance that holds and one that does not.
+    let bin = env!("CARGO_BIN_EXE_kirchhoff");
+    let ok = Command::new(bin)
+        .args([
+            "compare",
+            repo_path("models/rc.ron").to_str().unwrap(),
+            csv.to_str().unwrap(),
+            "--tol",
+            "v=1e-5",
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&ok.stdout);
+    assert!(ok.status.success(), "{stdout}{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(
+        stdout.contains("450 common times") && stdout.contains("only in B (not compared): i"),
+        "{stdout}"
+    );
+    let tight = Command::new(bin)
+        .args([
+            "compare",
+            repo_path("models/rc.ron").to_str().unwrap(),
+            csv.to_str().unwrap(),
+            "--tol",
+            "v=1 uV",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(tight.status.code(), Some(5), "{}", String::from_utf8_lossy(&tight.stderr));
+    assert!(String::from_utf8_lossy(&tight.stderr).contains("`v` differs by up to"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn map_and_unknown_signals_on_the_command_line() {
+    let dir = scratch("map");
+    let csv = dir.join("renamed.csv");
+    let mut text = String::from("time,capacitor [V]\n");
+    for k in 0..=500 {
+        let t = k as f64 * 0.01;
+        text.push_str(&format!("{t},{:.15e}\n", rc_exact(t).0));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let bin = env!("CARGO_BIN_EXE_kirchhoff");
+    let model = repo_path("models/rc.ron");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["compare", model.to_str().unwrap(), csv.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        Command::new(bin).args(&args).output().unwrap()
+    };
+    let mapped = run(&["--map", "v=capacitor", "--tol", "v=1e-6"]);
+    let out = String::from_utf8_lossy(&mapped.stdout);
+    assert!(mapped.status.success(), "{out}{}", String::from_utf8_lossy(&mapped.stderr));
+    assert!(out.contains("v=capacitor"), "{out}");
+    let bad = run(&["--map", "v=nothing"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("B has no signal `nothing`"));
+    let bad_tol = run(&["--tol", "w=1"]);
+    assert_eq!(bad_tol.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn compare_and_simulate_write_png_and_svg_plots() {
+    let dir = scratch("plots");
+    let bin = env!("CARGO_BIN_EXE_kirchhoff");
+    let png = dir.join("cmp.png");
+    let svg = dir.join("cmp.svg");
+    for out in [&png, &svg] {
+        let r = Command::new(bin)
+            .current_dir(&dir)
+            .args(["compare", repo_path("models/msd.ron").to_str().unwrap()])
+            .arg(repo_path("models/msd.ron"))
+            .args(["--rtol", "1e-7", "--plot", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(bytes.len() > 10_000, "a PNG of {} bytes", bytes.len());
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.contains("<svg") && text.contains("t [s]") && text.contains("A − B"));
+
+    let out = dir.join("rc.png");
+    let r = Command::new(bin)
+        .current_dir(&dir)
+        .args(["simulate", repo_path("models/rc.ron").to_str().unwrap(), "--plot", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(&std::fs::read(&out).unwrap()[..4], b"\x89PNG");
+    assert!(dir.join("rc.csv").exists());
+    let bad = Command::new(bin)
+        .current_dir(&dir)
+        .args(["simulate", repo_path("models/rc.ron").to_str().unwrap(), "--plot", "rc.pdf"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(4));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .svg"));
+    std::fs::remove_dir_all(&dir).ok();
+}
