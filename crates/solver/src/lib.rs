@@ -2,6 +2,9 @@
 //! root finding, exact time events, mode switches with re-initialisation, chattering detection,
 //! and output sampled by interpolation and streamed to a [`Sink`] while the run goes.
 #![warn(missing_docs)]
+// The error of the run loop carries IDA's message and the statistics up to the failure; it is
+// returned once per run, so its size is irrelevant and boxing it would only add noise.
+#![allow(clippy::result_large_err)]
 
 use std::cell::RefCell;
 use std::rc::Rc;
