@@ -329,3 +329,26 @@ fn algebraic_loop_is_solved_as_part_of_the_dae() {
     let (ey, ez) = (max_error(&mem, "y", |t| u(t) / 1.5), max_error(&mem, "z", |t| u(t) / 1.25));
     assert!(ey < 1e-12 && ez < 1e-12, "loop errors {ey:e}, {ez:e}");
 }
+
+#[test]
+fn algebraic_loop_with_gain_one_fails_at_the_initialisation() {
+    // z = u + z has no solution: structurally fine, numerically singular.
+    let text = r#"(
+        version: 1,
+        components: { "u": Step(after: 3, before: 1, time: "0.5 s"), "z": Sum(signs: [1, 1]) },
+        connections: [["u.y", "z.u1"], ["z.y", "z.u2"]],
+        outputs: { "z": "z.y" },
+        simulation: (stop: 1, output_step: "10 ms"),
+    )"#;
+    let nl = kirchhoff::parse("singular_loop.ron", text).unwrap_or_else(|d| panic!("{}", d.render()));
+    assert!(kirchhoff::compiler::compile(&nl).is_ok(), "the structural check passes");
+    match kirchhoff::run("singular_loop.ron", text) {
+        Err(kirchhoff::RunError::Solve(f)) => {
+            let msg = f.error.to_string();
+            assert!(msg.contains("IDACalcIC") && msg.contains("`z."), "{msg}");
+            assert_eq!(f.summary.rows, 0);
+        }
+        Err(e) => panic!("unexpected error: {e}"),
+        Ok(_) => panic!("a singular loop was solved"),
+    }
+}

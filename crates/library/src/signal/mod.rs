@@ -11,7 +11,7 @@
 //! IDA solves them with its Newton iteration at every step (exactly, with the exact Jacobian). A loop
 //! with no solution or infinitely many (`y = y + u`, a loop gain of exactly 1) has a singular
 //! Jacobian; the compiler cannot see that from the structure alone, so the run then fails at the
-//! consistent initialisation with an error naming the block with the largest residual.
+//! consistent initialisation (exit code 3) with IDA's error and the loop's signal named.
 //!
 //! There is no separate scope block: the netlist's `outputs` map names any signal as a result
 //! column (`"x": "integrator.y"`).
