@@ -168,3 +168,25 @@ fn end_stop_holds_without_chatter() {
     assert!(p1[n] > 1.5e7, "chamber 1 builds to {} Pa", p1[n]);
     assert!(x.iter().all(|&x| x < 0.0405));
 }
+
+/// Chattering is reported with the component's name and the run stops, keeping the results up to
+/// there. Valve 2 opens and closes once per 5 ms ringing cycle after the load step; a detector set
+/// to "more than 3 switches within 20 ms" must call that chattering, at cv2, after 1.8 s.
+#[test]
+fn chattering_is_reported_with_the_component() {
+    let nl = kirchhoff::load(std::path::Path::new("models/eha_duty.ron")).unwrap();
+    let mut opts = kirchhoff::options(&nl.simulation);
+    opts.chatter_count = 3;
+    opts.chatter_window = 0.02;
+    let err = kirchhoff::run_netlist(&nl, &opts).expect_err("chattering must stop the run");
+    let kirchhoff::RunError::Solve(f) = err else { panic!("expected a solver failure") };
+    match &f.error {
+        kirchhoff::solver::SolveError::Chattering { t, component, count, .. } => {
+            assert_eq!(component, "cv2");
+            assert!(*t > 1.8 && *t < 1.9, "t = {t}");
+            assert_eq!(*count, 4);
+        }
+        other => panic!("expected chattering, got {other}"),
+    }
+    assert!(f.summary.t_end > 1.8 && f.summary.rows > 1800, "results up to the failure are kept");
+}
