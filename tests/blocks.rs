@@ -352,3 +352,19 @@ fn algebraic_loop_with_gain_one_fails_at_the_initialisation() {
         Ok(_) => panic!("a singular loop was solved"),
     }
 }
+
+/// Regression: modes were chosen from the initial guesses only. A dead zone fed through a gain (an
+/// algebraic signal guessed 0) started inside its zone although its input is 5: y(0) must be
+/// 5 − 1 = 4, not 0.
+#[test]
+fn initial_modes_follow_the_consistent_values() {
+    let text = r#"(version: 1,
+        components: { "c": Constant(k: 5), "g": Gain(k: 1), "dz": DeadZone(min: -1, max: 1) },
+        connections: [["c.y", "g.u"], ["g.y", "dz.u"]],
+        outputs: { "y": "dz.y" },
+        simulation: (stop: 1, output_step: 0.5),
+    )"#;
+    let (m, _) = kirchhoff::run("dz.ron", text).unwrap_or_else(|e| panic!("{e}"));
+    let y = m.column("y").unwrap();
+    assert!(y.iter().all(|&v| (v - 4.0).abs() < 1e-9), "{y:?}");
+}

@@ -367,6 +367,21 @@ impl Run<'_> {
         let first_target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
         let tout1 = o.start + (first_target - o.start).min(o.output_step.unwrap_or(f64::INFINITY));
         self.consistent_init(&mut ida, tout1, o.start)?;
+        // The modes were chosen from the guesses; the consistent values may put a kink on its other
+        // side (a dead zone fed by an algebraic signal): choose again from them until they agree.
+        for _ in 0..=nsurf {
+            let y = ida.y().to_vec();
+            let before = self.dae.borrow().modes.clone();
+            self.dae.borrow_mut().init_modes(o.start, &y);
+            if self.dae.borrow().modes == before {
+                break;
+            }
+            let yp = ida.yp().to_vec();
+            let st = ida.stats().map_err(|e| self.fail(&ida, e))?;
+            self.acc = add_stats(self.acc, st);
+            ida.reinit(o.start, &y, &yp).map_err(|e| self.fail(&ida, e))?;
+            self.consistent_init(&mut ida, tout1, o.start)?;
+        }
         self.emit_upto(&ida, o.start, true)?;
 
         let mut roots = vec![0i32; nsurf];
