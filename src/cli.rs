@@ -401,12 +401,18 @@ fn check(model: &Path) -> ExitCode {
         "  before alias elimination: {} unknowns, {} equations",
         s.raw_unknowns, s.raw_equations
     );
+    let after_alias = s.raw_unknowns - s.eliminated;
     let _ = writeln!(
         out,
-        "  after:                    {} unknowns, {} equations ({} eliminated)",
-        dae.n, dae.n, s.eliminated
+        "  after alias elimination:  {after_alias} unknowns, {after_alias} equations ({} eliminated)",
+        s.eliminated
     );
-    let _ = writeln!(out, "  differential {}, algebraic {}", s.differential, s.algebraic);
+    let _ = writeln!(
+        out,
+        "  after substitution:       {} unknowns for IDA ({} algebraic unknowns computed from explicit equations)",
+        dae.n, s.substituted
+    );
+    let _ = writeln!(out, "  IDA sees: differential {}, algebraic {}", s.differential, s.algebraic);
     let _ =
         writeln!(out, "  Jacobian nonzeros {} ({:.1} per row)", s.nnz, s.nnz as f64 / dae.n.max(1) as f64);
     let _ = writeln!(out, "  surfaces {}, modes {}, time events {}", s.surfaces, s.modes, s.time_events);

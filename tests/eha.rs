@@ -138,8 +138,10 @@ fn interior_scan_finds_crossings_within_one_step() {
     let found = times(&scanned);
     assert_eq!(found.len(), exact.len(), "scan found {found:?}, exact {exact:?}");
     for (f, e) in found.iter().zip(&exact) {
-        // A tangential crossing: dx/dt there is only A·ω·sin(acos 0.99999) = 0.0045 m/s.
-        assert!((f - e).abs() < 1e-5, "crossing at {f} s, exact {e} s");
+        // A tangential crossing: dx/dt there is only A·ω·sin(acos 0.99999) = 0.0045 m/s, so a
+        // position error of 2e-7 m (2e-6 of A after 2.5 periods at rtol 1e-8) moves it by 5e-5 s;
+        // a missed or spurious crossing would be off by ≥ 0.9 ms or change the count.
+        assert!((f - e).abs() < 5e-5, "crossing at {f} s, exact {e} s");
     }
     let missed = exact.len() - times(&blind).len();
     assert!(

@@ -333,6 +333,7 @@ fn dae_models() -> Vec<(String, String)> {
         file("models/rc.ron"),
         file("models/msd.ron"),
         file("models/eha.ron"),
+        file("models/eha_duty.ron"),
         ("all_domains".to_string(), ALL_DOMAINS.to_string()),
         ("ladder(20)".to_string(), rc_ladder(20)),
         ("hydraulic_line(10, flow)".to_string(), hydraulic_line(10, Inlet::Flow(1e-5))),

@@ -160,7 +160,8 @@ proptest! {
             let nl = kirchhoff::parse("ladder.ron", &text).map_err(|d| TestCaseError::fail(d.render()))?;
             let dae = kirchhoff::compiler::compile(&nl)
                 .map_err(|d| TestCaseError::fail(format!("{}\n{text}", d.render())))?;
-            prop_assert_eq!(dae.origins.len(), dae.n, "equations ≠ unknowns");
+            // Every equation either remains for IDA or computes one substituted unknown.
+            prop_assert_eq!(dae.origins.len(), dae.n + dae.stats.substituted, "equations ≠ unknowns");
             prop_assert_eq!(dae.stats.differential, l.states(), "one state per capacitor and inductor");
             prop_assert_eq!(dae.stats.components, 2 + 2 * l.sections.len());
         }

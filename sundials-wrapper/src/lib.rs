@@ -762,6 +762,14 @@ impl Ida {
         self.check("IDASetSuppressAlg", flag)
     }
 
+    /// `IDASetLineSearchOffIC`: turn the line search of [`Ida::calc_ic`] off (`true`) or on.
+    pub fn set_line_search_off_ic(&mut self, off: bool) -> Result<(), Error> {
+        self.clear_slots();
+        // SAFETY: `mem` is live.
+        let flag = unsafe { sys::IDASetLineSearchOffIC(self.mem.raw(), c_int::from(off)) };
+        self.check("IDASetLineSearchOffIC", flag)
+    }
+
     /// `IDARootInit`: find roots of the `nroots` functions g(t, y, yp, gout).
     /// `nroots = 0` disables root finding. Root functions cannot ask for a
     /// retry: [`CallbackError::Recoverable`] ends the integration with

@@ -95,8 +95,27 @@ fn err(code: &'static str, message: String, netlist: &Netlist) -> Diagnostic {
     Diagnostic::new(code, message).in_file(&netlist.source)
 }
 
+/// Compiler options.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CompileOptions {
+    /// Compute algebraic unknowns given by explicit equations inside the residual instead of
+    /// handing them to IDA (on by default).
+    pub substitute: bool,
+}
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        CompileOptions { substitute: true }
+    }
+}
+
 /// Compiles a netlist into a DAE, or explains in the netlist's words why it cannot.
 pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
+    compile_with(netlist, CompileOptions::default())
+}
+
+/// [`compile`] with options.
+pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, Diagnostic> {
     // 1. Instantiate, in the canonical order of component names: the unknowns, the equations
     // and their signs then do not depend on the order of the file (components, connections,
     // ports within a connection), and neither do the results, to the last bit.
@@ -879,8 +898,9 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         modes: modes.len(),
         time_events: time_events.len(),
         nnz: row_idx.len(),
+        substituted: 0,
     };
-    Ok(Dae::assemble(
+    let mut dae = Dae::assemble(
         names,
         units,
         differential,
@@ -895,7 +915,11 @@ pub fn compile(netlist: &Netlist) -> Result<Dae, Diagnostic> {
         time_events,
         outputs,
         stats,
-    ))
+    );
+    if options.substitute {
+        dae.reduce(&rows);
+    }
+    Ok(dae)
 }
 
 /// The component whose local slots include unknown `u`.
@@ -1019,10 +1043,31 @@ impl kirchhoff_model::Component for NoModel {
 mod tests {
     use super::*;
 
+    /// The alias-eliminated system these hand counts describe (substitution off; it is tested
+    /// in `substitution_keeps_the_states_and_balances`).
     fn compile_text(text: &str) -> Result<Dae, Diagnostic> {
         let nl = kirchhoff_netlist::parse("m.ron", text, kirchhoff_library::REGISTRY)
             .unwrap_or_else(|d| panic!("{}", d.render()));
-        compile(&nl)
+        compile_with(&nl, CompileOptions { substitute: false })
+    }
+
+    #[test]
+    fn substitution_keeps_the_states_and_balances() {
+        let nl = kirchhoff_netlist::parse("m.ron", RC, kirchhoff_library::REGISTRY).unwrap();
+        let dae = compile(&nl).unwrap();
+        // The RC circuit's 5 unknowns: c.v is the state; the node voltages, the loop current and
+        // the ground current are each given by one explicit equation.
+        assert_eq!((dae.n, dae.stats.substituted), (1, 4));
+        assert_eq!(dae.differential, vec![true]);
+        assert_eq!(dae.names, vec!["c.v".to_string()]);
+        // The reduced residual vanishes exactly on the RC law v' = (10 V − v)/(R·C), R·C = 1 s.
+        let mut dae = dae;
+        let mut r = [0.0];
+        dae.modes.iter_mut().for_each(|m| *m = 1);
+        dae.residual(0.0, &[3.0], &[7.0], &mut r);
+        assert!(r[0].abs() < 1e-12, "{}", r[0]);
+        dae.residual(0.0, &[3.0], &[0.0], &mut r);
+        assert!(r[0].abs() > 1e-3, "{}", r[0]);
     }
 
     const RC: &str = r#"(

@@ -172,6 +172,8 @@ pub struct Dae {
     pub outputs: Vec<Output>,
     /// Counts for `check`.
     pub stats: StructureStats,
+    /// Substitution of explicit equations, when the compiler applied it.
+    pub(crate) elim: Option<Box<crate::reduce::Elimination>>,
     max_slots: usize,
     x: Vec<f64>,
     dx: Vec<f64>,
@@ -205,6 +207,8 @@ pub struct StructureStats {
     pub time_events: usize,
     /// Jacobian nonzeros.
     pub nnz: usize,
+    /// Algebraic unknowns computed from explicit equations inside the residual (not seen by IDA).
+    pub substituted: usize,
 }
 
 impl Dae {
@@ -243,6 +247,7 @@ impl Dae {
             time_events,
             outputs,
             stats,
+            elim: None,
             max_slots,
             x: vec![0.0; max_slots],
             dx: vec![0.0; max_slots],
@@ -259,6 +264,10 @@ impl Dae {
 
     /// `r = F(t, y, ẏ)`.
     pub fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        if self.elim.is_some() {
+            self.reduced_residual(t, y, yp, r);
+            return;
+        }
         let (x, dx) = (&mut self.x, &mut self.dx);
         for c in &self.comps {
             let ns = c.slots.len();
@@ -335,16 +344,33 @@ impl Dae {
         yp: &[f64],
         mut set: impl FnMut(usize, usize, f64),
     ) {
+        if self.elim.is_some() {
+            self.reduced_jacobian(t, cj, y, yp, |r, c, _, v| set(r, c, v));
+            return;
+        }
         self.jacobian_entries(t, cj, y, yp, |r, c, _, v| set(r, c, v));
     }
 
     /// Sparse Jacobian values in [`Dae::pattern`] order, added into `values` (zeroed by the caller).
     pub fn jacobian_sparse(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], values: &mut [f64]) {
+        if self.elim.is_some() {
+            self.reduced_jacobian(t, cj, y, yp, |_, _, pos, v| values[pos as usize] += v);
+            return;
+        }
         self.jacobian_entries(t, cj, y, yp, |_, _, pos, v| values[pos as usize] += v);
     }
 
     /// Surface values `g` (one per [`Dae::surfaces`]).
     pub fn surface_values(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
+        if let Some((z, zp)) = self.take_full(t, y, yp) {
+            self.surface_values_full(t, &z, &zp, g);
+            self.put_back(z, zp);
+        } else {
+            self.surface_values_full(t, y, yp, g);
+        }
+    }
+
+    fn surface_values_full(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
         let (x, dx) = (&mut self.x, &mut self.dx);
         for c in self.comps.iter().filter(|c| c.nsurf > 0) {
             let ns = c.slots.len();
@@ -374,15 +400,30 @@ impl Dae {
         y: &[f64],
         yp: &[f64],
     ) -> Option<&'static str> {
+        if let Some((z, zp)) = self.take_full(t, y, yp) {
+            let what = self.on_surface_full(comp, local, dir, t, &z, &zp);
+            self.put_back(z, zp);
+            return what;
+        }
+        self.on_surface_full(comp, local, dir, t, y, yp)
+    }
+
+    fn on_surface_full(
+        &mut self,
+        comp: usize,
+        local: usize,
+        dir: Direction,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+    ) -> Option<&'static str> {
         let c = &self.comps[comp];
         let ns = c.slots.len();
         for (k, s) in c.slots.iter().enumerate() {
             self.x[k] = s.value(y);
             self.dx[k] = s.derivative(yp);
         }
-        let (before, rest) = self.modes.split_at_mut(c.mode0);
-        let _ = before;
-        let modes = &mut rest[..c.nmodes];
+        let modes = &mut self.modes[c.mode0..c.mode0 + c.nmodes];
         let snapshot: Vec<i32> = modes.to_vec();
         let e = Eval::new(t, &self.x[..ns], &self.dx[..ns], &c.port_slot, c.var_base, &snapshot);
         c.model.on_surface(local, dir, &e, modes)
@@ -397,6 +438,16 @@ impl Dae {
 
     /// Sets every component's modes from the values `y` at time `t` (before the first step).
     pub fn init_modes(&mut self, t: f64, y: &[f64]) {
+        let yp = vec![0.0; y.len()];
+        if let Some((z, zp)) = self.take_full(t, y, &yp) {
+            self.init_modes_full(t, &z);
+            self.put_back(z, zp);
+        } else {
+            self.init_modes_full(t, y);
+        }
+    }
+
+    fn init_modes_full(&mut self, t: f64, y: &[f64]) {
         for c in &self.comps {
             if c.nmodes == 0 {
                 continue;
@@ -412,22 +463,28 @@ impl Dae {
         }
     }
 
-    /// Values of the outputs for unknowns `y`.
-    pub fn output_values(&self, y: &[f64], out: &mut [f64]) {
-        for (o, v) in self.outputs.iter().zip(out) {
-            *v = o.slot.value(y);
+    /// Values of the outputs for unknowns `y` (and `yp`, which substituted unknowns may need) at `t`.
+    pub fn output_values(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) {
+        if let Some((z, zp)) = self.take_full(t, y, yp) {
+            for (o, v) in self.outputs.iter().zip(out) {
+                *v = o.slot.value(&z);
+            }
+            self.put_back(z, zp);
+        } else {
+            for (o, v) in self.outputs.iter().zip(out) {
+                *v = o.slot.value(y);
+            }
         }
+    }
+
+    /// Whether the outputs depend on `yp` (substituted unknowns can).
+    pub fn outputs_need_derivatives(&self) -> bool {
+        self.elim.is_some()
     }
 
     /// The component that residual row `row` belongs to, in words.
     pub fn describe_row(&self, row: usize) -> String {
-        match &self.origins[row] {
-            Origin::Component { comp, what } => {
-                let c = &self.comps[*comp];
-                format!("{} `{}` ({what})", c.type_name, c.name)
-            }
-            Origin::Node { ports } => format!("the flow balance of node {ports}"),
-        }
+        self.origin_text(self.full_row(row))
     }
 
     /// Largest number of local slots of any component (scratch size).

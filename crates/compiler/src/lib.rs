@@ -5,7 +5,8 @@
 
 mod compile;
 pub mod dae;
+mod reduce;
 pub mod structure;
 
-pub use compile::{compile, variable_paths};
+pub use compile::{compile, compile_with, variable_paths, CompileOptions};
 pub use dae::{Dae, Origin, SlotRef, StructureStats};

@@ -405,6 +405,7 @@ impl Run<'_> {
                 };
                 if let Some((ts, s, dir)) = missed {
                     let (y, yp) = (scan.y.clone(), scan.yp.clone());
+                    let g_before = self.surfaces_at(ts, &y, &yp);
                     if self.surface_event(s, dir, ts, &y, &yp, &mut recent, &ida)? {
                         // The step went past a switch: emit up to it and restart there; IDA's
                         // solution beyond `ts` belonged to the old mode and is discarded.
@@ -412,7 +413,7 @@ impl Run<'_> {
                         self.emit_upto(&ida, ts, false)?;
                         t = ts;
                         t_last = ts;
-                        self.restart(&mut ida, t, &y, &yp, target, &[s])?;
+                        self.restart(&mut ida, t, &y, &yp, target, &[s], g_before)?;
                         scan.reset();
                         continue;
                     }
@@ -426,6 +427,7 @@ impl Run<'_> {
                 StepKind::Root => {
                     ida.roots_found(&mut roots).map_err(|e| self.fail(&ida, e))?;
                     let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+                    let g_before = self.surfaces_at(t, &y, &yp);
                     let mut fired = Vec::new();
                     for (s, &dir) in roots.iter().enumerate() {
                         if dir == 0 {
@@ -437,12 +439,13 @@ impl Run<'_> {
                         }
                     }
                     if !fired.is_empty() {
-                        self.restart(&mut ida, t, &y, &yp, target, &fired)?;
+                        self.restart(&mut ida, t, &y, &yp, target, &fired, g_before)?;
                         scan.reset();
                     }
                 }
                 StepKind::StopTime => {
                     let mut changed = false;
+                    let g_before = self.surfaces_at(t, ida.y(), ida.yp());
                     while next_te < time_events.len() && time_events[next_te] <= t {
                         let (what, component) = {
                             let mut dae = self.dae.borrow_mut();
@@ -456,7 +459,7 @@ impl Run<'_> {
                     if changed && t < o.stop {
                         let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
                         let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
-                        self.restart(&mut ida, t, &y, &yp, next, &[])?;
+                        self.restart(&mut ida, t, &y, &yp, next, &[], g_before)?;
                         scan.reset();
                     }
                 }
@@ -526,9 +529,17 @@ impl Run<'_> {
         Ok(())
     }
 
+    /// Surface values at `(t, y, yp)` in the current modes (taken before a switch, to compare with).
+    fn surfaces_at(&self, t: f64, y: &[f64], yp: &[f64]) -> Vec<f64> {
+        let mut g = vec![0.0; self.dae.borrow().surfaces.len()];
+        self.dae.borrow_mut().surface_values(t, y, yp, &mut g);
+        g
+    }
+
     /// After a mode switch at `t`: re-initialise IDA from `(y, yp)`, recompute consistent algebraic
     /// variables and derivatives, and repeat while the new solution puts another surface on the
     /// other side of zero (a jump through a kink: a saturation hit by a step command).
+    #[allow(clippy::too_many_arguments)]
     fn restart(
         &mut self,
         ida: &mut Ida,
@@ -537,11 +548,10 @@ impl Run<'_> {
         yp: &[f64],
         next: f64,
         just_fired: &[usize],
+        mut g_before: Vec<f64>,
     ) -> Result<(), (SolveError, Option<Stats>)> {
         let nsurf = self.dae.borrow().surfaces.len();
-        let mut g_before = vec![0.0; nsurf];
         let mut g_after = vec![0.0; nsurf];
-        self.dae.borrow_mut().surface_values(t, y, yp, &mut g_before);
         let h = (next - t).min(self.opts.output_step.unwrap_or(f64::INFINITY)).max(1e-12 * t.abs().max(1.0));
         let mut skip: Vec<usize> = just_fired.to_vec();
         let (mut y, mut yp) = (y.to_vec(), yp.to_vec());
@@ -586,7 +596,22 @@ impl Run<'_> {
         tout1: f64,
         t: f64,
     ) -> Result<(), (SolveError, Option<Stats>)> {
-        ida.calc_ic(IcMode::YaYdp, tout1).map_err(|e| {
+        // IDACalcIC's line search can stall on round-off when the tolerances are tight and a jump
+        // (a load step) is large; a plain Newton iteration from the same guess then converges.
+        let first = ida.calc_ic(IcMode::YaYdp, tout1);
+        let result = match first {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+                let retried = ida
+                    .set_line_search_off_ic(true)
+                    .and_then(|()| ida.reinit(t, &y, &yp))
+                    .and_then(|()| ida.calc_ic(IcMode::YaYdp, tout1));
+                let _ = ida.set_line_search_off_ic(false);
+                retried.map_err(|_| e)
+            }
+        };
+        result.map_err(|e| {
             let hint = self.hint(ida);
             (
                 SolveError::Ida {
@@ -631,13 +656,15 @@ impl Run<'_> {
 
     /// Writes the output rows due up to time `t` by interpolation (or the current point).
     fn emit_upto(&mut self, ida: &Ida, t: f64, first: bool) -> Result<(), (SolveError, Option<Stats>)> {
-        let dae = self.dae.borrow();
+        let mut dae = self.dae.borrow_mut();
         let mut vals = vec![0.0; dae.outputs.len()];
         let mut y = vec![0.0; dae.n];
+        let mut yp = vec![0.0; dae.n];
+        let need_yp = dae.outputs_need_derivatives();
         let io = |e: std::io::Error| (SolveError::Io(e), None);
         match self.opts.output_step {
             None => {
-                dae.output_values(ida.y(), &mut vals);
+                dae.output_values(t, ida.y(), ida.yp(), &mut vals);
                 if first || t > self.summary.t_end {
                     self.sink.row(t, &vals).map_err(io)?;
                     self.summary.rows += 1;
@@ -655,11 +682,15 @@ impl Run<'_> {
                 }
                 if (tk - t).abs() <= 1e-14 * t.abs().max(1.0) {
                     y.copy_from_slice(ida.y());
+                    yp.copy_from_slice(ida.yp());
                 } else {
-                    ida.dky(tk, 0, &mut y)
-                        .map_err(|e| (SolveError::Ida { t: tk, source: e, hint: None }, None))?;
+                    let bad = |e| (SolveError::Ida { t: tk, source: e, hint: None }, None);
+                    ida.dky(tk, 0, &mut y).map_err(bad)?;
+                    if need_yp {
+                        ida.dky(tk, 1, &mut yp).map_err(bad)?;
+                    }
                 }
-                dae.output_values(&y, &mut vals);
+                dae.output_values(tk, &y, &yp, &mut vals);
                 self.sink.row(tk, &vals).map_err(io)?;
                 self.summary.rows += 1;
                 self.out_k += 1;
