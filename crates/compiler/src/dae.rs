@@ -362,7 +362,7 @@ impl Dae {
 
     /// Surface values `g` (one per [`Dae::surfaces`]).
     pub fn surface_values(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
-        if let Some((z, zp)) = self.take_full(t, y, yp) {
+        if let Some((z, zp)) = self.take_full(t, y, yp, crate::reduce::Need::Surfaces) {
             self.surface_values_full(t, &z, &zp, g);
             self.put_back(z, zp);
         } else {
@@ -400,7 +400,7 @@ impl Dae {
         y: &[f64],
         yp: &[f64],
     ) -> Option<&'static str> {
-        if let Some((z, zp)) = self.take_full(t, y, yp) {
+        if let Some((z, zp)) = self.take_full(t, y, yp, crate::reduce::Need::All) {
             let what = self.on_surface_full(comp, local, dir, t, &z, &zp);
             self.put_back(z, zp);
             return what;
@@ -439,7 +439,7 @@ impl Dae {
     /// Sets every component's modes from the values `y` at time `t` (before the first step).
     pub fn init_modes(&mut self, t: f64, y: &[f64]) {
         let yp = vec![0.0; y.len()];
-        if let Some((z, zp)) = self.take_full(t, y, &yp) {
+        if let Some((z, zp)) = self.take_full(t, y, &yp, crate::reduce::Need::All) {
             self.init_modes_full(t, &z);
             self.put_back(z, zp);
         } else {
@@ -465,7 +465,7 @@ impl Dae {
 
     /// Values of the outputs for unknowns `y` (and `yp`, which substituted unknowns may need) at `t`.
     pub fn output_values(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) {
-        if let Some((z, zp)) = self.take_full(t, y, yp) {
+        if let Some((z, zp)) = self.take_full(t, y, yp, crate::reduce::Need::Outputs) {
             for (o, v) in self.outputs.iter().zip(out) {
                 *v = o.slot.value(&z);
             }

@@ -91,7 +91,19 @@ enum Src {
 struct Step {
     u: u32,
     src: Src,
+    row: u32,
     neg_inv_coef: f64,
+}
+
+/// Which substituted unknowns a caller needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Need {
+    /// Every one (residual, events).
+    All,
+    /// Those the surfaces read.
+    Surfaces,
+    /// Those the outputs read.
+    Outputs,
 }
 
 /// Scratch of one scalar type.
@@ -133,6 +145,9 @@ pub struct Elimination {
     /// Full row of each reduced row.
     pub kept_rows: Vec<u32>,
     steps: Vec<Step>,
+    /// The steps the surfaces need, in order, and those the outputs need.
+    surface_steps: Vec<Step>,
+    output_steps: Vec<Step>,
     comps_needed: Vec<u32>,
     sums_needed: Vec<u32>,
     groups: Vec<Group>,
@@ -174,20 +189,31 @@ fn chain<S: Num>(
 
 impl Dae {
     /// Full unknowns `z`, `zp` (`f64`) for reduced `y`, `yp`, in the elimination's scratch.
-    fn expand_f64(&mut self, t: f64, y: &[f64], yp: &[f64]) {
+    fn expand_f64(&mut self, t: f64, y: &[f64], yp: &[f64], need: Need) {
         let Some(el) = self.elim.as_deref_mut() else { return };
         for (i, &k) in el.keep.iter().enumerate() {
             el.wf.z[k as usize] = y[i];
             el.wf.zp[k as usize] = yp[i];
         }
-        chain(&el.steps, &self.comps, &self.node_sums, &self.modes, t, &mut el.wf);
+        let steps = match need {
+            Need::All => &el.steps,
+            Need::Surfaces => &el.surface_steps,
+            Need::Outputs => &el.output_steps,
+        };
+        chain(steps, &self.comps, &self.node_sums, &self.modes, t, &mut el.wf);
     }
 
     /// Takes the expanded full vectors out of the scratch (no allocation) to call a full-system
     /// method; [`Dae::put_back`] returns them.
-    pub(crate) fn take_full(&mut self, t: f64, y: &[f64], yp: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+    pub(crate) fn take_full(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        need: Need,
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
         self.elim.as_ref()?;
-        self.expand_f64(t, y, yp);
+        self.expand_f64(t, y, yp, need);
         let el = self.elim.as_deref_mut()?;
         Some((std::mem::take(&mut el.wf.z), std::mem::take(&mut el.wf.zp)))
     }
@@ -201,7 +227,7 @@ impl Dae {
 
     /// Reduced residual.
     pub(crate) fn reduced_residual(&mut self, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
-        self.expand_f64(t, y, yp);
+        self.expand_f64(t, y, yp, Need::All);
         let Some(el) = self.elim.as_deref_mut() else { return };
         let w = &mut el.wf;
         for &c in &el.comps_needed {
@@ -341,7 +367,7 @@ impl Dae {
                 dep[u] = d;
                 used[j] = true;
                 is_kept[u] = false;
-                steps.push(Step { u: u as u32, src: src[j], neg_inv_coef: -1.0 / c });
+                steps.push(Step { u: u as u32, src: src[j], row: j as u32, neg_inv_coef: -1.0 / c });
                 remaining -= 1;
                 mark_known(u, &mut known, &mut open, &mut queue, &rows_of);
             }
@@ -450,9 +476,41 @@ impl Dae {
             .collect();
         let sums_needed: Vec<u32> =
             (0..self.node_sums.len() as u32).filter(|&s| !used[self.node_sums[s as usize].row]).collect();
+        // The steps that surfaces and outputs need: the backward closure from the unknowns they read.
+        let closure = |wanted: &mut Vec<bool>| -> Vec<Step> {
+            let mut picked = Vec::new();
+            for st in steps.iter().rev() {
+                if wanted[st.u as usize] {
+                    picked.push(*st);
+                    for &(v, _, _) in &rows[st.row as usize] {
+                        wanted[v as usize] = true;
+                    }
+                }
+            }
+            picked.reverse();
+            picked
+        };
+        let mut wanted = vec![false; n];
+        for c in self.comps.iter().filter(|c| c.nsurf > 0) {
+            for s in &c.slots {
+                if let SlotRef::Var { idx, .. } = s {
+                    wanted[*idx as usize] = true;
+                }
+            }
+        }
+        let surface_steps = closure(&mut wanted);
+        let mut wanted = vec![false; n];
+        for o in &self.outputs {
+            if let SlotRef::Var { idx, .. } = o.slot {
+                wanted[idx as usize] = true;
+            }
+        }
+        let output_steps = closure(&mut wanted);
         let max_slots = self.max_slots();
         let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
         let el = Elimination {
+            surface_steps,
+            output_steps,
             keep: keep.clone(),
             kept_rows,
             steps,

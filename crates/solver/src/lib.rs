@@ -726,8 +726,12 @@ fn add_stats(a: Stats, b: Stats) -> Stats {
 /// extremum that a golden-section search on the interpolant pushes across zero — crossed inside
 /// the step. The first such crossing is located by bisection on the interpolant.
 struct Scan {
-    /// Surfaces and their time derivatives at the start of the current step: `(t, g, ġ)`.
-    prev: Option<(f64, Vec<f64>, Vec<f64>)>,
+    /// Time of the last screened step end, whose surfaces and rates are in `prev_g`, `prev_gd`.
+    prev: Option<f64>,
+    prev_g: Vec<f64>,
+    prev_gd: Vec<f64>,
+    cur: Vec<f64>,
+    cur_d: Vec<f64>,
     /// Steps that the cubic screen sent to the full scan, and steps screened.
     pub scanned: usize,
     pub screened: usize,
@@ -744,6 +748,10 @@ impl Scan {
     fn new(n: usize, nsurf: usize) -> Self {
         Scan {
             prev: None,
+            prev_g: vec![0.0; nsurf],
+            prev_gd: vec![0.0; nsurf],
+            cur: vec![0.0; nsurf],
+            cur_d: vec![0.0; nsurf],
             scanned: 0,
             screened: 0,
             y: vec![0.0; n],
@@ -756,16 +764,17 @@ impl Scan {
 
     /// Surfaces `g` and their rates `ġ` at a solution point `(t, y, ẏ)` (ġ by a directional
     /// difference along ẏ over a millionth of the step `h`).
-    fn point(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64], h: f64) -> (Vec<f64>, Vec<f64>) {
-        let mut g = vec![0.0; self.gtmp.len()];
-        dae.surface_values(t, y, yp, &mut g);
+    /// Into `self.cur` and `self.cur_d`, without allocating.
+    fn point(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64], h: f64) {
+        dae.surface_values(t, y, yp, &mut self.cur);
         let d = 1e-6 * h.max(1e-300);
         for (yk, (&y0, &p)) in self.y.iter_mut().zip(y.iter().zip(yp)) {
             *yk = y0 + d * p;
         }
         dae.surface_values(t + d, &self.y, yp, &mut self.gtmp);
-        let gd = g.iter().zip(&self.gtmp).map(|(a, b)| (b - a) / d).collect();
-        (g, gd)
+        for ((gd, a), b) in self.cur_d.iter_mut().zip(&self.cur).zip(&self.gtmp) {
+            *gd = (b - a) / d;
+        }
     }
 
     /// Forgets the step start (after a restart).
@@ -788,17 +797,18 @@ impl Scan {
         yp: &[f64],
     ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
         let h = t_hi - t_lo;
-        let (g1, gd1) = self.point(dae, t_hi, y, yp, h);
+        self.point(dae, t_hi, y, yp, h);
         // The previous step's end is this step's start (up to the rounding of tn − h).
-        let start = match self.prev.take() {
-            Some((t0, g0, gd0)) if (t0 - t_lo).abs() <= 1e-9 * h => Some((g0, gd0)),
-            _ => None,
-        };
-        self.prev = Some((t_hi, g1.clone(), gd1.clone()));
+        let have_start = self.prev.is_some_and(|t0| (t0 - t_lo).abs() <= 1e-9 * h);
+        std::mem::swap(&mut self.cur, &mut self.prev_g);
+        std::mem::swap(&mut self.cur_d, &mut self.prev_gd);
+        self.prev = Some(t_hi);
         self.screened += 1;
-        let suspicious = match &start {
-            None => true,
-            Some((g0, gd0)) => (0..g1.len()).any(|s| {
+        // Now `prev_g`/`prev_gd` hold this step's end and `cur`/`cur_d` its start.
+        let (g0, gd0, g1, gd1) = (&self.cur, &self.cur_d, &self.prev_g, &self.prev_gd);
+        let suspicious = match have_start {
+            false => true,
+            true => (0..g1.len()).any(|s| {
                 let (a, b) = (g0[s], g1[s]);
                 if a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
                     return false; // IDA itself reports sign changes at the step ends.
