@@ -417,8 +417,9 @@ fn check(model: &Path) -> ExitCode {
         writeln!(out, "  Jacobian nonzeros {} ({:.1} per row)", s.nnz, s.nnz as f64 / dae.n.max(1) as f64);
     let _ = writeln!(out, "  surfaces {}, modes {}, time events {}", s.surfaces, s.modes, s.time_events);
     if dae.comps.len() <= 50 {
-        let _ = writeln!(out, "  components:");
-        for c in &dae.comps {
+        let _ = writeln!(out, "  components (in file order):");
+        let in_file_order = nl.components.iter().filter_map(|d| dae.comps.iter().find(|c| c.name == d.name));
+        for c in in_file_order {
             let surf: Vec<&str> = dae.surfaces[c.surf0..c.surf0 + c.nsurf].iter().map(|x| x.name).collect();
             let _ = writeln!(
                 out,
