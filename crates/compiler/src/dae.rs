@@ -87,6 +87,37 @@ pub struct CompiledComponent {
     pub jac_pos: Vec<u32>,
 }
 
+impl CompiledComponent {
+    /// Local slot values and derivatives from the global unknowns.
+    #[inline]
+    pub(crate) fn gather(&self, y: &[f64], yp: &[f64], x: &mut [f64], dx: &mut [f64]) {
+        for (k, s) in self.slots.iter().enumerate() {
+            x[k] = s.value(y);
+            dx[k] = s.derivative(yp);
+        }
+    }
+
+    /// The evaluation view of gathered slots in the global `modes`.
+    #[inline]
+    pub(crate) fn view<'a, S: kirchhoff_model::Scalar>(
+        &'a self,
+        t: f64,
+        x: &'a [S],
+        dx: &'a [S],
+        modes: &'a [i32],
+    ) -> Eval<'a, S> {
+        let ns = self.slots.len();
+        Eval::new(
+            t,
+            &x[..ns],
+            &dx[..ns],
+            &self.port_slot,
+            self.var_base,
+            &modes[self.mode0..self.mode0 + self.nmodes],
+        )
+    }
+}
+
 /// A node's through-variable sum.
 #[derive(Clone, Debug)]
 pub struct NodeSum {
@@ -270,20 +301,8 @@ impl Dae {
         }
         let (x, dx) = (&mut self.x, &mut self.dx);
         for c in &self.comps {
-            let ns = c.slots.len();
-            for (k, s) in c.slots.iter().enumerate() {
-                x[k] = s.value(y);
-                dx[k] = s.derivative(yp);
-            }
-            let e = Eval::new(
-                t,
-                &x[..ns],
-                &dx[..ns],
-                &c.port_slot,
-                c.var_base,
-                &self.modes[c.mode0..c.mode0 + c.nmodes],
-            );
-            c.model.residuals_f64(&e, &mut r[c.row0..c.row0 + c.neq]);
+            c.gather(y, yp, x, dx);
+            c.model.residuals_f64(&c.view(t, x, dx, &self.modes), &mut r[c.row0..c.row0 + c.neq]);
         }
         for s in &self.node_sums {
             r[s.row] = s.terms.iter().map(|&(i, sg)| sg * y[i as usize]).sum();
@@ -373,20 +392,8 @@ impl Dae {
     fn surface_values_full(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
         let (x, dx) = (&mut self.x, &mut self.dx);
         for c in self.comps.iter().filter(|c| c.nsurf > 0) {
-            let ns = c.slots.len();
-            for (k, s) in c.slots.iter().enumerate() {
-                x[k] = s.value(y);
-                dx[k] = s.derivative(yp);
-            }
-            let e = Eval::new(
-                t,
-                &x[..ns],
-                &dx[..ns],
-                &c.port_slot,
-                c.var_base,
-                &self.modes[c.mode0..c.mode0 + c.nmodes],
-            );
-            c.model.surface_values(&e, &mut g[c.surf0..c.surf0 + c.nsurf]);
+            c.gather(y, yp, x, dx);
+            c.model.surface_values(&c.view(t, x, dx, &self.modes), &mut g[c.surf0..c.surf0 + c.nsurf]);
         }
     }
 
@@ -419,10 +426,7 @@ impl Dae {
     ) -> Option<&'static str> {
         let c = &self.comps[comp];
         let ns = c.slots.len();
-        for (k, s) in c.slots.iter().enumerate() {
-            self.x[k] = s.value(y);
-            self.dx[k] = s.derivative(yp);
-        }
+        c.gather(y, yp, &mut self.x, &mut self.dx);
         let modes = &mut self.modes[c.mode0..c.mode0 + c.nmodes];
         let snapshot: Vec<i32> = modes.to_vec();
         let e = Eval::new(t, &self.x[..ns], &self.dx[..ns], &c.port_slot, c.var_base, &snapshot);

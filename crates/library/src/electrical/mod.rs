@@ -160,6 +160,27 @@ pub static INDUCTOR: ComponentType = ComponentType {
     build: |p| Ok(Box::new(Inductor { l: p.get("l"), i0: p.get("i0") }) as Box<dyn Model>),
 };
 
+/// The mode plumbing of a component whose one mode is the [`StepValue`] in `self.step`: mode 0
+/// before the step, 1 from it on, switched by the step's time event.
+macro_rules! step_modes {
+    () => {
+        fn n_modes(&self) -> usize {
+            1
+        }
+        fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+            modes[0] = self.step.mode_at(e.t);
+        }
+        fn time_events(&self) -> Vec<f64> {
+            vec![self.step.time]
+        }
+        fn on_time_event(&self, _k: usize, modes: &mut [i32]) -> &'static str {
+            modes[0] = 1;
+            "step"
+        }
+    };
+}
+pub(crate) use step_modes;
+
 /// A source value that steps from `before` to `after` at `step_time` (a time event, hit exactly).
 #[derive(Clone, Copy, Debug)]
 pub struct StepValue {
@@ -200,19 +221,7 @@ impl Component for VoltageSource {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.across(P) - e.across(N) - self.step.value::<S>(e.mode(0));
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.step.mode_at(e.t);
-    }
-    fn time_events(&self) -> Vec<f64> {
-        vec![self.step.time]
-    }
-    fn on_time_event(&self, _k: usize, modes: &mut [i32]) -> &'static str {
-        modes[0] = 1;
-        "step"
-    }
+    step_modes!();
 }
 
 fn step_params(p: &Params, unit_name: &str) -> StepValue {
@@ -255,19 +264,7 @@ impl Component for CurrentSource {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.through(P) - self.step.value::<S>(e.mode(0));
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.step.mode_at(e.t);
-    }
-    fn time_events(&self) -> Vec<f64> {
-        vec![self.step.time]
-    }
-    fn on_time_event(&self, _k: usize, modes: &mut [i32]) -> &'static str {
-        modes[0] = 1;
-        "step"
-    }
+    step_modes!();
 }
 
 /// Current source.

@@ -18,7 +18,7 @@
 
 use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar, Start};
 
-use crate::electrical::StepValue;
+use crate::electrical::{step_modes, StepValue};
 
 pub mod dynamic;
 pub mod math;
@@ -76,19 +76,7 @@ impl Component for Step {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.step.value::<S>(e.mode(0));
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.step.mode_at(e.t);
-    }
-    fn time_events(&self) -> Vec<f64> {
-        vec![self.step.time]
-    }
-    fn on_time_event(&self, _k: usize, modes: &mut [i32]) -> &'static str {
-        modes[0] = 1;
-        "step"
-    }
+    step_modes!();
 }
 
 /// Step.
