@@ -257,6 +257,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         out_k: 0,
         acc: Stats::default(),
         last_switch: Default::default(),
+        out_buf: Default::default(),
     };
     let result = run.go(ls);
     let _ = run.sink.finish();
@@ -286,6 +287,8 @@ struct Run<'a> {
     acc: Stats,
     /// Time and direction of each surface's last switch.
     last_switch: std::collections::HashMap<usize, (f64, Direction)>,
+    /// Output, state and derivative buffers of `emit_upto`.
+    out_buf: (Vec<f64>, Vec<f64>, Vec<f64>),
 }
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
@@ -657,9 +660,11 @@ impl Run<'_> {
     /// Writes the output rows due up to time `t` by interpolation (or the current point).
     fn emit_upto(&mut self, ida: &Ida, t: f64, first: bool) -> Result<(), (SolveError, Option<Stats>)> {
         let mut dae = self.dae.borrow_mut();
-        let mut vals = vec![0.0; dae.outputs.len()];
-        let mut y = vec![0.0; dae.n];
-        let mut yp = vec![0.0; dae.n];
+        // Buffers kept across calls: this runs after every step.
+        let (mut vals, mut y, mut yp) = std::mem::take(&mut self.out_buf);
+        vals.resize(dae.outputs.len(), 0.0);
+        y.resize(dae.n, 0.0);
+        yp.resize(dae.n, 0.0);
         let need_yp = dae.outputs_need_derivatives();
         let io = |e: std::io::Error| (SolveError::Io(e), None);
         match self.opts.output_step {
@@ -696,6 +701,7 @@ impl Run<'_> {
                 self.out_k += 1;
             },
         }
+        self.out_buf = (vals, y, yp);
         self.summary.t_end = t;
         Ok(())
     }

@@ -1,5 +1,6 @@
 //! Static blocks: gain, sum, product, division, power and saturation.
 
+use super::band::{Band, ABOVE, BELOW};
 use kirchhoff_model::{
     Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar, Start,
 };
@@ -83,13 +84,8 @@ pub static SUM: ComponentType = ComponentType {
 
 /// `y = min(max(u, lo), hi)`, with both kinks located as events. Mode 0 linear, 1 at `hi`, 2 at `lo`.
 pub struct Saturation {
-    lo: f64,
-    hi: f64,
+    band: Band,
 }
-
-const LINEAR: i32 = 0;
-const HIGH: i32 = 1;
-const LOW: i32 = 2;
 
 impl Component for Saturation {
     fn ports(&self) -> Vec<Port> {
@@ -100,8 +96,8 @@ impl Component for Saturation {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = match e.mode(0) {
-            HIGH => e.signal(1) - self.hi,
-            LOW => e.signal(1) - self.lo,
+            ABOVE => e.signal(1) - self.band.hi,
+            BELOW => e.signal(1) - self.band.lo,
             _ => e.signal(1) - e.signal(0),
         };
     }
@@ -109,25 +105,16 @@ impl Component for Saturation {
         1
     }
     fn mode_values(&self, _m: usize) -> Vec<i32> {
-        vec![LINEAR, HIGH, LOW]
+        Band::mode_values()
     }
     fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        let u = e.signal(0);
-        modes[0] = if u > self.hi {
-            HIGH
-        } else if u < self.lo {
-            LOW
-        } else {
-            LINEAR
-        };
+        modes[0] = self.band.mode_of(e.signal(0));
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["upper limit", "lower limit"]
     }
     fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
-        let u = e.signal(0);
-        g[0] = u - self.hi;
-        g[1] = u - self.lo;
+        self.band.surfaces(e.signal(0), g);
     }
     fn on_surface(
         &self,
@@ -136,15 +123,9 @@ impl Component for Saturation {
         _e: &Eval<f64>,
         modes: &mut [i32],
     ) -> Option<&'static str> {
-        let (new, what) = match (s, dir, modes[0]) {
-            (0, Direction::Rising, LINEAR) => (HIGH, "saturate high"),
-            (0, Direction::Falling, HIGH) => (LINEAR, "leave high"),
-            (1, Direction::Falling, LINEAR) => (LOW, "saturate low"),
-            (1, Direction::Rising, LOW) => (LINEAR, "leave low"),
-            _ => return None,
-        };
+        let (new, k) = Band::switch(s, dir, modes[0])?;
         modes[0] = new;
-        Some(what)
+        Some(["saturate high", "leave high", "saturate low", "leave low"][k])
     }
 }
 
@@ -158,13 +139,7 @@ pub static SATURATION: ComponentType = ComponentType {
         ParamSpec::required("max", "any", Check::Finite, "upper limit (SI)"),
         ParamSpec::required("min", "any", Check::Finite, "lower limit (SI)"),
     ],
-    build: |p| {
-        let (lo, hi) = (p.get("min"), p.get("max"));
-        if lo >= hi {
-            return Err(format!("min ({lo}) must be below max ({hi})"));
-        }
-        Ok(Box::new(Saturation { lo, hi }) as Box<dyn Model>)
-    },
+    build: |p| Ok(Box::new(Saturation { band: Band::from_params(p)? }) as Box<dyn Model>),
 };
 
 /// `y = u1·u2·…·un` for `n` inputs (2 by default, at most 8).

@@ -20,6 +20,7 @@ use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, P
 
 use crate::electrical::{step_modes, StepValue};
 
+mod band;
 pub mod dynamic;
 pub mod math;
 pub mod nonlinear;

@@ -8,15 +8,12 @@
 
 use kirchhoff_model::{Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar};
 
-const DEAD: i32 = 0;
-const ABOVE: i32 = 1;
-const BELOW: i32 = 2;
+use super::band::{Band, ABOVE, BELOW};
 
 /// `y = 0` for `min ≤ u ≤ max`, `y = u − max` above, `y = u − min` below. Mode 0 dead band,
 /// 1 above, 2 below; surfaces `u − max` and `u − min`.
 pub struct DeadZone {
-    lo: f64,
-    hi: f64,
+    band: Band,
 }
 
 impl Component for DeadZone {
@@ -29,8 +26,8 @@ impl Component for DeadZone {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let (u, y) = (e.signal(0), e.signal(1));
         r[0] = match e.mode(0) {
-            ABOVE => y - (u - self.hi),
-            BELOW => y - (u - self.lo),
+            ABOVE => y - (u - self.band.hi),
+            BELOW => y - (u - self.band.lo),
             _ => y,
         };
     }
@@ -38,25 +35,16 @@ impl Component for DeadZone {
         1
     }
     fn mode_values(&self, _m: usize) -> Vec<i32> {
-        vec![DEAD, ABOVE, BELOW]
+        Band::mode_values()
     }
     fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        let u = e.signal(0);
-        modes[0] = if u > self.hi {
-            ABOVE
-        } else if u < self.lo {
-            BELOW
-        } else {
-            DEAD
-        };
+        modes[0] = self.band.mode_of(e.signal(0));
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["end of dead zone", "start of dead zone"]
     }
     fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
-        let u = e.signal(0);
-        g[0] = u - self.hi;
-        g[1] = u - self.lo;
+        self.band.surfaces(e.signal(0), g);
     }
     fn on_surface(
         &self,
@@ -65,15 +53,16 @@ impl Component for DeadZone {
         _e: &Eval<f64>,
         modes: &mut [i32],
     ) -> Option<&'static str> {
-        let (new, what) = match (s, dir, modes[0]) {
-            (0, Direction::Rising, DEAD) => (ABOVE, "leave dead zone above"),
-            (0, Direction::Falling, ABOVE) => (DEAD, "enter dead zone from above"),
-            (1, Direction::Falling, DEAD) => (BELOW, "leave dead zone below"),
-            (1, Direction::Rising, BELOW) => (DEAD, "enter dead zone from below"),
-            _ => return None,
-        };
+        let (new, k) = Band::switch(s, dir, modes[0])?;
         modes[0] = new;
-        Some(what)
+        Some(
+            [
+                "leave dead zone above",
+                "enter dead zone from above",
+                "leave dead zone below",
+                "enter dead zone from below",
+            ][k],
+        )
     }
 }
 
@@ -87,13 +76,7 @@ pub static DEAD_ZONE: ComponentType = ComponentType {
         ParamSpec::required("max", "any", Check::Finite, "end of the dead zone (SI)"),
         ParamSpec::required("min", "any", Check::Finite, "start of the dead zone (SI)"),
     ],
-    build: |p| {
-        let (lo, hi) = (p.get("min"), p.get("max"));
-        if lo >= hi {
-            return Err(format!("min ({lo}) must be below max ({hi})"));
-        }
-        Ok(Box::new(DeadZone { lo, hi }) as Box<dyn Model>)
-    },
+    build: |p| Ok(Box::new(DeadZone { band: Band::from_params(p)? }) as Box<dyn Model>),
 };
 
 const FIRST: i32 = 0;

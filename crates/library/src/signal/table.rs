@@ -1,8 +1,45 @@
 //! Time tables for command and load profiles: piecewise constant (`Table`) and piecewise linear
 //! (`LinearTable`).
 
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar, Start};
+use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start};
 
+/// The mode plumbing of a table over `self.times`: the mode is the number of breakpoints passed,
+/// and every breakpoint is a time event.
+macro_rules! breakpoint_modes {
+    () => {
+        fn n_modes(&self) -> usize {
+            1
+        }
+        fn mode_values(&self, _m: usize) -> Vec<i32> {
+            (0..=self.times.len() as i32).collect()
+        }
+        fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+            modes[0] = self.times.partition_point(|&t| t <= e.t) as i32;
+        }
+        fn time_events(&self) -> Vec<f64> {
+            self.times.clone()
+        }
+        fn on_time_event(&self, k: usize, modes: &mut [i32]) -> &'static str {
+            modes[0] = k as i32 + 1;
+            "breakpoint"
+        }
+    };
+}
+
+/// Parameters `times` and `values`: equally long, not empty, strictly increasing times.
+fn breakpoints(p: &Params) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let (times, values) = (p.list("times").to_vec(), p.list("values").to_vec());
+    if times.len() != values.len() {
+        return Err(format!("`times` has {} entries but `values` has {}", times.len(), values.len()));
+    }
+    if times.is_empty() {
+        return Err("`times` needs at least one breakpoint".into());
+    }
+    if times.windows(2).any(|w| w[1] <= w[0]) {
+        return Err("`times` must be strictly increasing".into());
+    }
+    Ok((times, values))
+}
 /// `y = before` for `t < times[0]`, `y = values[k]` for `times[k] ≤ t < times[k+1]`. Every breakpoint
 /// is a time event, hit exactly; the mode is the number of breakpoints passed.
 pub struct Table {
@@ -28,22 +65,7 @@ impl Component for Table {
         let v = if m == 0 { self.before } else { self.values[m - 1] };
         r[0] = e.signal(0) - v;
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn mode_values(&self, _m: usize) -> Vec<i32> {
-        (0..=self.times.len() as i32).collect()
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.times.partition_point(|&t| t <= e.t) as i32;
-    }
-    fn time_events(&self) -> Vec<f64> {
-        self.times.clone()
-    }
-    fn on_time_event(&self, k: usize, modes: &mut [i32]) -> &'static str {
-        modes[0] = k as i32 + 1;
-        "breakpoint"
-    }
+    breakpoint_modes!();
 }
 
 /// Table.
@@ -64,16 +86,7 @@ pub static TABLE: ComponentType = ComponentType {
         ),
     ],
     build: |p| {
-        let (times, values) = (p.list("times").to_vec(), p.list("values").to_vec());
-        if times.len() != values.len() {
-            return Err(format!("`times` has {} entries but `values` has {}", times.len(), values.len()));
-        }
-        if times.is_empty() {
-            return Err("`times` needs at least one breakpoint".into());
-        }
-        if times.windows(2).any(|w| w[1] <= w[0]) {
-            return Err("`times` must be strictly increasing".into());
-        }
+        let (times, values) = breakpoints(p)?;
         Ok(Box::new(Table { times, values, before: p.get("before") }) as Box<dyn Model>)
     },
 };
@@ -121,22 +134,7 @@ impl Component for LinearTable {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.value(e.mode(0) as usize, e.t);
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn mode_values(&self, _m: usize) -> Vec<i32> {
-        (0..=self.times.len() as i32).collect()
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.times.partition_point(|&t| t <= e.t) as i32;
-    }
-    fn time_events(&self) -> Vec<f64> {
-        self.times.clone()
-    }
-    fn on_time_event(&self, k: usize, modes: &mut [i32]) -> &'static str {
-        modes[0] = k as i32 + 1;
-        "breakpoint"
-    }
+    breakpoint_modes!();
 }
 
 /// Linear table.
@@ -150,16 +148,7 @@ pub static LINEAR_TABLE: ComponentType = ComponentType {
         ParamSpec::list("values", "any", None, Check::Finite, "value at each breakpoint (SI)"),
     ],
     build: |p| {
-        let (times, values) = (p.list("times").to_vec(), p.list("values").to_vec());
-        if times.len() != values.len() {
-            return Err(format!("`times` has {} entries but `values` has {}", times.len(), values.len()));
-        }
-        if times.is_empty() {
-            return Err("`times` needs at least one breakpoint".into());
-        }
-        if times.windows(2).any(|w| w[1] <= w[0]) {
-            return Err("`times` must be strictly increasing".into());
-        }
+        let (times, values) = breakpoints(p)?;
         Ok(Box::new(LinearTable { times, values }) as Box<dyn Model>)
     },
 };

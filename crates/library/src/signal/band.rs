@@ -1,0 +1,60 @@
+//! The band `[lo, hi]` shared by blocks that are piecewise linear in their input with kinks at both
+//! edges (saturation, dead zone): the mode says where the input is, each edge is a surface.
+
+use kirchhoff_model::{Direction, Params};
+
+/// Input inside `[lo, hi]`.
+pub(crate) const INSIDE: i32 = 0;
+/// Input above `hi`.
+pub(crate) const ABOVE: i32 = 1;
+/// Input below `lo`.
+pub(crate) const BELOW: i32 = 2;
+
+/// A band with its two edges.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Band {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Band {
+    /// From parameters `min` and `max`, which must be ordered.
+    pub fn from_params(p: &Params) -> Result<Band, String> {
+        let (lo, hi) = (p.get("min"), p.get("max"));
+        if lo >= hi {
+            return Err(format!("min ({lo}) must be below max ({hi})"));
+        }
+        Ok(Band { lo, hi })
+    }
+    /// Every mode, for the union sparsity pattern.
+    pub fn mode_values() -> Vec<i32> {
+        vec![INSIDE, ABOVE, BELOW]
+    }
+    /// The mode for input `u`.
+    pub fn mode_of(&self, u: f64) -> i32 {
+        if u > self.hi {
+            ABOVE
+        } else if u < self.lo {
+            BELOW
+        } else {
+            INSIDE
+        }
+    }
+    /// Surfaces `u − hi` and `u − lo`.
+    pub fn surfaces(&self, u: f64, g: &mut [f64]) {
+        g[0] = u - self.hi;
+        g[1] = u - self.lo;
+    }
+    /// The switch that crossing surface `s` in direction `dir` makes from `mode`: the new mode and
+    /// which of the four transitions it is (0 leave upward, 1 return from above, 2 leave downward,
+    /// 3 return from below), or `None` if the crossing changes nothing.
+    pub fn switch(s: usize, dir: Direction, mode: i32) -> Option<(i32, usize)> {
+        match (s, dir, mode) {
+            (0, Direction::Rising, INSIDE) => Some((ABOVE, 0)),
+            (0, Direction::Falling, ABOVE) => Some((INSIDE, 1)),
+            (1, Direction::Falling, INSIDE) => Some((BELOW, 2)),
+            (1, Direction::Rising, BELOW) => Some((INSIDE, 3)),
+            _ => None,
+        }
+    }
+}
