@@ -412,6 +412,13 @@ fn check(model: &Path) -> ExitCode {
         "  after substitution:       {} unknowns for IDA ({} algebraic unknowns computed from explicit equations)",
         dae.n, s.substituted
     );
+    if s.substituted > 0 {
+        let _ = writeln!(
+            out,
+            "  residual evaluation:      {} component evaluations in causal order",
+            s.evaluations
+        );
+    }
     let _ = writeln!(out, "  IDA sees: differential {}, algebraic {}", s.differential, s.algebraic);
     let _ =
         writeln!(out, "  Jacobian nonzeros {} ({:.1} per row)", s.nnz, s.nnz as f64 / dae.n.max(1) as f64);

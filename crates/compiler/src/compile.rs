@@ -621,6 +621,34 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         }
         let surf_names = inst.model.surfaces();
         let surf0 = surfaces.len();
+        // The unknowns the surfaces read, over every mode combination (the substitution computes
+        // only those before evaluating the surfaces).
+        let mut surface_reads: Vec<u32> = Vec::new();
+        if !surf_names.is_empty() {
+            let mut g = vec![Pattern::default(); surf_names.len()];
+            let mut smask = 0u64;
+            for combo in 0..combos {
+                let mut rest = combo;
+                for (m, vals) in values.iter().enumerate() {
+                    let l = vals.len().max(1);
+                    mode_buf[m] = vals.get(rest % l).copied().unwrap_or(0);
+                    rest /= l;
+                }
+                let e =
+                    Eval::new(netlist.simulation.start, &x, &dx, &inst.port_slot, inst.var_base, &mode_buf);
+                inst.model.surfaces_pattern(&e, &mut g);
+                for p in &g {
+                    smask |= p.y | p.yd;
+                }
+            }
+            for (k, s) in slots.iter().enumerate() {
+                if let SlotRef::Var { idx, .. } = *s {
+                    if smask >> k & 1 == 1 && !surface_reads.contains(&idx) {
+                        surface_reads.push(idx);
+                    }
+                }
+            }
+        }
         for (local, name) in surf_names.iter().enumerate() {
             surfaces.push(SurfaceInfo { comp: ci, local, name });
         }
@@ -640,6 +668,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             nmodes,
             surf0,
             nsurf: surf_names.len(),
+            surface_reads,
             touched,
             seeds,
             jac_pos: Vec::new(),
@@ -899,6 +928,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         time_events: time_events.len(),
         nnz: row_idx.len(),
         substituted: 0,
+        evaluations: comps.iter().filter(|c| c.neq > 0).count(),
     };
     let mut dae = Dae::assemble(
         names,

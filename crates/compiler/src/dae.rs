@@ -78,6 +78,8 @@ pub struct CompiledComponent {
     pub surf0: usize,
     /// Number of surfaces.
     pub nsurf: usize,
+    /// The unknowns the surfaces read (their values or derivatives), over all modes.
+    pub surface_reads: Vec<u32>,
     /// Distinct unknowns this component's equations depend on.
     pub touched: Vec<u32>,
     /// For each touched unknown, the local slots that map to it and their signs.
@@ -240,6 +242,9 @@ pub struct StructureStats {
     pub nnz: usize,
     /// Algebraic unknowns computed from explicit equations inside the residual (not seen by IDA).
     pub substituted: usize,
+    /// Component evaluations per residual evaluation of the reduced system (the number of
+    /// components with equations when nothing is substituted).
+    pub evaluations: usize,
 }
 
 impl Dae {
@@ -393,7 +398,7 @@ impl Dae {
         let (x, dx) = (&mut self.x, &mut self.dx);
         for c in self.comps.iter().filter(|c| c.nsurf > 0) {
             c.gather(y, yp, x, dx);
-            c.model.surface_values(&c.view(t, x, dx, &self.modes), &mut g[c.surf0..c.surf0 + c.nsurf]);
+            c.model.surfaces_f64(&c.view(t, x, dx, &self.modes), &mut g[c.surf0..c.surf0 + c.nsurf]);
         }
     }
 
@@ -483,7 +488,7 @@ impl Dae {
 
     /// Whether the outputs depend on `yp` (substituted unknowns can).
     pub fn outputs_need_derivatives(&self) -> bool {
-        self.elim.is_some()
+        self.elim.as_ref().is_some_and(|e| e.outputs_read_derivatives())
     }
 
     /// The component that residual row `row` belongs to, in words.

@@ -82,7 +82,7 @@ fn eval_sum<S: Num>(s: &NodeSum, z: &[S]) -> S {
 /// Where a substitution step's equation comes from.
 #[derive(Clone, Copy, Debug)]
 enum Src {
-    Comp { comp: u32, j: u32 },
+    Comp { comp: u32 },
     Node { ns: u32 },
 }
 
@@ -93,6 +93,202 @@ struct Step {
     src: Src,
     row: u32,
     neg_inv_coef: f64,
+}
+
+/// One operation of a compiled substitution chain (see [`schedule`]).
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    /// Evaluate component `comp` into its rows of the full residual scratch.
+    Eval(u32),
+    /// `z[u] = rf[row] · nic`: the row's component was last evaluated with `z[u] = 0` and the
+    /// row's other unknowns final.
+    FromRow { u: u32, row: u32, nic: f64 },
+    /// `z[u] = (node sum with z[u] = 0) · nic`.
+    FromNode { u: u32, ns: u32, nic: f64 },
+    /// `rf[row] = node sum` for a node row that stays in the reduced system.
+    NodeRow(u32),
+}
+
+/// A substitution chain compiled for one caller: the unknowns it assigns (zeroed before it runs,
+/// which is what the affine substitution needs) and its operations in order. A component
+/// evaluation serves every later row of that component whose unknowns have not changed since.
+#[derive(Default)]
+struct Chain {
+    zero: Vec<u32>,
+    ops: Vec<Op>,
+}
+
+/// Compiles `steps` into a [`Chain`]: each component is evaluated again only when a row taken
+/// from it reads an unknown assigned after its last evaluation. With `kept`, the chain ends with
+/// whatever evaluations the kept rows (the reduced residual) still need.
+fn schedule(
+    steps: &[Step],
+    rows: &[Vec<(u32, bool, bool)>],
+    n: usize,
+    ncomps: usize,
+    kept: Option<(&[u32], &[Src])>,
+) -> Chain {
+    const NEVER: i64 = i64::MIN;
+    let mut written = vec![-1i64; n];
+    let mut evaluated = vec![NEVER; ncomps];
+    let mut clock = 0i64;
+    let mut ops = Vec::with_capacity(steps.len() * 2);
+    let fresh = |row: usize, at: i64, written: &[i64]| {
+        at != NEVER && rows[row].iter().all(|&(v, _, _)| written[v as usize] < at)
+    };
+    for st in steps {
+        match st.src {
+            Src::Comp { comp, .. } => {
+                if !fresh(st.row as usize, evaluated[comp as usize], &written) {
+                    ops.push(Op::Eval(comp));
+                    evaluated[comp as usize] = clock;
+                    clock += 1;
+                }
+                ops.push(Op::FromRow { u: st.u, row: st.row, nic: st.neg_inv_coef });
+            }
+            Src::Node { ns } => ops.push(Op::FromNode { u: st.u, ns, nic: st.neg_inv_coef }),
+        }
+        written[st.u as usize] = clock;
+        clock += 1;
+    }
+    if let Some((kept_rows, src)) = kept {
+        let mut nodes = Vec::new();
+        for &j in kept_rows {
+            match src[j as usize] {
+                Src::Comp { comp, .. } => {
+                    if !fresh(j as usize, evaluated[comp as usize], &written) {
+                        ops.push(Op::Eval(comp));
+                        evaluated[comp as usize] = clock;
+                        clock += 1;
+                    }
+                }
+                Src::Node { ns } => nodes.push(Op::NodeRow(ns)),
+            }
+        }
+        ops.extend(nodes);
+    }
+    Chain { zero: steps.iter().map(|s| s.u).collect(), ops }
+}
+
+/// Reorders the substitution `steps` (a valid causal order) into another causal order that lets
+/// one evaluation of a component serve several of its rows: among the steps whose inputs are all
+/// computed, it takes first the rows that the last evaluated component still gives, then node
+/// balances (no evaluation), then a component all of whose remaining rows are ready, and only
+/// then a component that will have to be evaluated again later. Linear in the chain's size.
+fn regroup(steps: &[Step], rows: &[Vec<(u32, bool, bool)>], n: usize, ncomps: usize) -> Vec<Step> {
+    let ns = steps.len();
+    let mut producer = vec![u32::MAX; n];
+    for (k, st) in steps.iter().enumerate() {
+        producer[st.u as usize] = k as u32;
+    }
+    let mut users: Vec<Vec<u32>> = vec![Vec::new(); ns];
+    let mut indeg = vec![0u32; ns];
+    for (k, st) in steps.iter().enumerate() {
+        for &(v, _, _) in &rows[st.row as usize] {
+            let m = producer[v as usize];
+            if v != st.u && m != u32::MAX {
+                users[m as usize].push(k as u32);
+                indeg[k] += 1;
+            }
+        }
+    }
+    let comp_of = |k: usize| match steps[k].src {
+        Src::Comp { comp } => Some(comp as usize),
+        Src::Node { .. } => None,
+    };
+    let mut pending = vec![0u32; ncomps];
+    for k in 0..ns {
+        if let Some(c) = comp_of(k) {
+            pending[c] += 1;
+        }
+    }
+    let mut ready_of: Vec<Vec<u32>> = vec![Vec::new(); ncomps];
+    let mut ready_cnt = vec![0u32; ncomps];
+    let mut nodes: Vec<u32> = Vec::new();
+    let mut complete: Vec<u32> = Vec::new();
+    let mut any: Vec<u32> = Vec::new();
+    let mut written = vec![-1i64; n];
+    let mut clock = 0i64;
+    let mut out: Vec<Step> = Vec::with_capacity(ns);
+    let make_ready = |k: usize,
+                      ready_of: &mut Vec<Vec<u32>>,
+                      ready_cnt: &mut Vec<u32>,
+                      nodes: &mut Vec<u32>,
+                      complete: &mut Vec<u32>,
+                      any: &mut Vec<u32>,
+                      pending: &[u32]| match comp_of(k) {
+        None => nodes.push(k as u32),
+        Some(c) => {
+            ready_of[c].push(k as u32);
+            ready_cnt[c] += 1;
+            if ready_cnt[c] == 1 {
+                any.push(c as u32);
+            }
+            if ready_cnt[c] == pending[c] {
+                complete.push(c as u32);
+            }
+        }
+    };
+    for (k, _) in indeg.iter().enumerate().filter(|(_, &d)| d == 0) {
+        make_ready(k, &mut ready_of, &mut ready_cnt, &mut nodes, &mut complete, &mut any, &pending);
+    }
+    // The component evaluated last and when.
+    let mut cur: Option<(usize, i64)> = None;
+    while out.len() < ns {
+        // A step to take now: a fresh row of the current component, or a node balance.
+        let mut take: Option<usize> = None;
+        if let Some((c, at)) = cur {
+            let fresh = |k: u32, written: &[i64]| {
+                let st = &steps[k as usize];
+                rows[st.row as usize].iter().all(|&(v, _, _)| v == st.u || written[v as usize] < at)
+            };
+            if let Some(p) = ready_of[c].iter().position(|&k| fresh(k, &written)) {
+                take = Some(ready_of[c].swap_remove(p) as usize);
+            }
+        }
+        if take.is_none() {
+            take = nodes.pop().map(|k| k as usize);
+        }
+        if take.is_none() {
+            // Evaluate a component: one whose remaining rows are all ready, else any ready one.
+            let pick = |stack: &mut Vec<u32>, ready_cnt: &[u32], pending: &[u32], full: bool| {
+                while let Some(c) = stack.pop() {
+                    let c = c as usize;
+                    if ready_cnt[c] > 0 && (!full || ready_cnt[c] == pending[c]) {
+                        return Some(c);
+                    }
+                }
+                None
+            };
+            let c = pick(&mut complete, &ready_cnt, &pending, true)
+                .or_else(|| pick(&mut any, &ready_cnt, &pending, false))
+                .expect("a causal order exists");
+            // `any` lost this entry; it stays a candidate while rows of it remain ready.
+            any.push(c as u32);
+            cur = Some((c, clock));
+            clock += 1;
+            take = ready_of[c].pop().map(|k| k as usize);
+        }
+        let k = take.expect("a ready step");
+        if let Some(c) = comp_of(k) {
+            ready_cnt[c] -= 1;
+            pending[c] -= 1;
+            if pending[c] > 0 && ready_cnt[c] == pending[c] {
+                complete.push(c as u32);
+            }
+        }
+        written[steps[k].u as usize] = clock;
+        clock += 1;
+        out.push(steps[k]);
+        for &m in &users[k] {
+            let m = m as usize;
+            indeg[m] -= 1;
+            if indeg[m] == 0 {
+                make_ready(m, &mut ready_of, &mut ready_cnt, &mut nodes, &mut complete, &mut any, &pending);
+            }
+        }
+    }
+    out
 }
 
 /// Which substituted unknowns a caller needs.
@@ -115,6 +311,46 @@ struct Work<S> {
     x: Vec<S>,
     dx: Vec<S>,
     rc: Vec<S>,
+    /// Every component's local slots, kept between evaluations (see [`Gather`]).
+    xs: Vec<S>,
+    dxs: Vec<S>,
+}
+
+/// How the chain fills one component's slots, which live in [`Work::xs`] and [`Work::dxs`] from
+/// `off` on and persist between evaluations: constants are written once, values of unknowns on
+/// every evaluation, and derivatives only of the unknowns whose derivative the component's rows
+/// read (the others stay zero).
+struct Gather {
+    off: u32,
+    vals: Vec<(u16, u32, f64)>,
+    ders: Vec<(u16, u32, f64)>,
+}
+
+/// The gathers of all components, and the slot buffers' initial contents.
+fn gathers(comps: &[CompiledComponent], rows: &[Vec<(u32, bool, bool)>]) -> (Vec<Gather>, Vec<f64>) {
+    let mut out = Vec::with_capacity(comps.len());
+    let mut init = Vec::new();
+    for c in comps {
+        let off = init.len() as u32;
+        let mut vals = Vec::new();
+        let mut ders = Vec::new();
+        for (k, s) in c.slots.iter().enumerate() {
+            match *s {
+                SlotRef::Var { idx, sign } => {
+                    init.push(0.0);
+                    vals.push((k as u16, idx, sign));
+                    let read =
+                        (c.row0..c.row0 + c.neq).any(|j| rows[j].iter().any(|&(u, _, d)| d && u == idx));
+                    if read {
+                        ders.push((k as u16, idx, sign));
+                    }
+                }
+                SlotRef::Const(v) => init.push(v),
+            }
+        }
+        out.push(Gather { off, vals, ders });
+    }
+    (out, init)
 }
 
 impl<S: Num> Work<S> {
@@ -126,7 +362,16 @@ impl<S: Num> Work<S> {
             x: vec![S::default(); max_slots],
             dx: vec![S::default(); max_slots],
             rc: vec![S::default(); max_eq],
+            xs: Vec::new(),
+            dxs: Vec::new(),
         }
+    }
+
+    /// Sets up the persistent slot buffers from their initial values.
+    fn with_slots(mut self, init: &[f64]) -> Self {
+        self.xs = init.iter().map(|&v| S::cst(v)).collect();
+        self.dxs = vec![S::cst(0.0); init.len()];
+        self
     }
 }
 
@@ -144,13 +389,17 @@ pub struct Elimination {
     pub keep: Vec<u32>,
     /// Full row of each reduced row.
     pub kept_rows: Vec<u32>,
-    steps: Vec<Step>,
-    /// The steps the surfaces need, in order, and those the outputs need.
-    surface_steps: Vec<Step>,
-    output_steps: Vec<Step>,
-    comps_needed: Vec<u32>,
-    sums_needed: Vec<u32>,
+    /// Number of substituted unknowns.
+    nsub: usize,
+    /// The residual's chain (every substitution, then the kept rows), the surfaces' and the
+    /// outputs' (only the substitutions they read).
+    all: Chain,
+    surfaces: Chain,
+    outputs: Chain,
+    /// Whether the outputs' chain reads derivatives.
+    outputs_read_yp: bool,
     groups: Vec<Group>,
+    gathers: Vec<Gather>,
     wf: Work<f64>,
     wd: Work<Dual>,
 }
@@ -158,32 +407,66 @@ pub struct Elimination {
 impl Elimination {
     /// Number of substituted unknowns.
     pub fn substituted(&self) -> usize {
-        self.steps.len()
+        self.nsub
+    }
+
+    /// Whether the outputs' chain reads derivatives (then they need `ẏ` interpolated too).
+    pub fn outputs_read_derivatives(&self) -> bool {
+        self.outputs_read_yp
+    }
+
+    /// Component evaluations per run of the residual's chain (a measure of its cost).
+    pub fn evaluations(&self) -> usize {
+        self.all.ops.iter().filter(|o| matches!(o, Op::Eval(_))).count()
     }
 }
 
-/// Runs the substitution chain on `w.z` (kept entries already filled).
+/// Runs a compiled chain on `w.z` (kept entries already filled).
 #[inline]
-fn chain<S: Num>(
-    steps: &[Step],
+#[allow(clippy::too_many_arguments)]
+fn run<S: Num>(
+    ch: &Chain,
     comps: &[CompiledComponent],
+    gathers: &[Gather],
     sums: &[NodeSum],
     modes: &[i32],
     t: f64,
     w: &mut Work<S>,
 ) {
-    for st in steps {
-        let u = st.u as usize;
-        w.z[u] = S::cst(0.0);
-        let r = match st.src {
-            Src::Comp { comp, j } => {
+    for &u in &ch.zero {
+        w.z[u as usize] = S::cst(0.0);
+    }
+    for op in &ch.ops {
+        match *op {
+            Op::Eval(comp) => {
                 let c = &comps[comp as usize];
-                eval_comp(c, modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
-                w.rc[j as usize]
+                let g = &gathers[comp as usize];
+                let ns = c.slots.len();
+                let x = &mut w.xs[g.off as usize..g.off as usize + ns];
+                for &(k, idx, sign) in &g.vals {
+                    x[k as usize] = w.z[idx as usize] * sign;
+                }
+                let dx = &mut w.dxs[g.off as usize..g.off as usize + ns];
+                for &(k, idx, sign) in &g.ders {
+                    dx[k as usize] = w.zp[idx as usize] * sign;
+                }
+                let e = Eval::new(
+                    t,
+                    &w.xs[g.off as usize..g.off as usize + ns],
+                    &w.dxs[g.off as usize..g.off as usize + ns],
+                    &c.port_slot,
+                    c.var_base,
+                    &modes[c.mode0..c.mode0 + c.nmodes],
+                );
+                S::call(&*c.model, &e, &mut w.rf[c.row0..c.row0 + c.neq]);
             }
-            Src::Node { ns } => eval_sum(&sums[ns as usize], &w.z),
-        };
-        w.z[u] = r * st.neg_inv_coef;
+            Op::FromRow { u, row, nic } => w.z[u as usize] = w.rf[row as usize] * nic,
+            Op::FromNode { u, ns, nic } => w.z[u as usize] = eval_sum(&sums[ns as usize], &w.z) * nic,
+            Op::NodeRow(ns) => {
+                let s = &sums[ns as usize];
+                w.rf[s.row] = eval_sum(s, &w.z);
+            }
+        }
     }
 }
 
@@ -195,12 +478,12 @@ impl Dae {
             el.wf.z[k as usize] = y[i];
             el.wf.zp[k as usize] = yp[i];
         }
-        let steps = match need {
-            Need::All => &el.steps,
-            Need::Surfaces => &el.surface_steps,
-            Need::Outputs => &el.output_steps,
+        let ch = match need {
+            Need::All => &el.all,
+            Need::Surfaces => &el.surfaces,
+            Need::Outputs => &el.outputs,
         };
-        chain(steps, &self.comps, &self.node_sums, &self.modes, t, &mut el.wf);
+        run(ch, &self.comps, &el.gathers, &self.node_sums, &self.modes, t, &mut el.wf);
     }
 
     /// Takes the expanded full vectors out of the scratch (no allocation) to call a full-system
@@ -230,15 +513,6 @@ impl Dae {
         self.expand_f64(t, y, yp, Need::All);
         let Some(el) = self.elim.as_deref_mut() else { return };
         let w = &mut el.wf;
-        for &c in &el.comps_needed {
-            let c = &self.comps[c as usize];
-            eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
-            w.rf[c.row0..c.row0 + c.neq].copy_from_slice(&w.rc[..c.neq]);
-        }
-        for &s in &el.sums_needed {
-            let s = &self.node_sums[s as usize];
-            w.rf[s.row] = eval_sum(s, &w.z);
-        }
         for (ri, &row) in el.kept_rows.iter().enumerate() {
             r[ri] = w.rf[row as usize];
         }
@@ -265,16 +539,7 @@ impl Dae {
                 w.z[k].d = 1.0;
                 w.zp[k].d = cj;
             }
-            chain(&el.steps, &self.comps, &self.node_sums, &self.modes, t, w);
-            for &c in &el.comps_needed {
-                let c = &self.comps[c as usize];
-                eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
-                w.rf[c.row0..c.row0 + c.neq].copy_from_slice(&w.rc[..c.neq]);
-            }
-            for &s in &el.sums_needed {
-                let s = &self.node_sums[s as usize];
-                w.rf[s.row] = eval_sum(s, &w.z);
-            }
+            run(&el.all, &self.comps, &el.gathers, &self.node_sums, &self.modes, t, w);
             for &(rr, col, pos) in &g.entries {
                 put(rr as usize, col as usize, pos, w.rf[el.kept_rows[rr as usize] as usize].d);
             }
@@ -300,7 +565,7 @@ impl Dae {
         let mut src: Vec<Src> = vec![Src::Node { ns: 0 }; nrows];
         for (ci, c) in self.comps.iter().enumerate() {
             for j in 0..c.neq {
-                src[c.row0 + j] = Src::Comp { comp: ci as u32, j: j as u32 };
+                src[c.row0 + j] = Src::Comp { comp: ci as u32 };
             }
         }
         for (si, s) in self.node_sums.iter().enumerate() {
@@ -395,6 +660,7 @@ impl Dae {
             // IDA needs at least one unknown, so such a model is solved whole.
             return;
         }
+        let steps = regroup(&steps, rows, n, self.comps.len());
         let keep: Vec<u32> = (0..n as u32).filter(|&u| is_kept[u as usize]).collect();
         let mut red_of = vec![u32::MAX; n];
         for (i, &k) in keep.iter().enumerate() {
@@ -468,14 +734,6 @@ impl Dae {
                 g.entries.push((r, c as u32, p as u32));
             }
         }
-        let comps_needed: Vec<u32> = (0..self.comps.len() as u32)
-            .filter(|&c| {
-                let c = &self.comps[c as usize];
-                (c.row0..c.row0 + c.neq).any(|j| !used[j])
-            })
-            .collect();
-        let sums_needed: Vec<u32> =
-            (0..self.node_sums.len() as u32).filter(|&s| !used[self.node_sums[s as usize].row]).collect();
         // The steps that surfaces and outputs need: the backward closure from the unknowns they read.
         let closure = |wanted: &mut Vec<bool>| -> Vec<Step> {
             let mut picked = Vec::new();
@@ -491,11 +749,9 @@ impl Dae {
             picked
         };
         let mut wanted = vec![false; n];
-        for c in self.comps.iter().filter(|c| c.nsurf > 0) {
-            for s in &c.slots {
-                if let SlotRef::Var { idx, .. } = s {
-                    wanted[*idx as usize] = true;
-                }
+        for c in &self.comps {
+            for &u in &c.surface_reads {
+                wanted[u as usize] = true;
             }
         }
         let surface_steps = closure(&mut wanted);
@@ -508,17 +764,21 @@ impl Dae {
         let output_steps = closure(&mut wanted);
         let max_slots = self.max_slots();
         let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
+        let outputs_read_yp = output_steps.iter().any(|st| rows[st.row as usize].iter().any(|&(_, _, d)| d));
+        let ncomps = self.comps.len();
+        let (gathers, slot_init) = gathers(&self.comps, rows);
         let el = Elimination {
-            surface_steps,
-            output_steps,
+            nsub: steps.len(),
+            all: schedule(&steps, rows, n, ncomps, Some((&kept_rows, &src))),
+            surfaces: schedule(&surface_steps, rows, n, ncomps, None),
+            outputs: schedule(&output_steps, rows, n, ncomps, None),
+            outputs_read_yp,
             keep: keep.clone(),
             kept_rows,
-            steps,
-            comps_needed,
-            sums_needed,
             groups,
-            wf: Work::new(n, nrows, max_slots, max_eq),
-            wd: Work::new(n, nrows, max_slots, max_eq),
+            wf: Work::new(n, nrows, max_slots, max_eq).with_slots(&slot_init),
+            wd: Work::new(n, nrows, max_slots, max_eq).with_slots(&slot_init),
+            gathers,
         };
         // The reduced system replaces the full one in the public fields.
         let pick = |v: &Vec<String>| keep.iter().map(|&k| v[k as usize].clone()).collect::<Vec<_>>();
@@ -529,6 +789,7 @@ impl Dae {
         self.fixed = keep.iter().map(|&k| self.fixed[k as usize]).collect();
         self.pattern = Csc { col_ptr, row_idx };
         self.stats.substituted = el.substituted();
+        self.stats.evaluations = el.evaluations();
         self.stats.algebraic = nred - self.stats.differential;
         self.stats.nnz = self.pattern.row_idx.len();
         self.n = nred;
@@ -638,5 +899,112 @@ impl Dae {
             }
             Origin::Node { ports } => format!("the flow balance of node {ports}"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{compile_with, CompileOptions, Dae};
+
+    fn both(text: &str) -> (Dae, Dae) {
+        let nl = kirchhoff_netlist::parse("m.ron", text, kirchhoff_library::REGISTRY)
+            .unwrap_or_else(|d| panic!("{}", d.render()));
+        let red = compile_with(&nl, CompileOptions { substitute: true }).unwrap();
+        let full = compile_with(&nl, CompileOptions { substitute: false }).unwrap();
+        assert!(red.elim.is_some(), "nothing substituted");
+        (red, full)
+    }
+
+    /// The regrouped, scheduled chains against the unreduced system: at random points and in
+    /// every mode the chain's full vector zeroes the substituted rows of the full residual, the
+    /// kept rows equal the reduced residual, and surfaces and outputs equal the full system's.
+    fn check(text: &str) {
+        let (mut red, mut full) = both(text);
+        let el = red.elim.as_ref().unwrap();
+        let (keep, kept_rows) = (el.keep.clone(), el.kept_rows.clone());
+        let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rand = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let nm = red.modes.len();
+        let mut finite = 0;
+        for trial in 0..24 {
+            for m in 0..nm {
+                let v = (rand() + 0.5) * 2.0;
+                red.modes[m] = v as i32;
+            }
+            full.modes.copy_from_slice(&red.modes);
+            let y: Vec<f64> =
+                keep.iter().map(|&k| full.y0[k as usize] * (1.0 + 0.02 * rand()) + 1e-6 * rand()).collect();
+            let yp: Vec<f64> = (0..red.n).map(|_| 1e-3 * rand()).collect();
+            let t = 0.05 * trial as f64;
+            let mut r = vec![0.0; red.n];
+            red.residual(t, &y, &yp, &mut r);
+            let (z, zp) = red.take_full(t, &y, &yp, super::Need::All).unwrap();
+            red.put_back(z.clone(), zp.clone());
+            let mut rf = vec![0.0; full.n];
+            full.residual(t, &z, &zp, &mut rf);
+            let scale = z.iter().chain(&zp).fold(1.0f64, |a, v| a.max(v.abs()));
+            for (j, v) in rf.iter().enumerate() {
+                match kept_rows.iter().position(|&k| k as usize == j) {
+                    // (Both NaN where a random point divides by zero, as in a `Division` block.)
+                    Some(ri) => {
+                        assert!(same(*v, r[ri]), "kept row {j} ({}): {v} vs {}", full.describe_row(j), r[ri])
+                    }
+                    None => assert!(
+                        v.abs() <= 1e-12 * scale || v.is_nan() && z.iter().any(|x| x.is_nan()),
+                        "row {j} ({}) = {v}",
+                        full.describe_row(j)
+                    ),
+                }
+            }
+            // Leave other values in the scratch, so that the surfaces' and outputs' chains must
+            // compute what they read themselves.
+            let y2: Vec<f64> = y.iter().map(|v| v * 1.01 + 1e-6).collect();
+            red.residual(t, &y2, &yp, &mut vec![0.0; red.n]);
+            let (mut g, mut gf) = (vec![0.0; red.surfaces.len()], vec![0.0; full.surfaces.len()]);
+            red.surface_values(t, &y, &yp, &mut g);
+            full.surface_values(t, &z, &zp, &mut gf);
+            finite += r.iter().filter(|v| v.is_finite()).count();
+            assert!(g.iter().zip(&gf).all(|(a, b)| same(*a, *b)), "{g:?} vs {gf:?}");
+            red.residual(t, &y2, &yp, &mut vec![0.0; red.n]);
+            let (mut o, mut of) = (vec![0.0; red.outputs.len()], vec![0.0; full.outputs.len()]);
+            red.output_values(t, &y, &yp, &mut o);
+            full.output_values(t, &z, &zp, &mut of);
+            assert!(o.iter().zip(&of).all(|(a, b)| same(*a, *b)), "{o:?} vs {of:?}");
+        }
+        // Most rows were compared as numbers.
+        assert!(finite >= 20 * red.n, "{finite} finite rows of {}", 24 * red.n);
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a == b || a.is_nan() && b.is_nan()
+    }
+
+    #[test]
+    fn chains_agree_with_the_full_system_eha() {
+        check(include_str!("../../../models/eha.ron"));
+        check(include_str!("../../../models/eha_endstop.ron"));
+    }
+
+    #[test]
+    fn chains_agree_with_the_full_system_blocks() {
+        check(include_str!("../../../models/eha_blocks.ron"));
+        check(include_str!("../../../models/eha_duty_blocks.ron"));
+    }
+
+    #[test]
+    fn one_evaluation_serves_several_rows() {
+        // Hand count for the EHA: its 21 substitutions take rows from 12 components (acc, pump
+        // ×4, cylinder ×2, fex, fex_sign, external, load, x_cmd, error, kp, limit, drive) and 6
+        // node balances; each of the 12 is evaluated once. The kept rows then need cv1, cv2,
+        // motor and x_sensor, and acc and cylinder once more: their kept rows read flows computed
+        // after their first evaluation. 18 evaluations, against 16 + 7 = 23 one per row.
+        let (red, _) = both(include_str!("../../../models/eha.ron"));
+        assert_eq!(red.stats.substituted, 21);
+        assert_eq!(red.stats.evaluations, 18);
     }
 }

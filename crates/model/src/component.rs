@@ -289,8 +289,13 @@ pub trait Component: Send + Sync {
     fn surfaces(&self) -> Vec<&'static str> {
         Vec::new()
     }
-    /// Surface values (smooth within the current modes).
-    fn surface_values(&self, _e: &Eval<f64>, _g: &mut [f64]) {}
+    /// Surface values (smooth within the current modes). Generic like [`Component::residuals`],
+    /// so that the compiler can find which slots the surfaces read.
+    fn surface_values<S: Scalar>(&self, _e: &Eval<S>, _g: &mut [S])
+    where
+        Self: Sized,
+    {
+    }
     /// A surface crossed zero: update the modes. Returns a short name of what happened (`"open"`),
     /// or `None` if the crossing changes nothing in the current modes.
     fn on_surface(
@@ -320,6 +325,10 @@ pub trait Residuals {
     fn residuals_dual(&self, e: &Eval<Dual>, r: &mut [Dual]);
     /// Structure.
     fn residuals_pattern(&self, e: &Eval<Pattern>, r: &mut [Pattern]);
+    /// Surface values.
+    fn surfaces_f64(&self, e: &Eval<f64>, g: &mut [f64]);
+    /// Which slots the surfaces read.
+    fn surfaces_pattern(&self, e: &Eval<Pattern>, g: &mut [Pattern]);
 }
 
 impl<T: Component> Residuals for T {
@@ -331,6 +340,12 @@ impl<T: Component> Residuals for T {
     }
     fn residuals_pattern(&self, e: &Eval<Pattern>, r: &mut [Pattern]) {
         self.residuals(e, r)
+    }
+    fn surfaces_f64(&self, e: &Eval<f64>, g: &mut [f64]) {
+        self.surface_values(e, g)
+    }
+    fn surfaces_pattern(&self, e: &Eval<Pattern>, g: &mut [Pattern]) {
+        self.surface_values(e, g)
     }
 }
 

@@ -42,7 +42,7 @@ impl Component for CheckValve {
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["cracking"]
     }
-    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         g[0] = e.across(0) - e.across(1) - self.crack;
     }
     fn on_surface(

@@ -101,13 +101,13 @@ impl Component for Cylinder {
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["upper stop", "lower stop"]
     }
-    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         let (x, v) = (e.var(X), e.var(V));
         // Free: penetration (contact when it rises through 0). In contact: the compressive force
         // (contact ends when it falls through 0).
         let du = x - self.x_max;
         g[UPPER] = if e.mode(UPPER) == 1 { du * self.ks + v * self.cs } else { du };
-        let dl = self.x_min - x;
+        let dl = -(x - self.x_min);
         g[LOWER] = if e.mode(LOWER) == 1 { dl * self.ks - v * self.cs } else { dl };
     }
     fn on_surface(

@@ -1,7 +1,7 @@
 //! The band `[lo, hi]` shared by blocks that are piecewise linear in their input with kinks at both
 //! edges (saturation, dead zone): the mode says where the input is, each edge is a surface.
 
-use kirchhoff_model::{Direction, Params};
+use kirchhoff_model::{Direction, Params, Scalar};
 
 /// Input inside `[lo, hi]`.
 pub(crate) const INSIDE: i32 = 0;
@@ -41,7 +41,7 @@ impl Band {
         }
     }
     /// Surfaces `u − hi` and `u − lo`.
-    pub fn surfaces(&self, u: f64, g: &mut [f64]) {
+    pub fn surfaces<S: Scalar>(&self, u: S, g: &mut [S]) {
         g[0] = u - self.hi;
         g[1] = u - self.lo;
     }

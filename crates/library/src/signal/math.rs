@@ -113,7 +113,7 @@ impl Component for Saturation {
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["upper limit", "lower limit"]
     }
-    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         self.band.surfaces(e.signal(0), g);
     }
     fn on_surface(
@@ -231,7 +231,7 @@ impl Component for Division {
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["denominator"]
     }
-    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         g[0] = e.signal(1);
     }
     fn on_surface(

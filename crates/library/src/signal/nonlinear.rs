@@ -43,7 +43,7 @@ impl Component for DeadZone {
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["end of dead zone", "start of dead zone"]
     }
-    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         self.band.surfaces(e.signal(0), g);
     }
     fn on_surface(
@@ -120,7 +120,7 @@ impl Component for Extremum {
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["u1 − u2"]
     }
-    fn surface_values(&self, e: &Eval<f64>, g: &mut [f64]) {
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         g[0] = e.signal(0) - e.signal(1);
     }
     fn on_surface(
