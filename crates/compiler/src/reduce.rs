@@ -82,8 +82,17 @@ fn eval_sum<S: Num>(s: &NodeSum, z: &[S]) -> S {
 /// Where a substitution step's equation comes from.
 #[derive(Clone, Copy, Debug)]
 enum Src {
-    Comp { comp: u32 },
-    Node { ns: u32 },
+    Comp {
+        comp: u32,
+    },
+    Node {
+        ns: u32,
+    },
+    /// A second integral of the same rate: `z[u] = z[from] + c`, `ż[u] = ż[from]`.
+    Offset {
+        from: u32,
+        c: f64,
+    },
 }
 
 /// `z[u] = −r(z with z[u] = 0) / coef`, exact because `r` is affine in `z[u]` with slope `coef`.
@@ -107,6 +116,8 @@ enum Op {
     FromNode { u: u32, ns: u32, nic: f64 },
     /// `rf[row] = node sum` for a node row that stays in the reduced system.
     NodeRow(u32),
+    /// `z[u] = z[from] + c`, `zp[u] = zp[from]` (a merged state).
+    FromOffset { u: u32, from: u32, c: f64 },
 }
 
 /// A substitution chain compiled for one caller: the unknowns it assigns (zeroed before it runs,
@@ -147,6 +158,7 @@ fn schedule(
                 ops.push(Op::FromRow { u: st.u, row: st.row, nic: st.neg_inv_coef });
             }
             Src::Node { ns } => ops.push(Op::FromNode { u: st.u, ns, nic: st.neg_inv_coef }),
+            Src::Offset { from, c } => ops.push(Op::FromOffset { u: st.u, from, c }),
         }
         written[st.u as usize] = clock;
         clock += 1;
@@ -163,6 +175,7 @@ fn schedule(
                     }
                 }
                 Src::Node { ns } => nodes.push(Op::NodeRow(ns)),
+                Src::Offset { .. } => {}
             }
         }
         ops.extend(nodes);
@@ -184,6 +197,9 @@ fn regroup(steps: &[Step], rows: &[Vec<(u32, bool, bool)>], n: usize, ncomps: us
     let mut users: Vec<Vec<u32>> = vec![Vec::new(); ns];
     let mut indeg = vec![0u32; ns];
     for (k, st) in steps.iter().enumerate() {
+        if let Src::Offset { .. } = st.src {
+            continue; // reads a kept state only
+        }
         for &(v, _, _) in &rows[st.row as usize] {
             let m = producer[v as usize];
             if v != st.u && m != u32::MAX {
@@ -194,7 +210,7 @@ fn regroup(steps: &[Step], rows: &[Vec<(u32, bool, bool)>], n: usize, ncomps: us
     }
     let comp_of = |k: usize| match steps[k].src {
         Src::Comp { comp } => Some(comp as usize),
-        Src::Node { .. } => None,
+        Src::Node { .. } | Src::Offset { .. } => None,
     };
     let mut pending = vec![0u32; ncomps];
     for k in 0..ns {
@@ -398,6 +414,9 @@ pub struct Elimination {
     outputs: Chain,
     /// Whether the outputs' chain reads derivatives.
     outputs_read_yp: bool,
+    /// Rows dropped by merging states, each with the row of the state it follows (the two rows
+    /// have equal residuals).
+    pub(crate) merged_rows: Vec<(u32, u32)>,
     groups: Vec<Group>,
     gathers: Vec<Gather>,
     wf: Work<f64>,
@@ -465,6 +484,10 @@ fn run<S: Num>(
             Op::NodeRow(ns) => {
                 let s = &sums[ns as usize];
                 w.rf[s.row] = eval_sum(s, &w.z);
+            }
+            Op::FromOffset { u, from, c } => {
+                w.z[u as usize] = w.z[from as usize] + c;
+                w.zp[u as usize] = w.zp[from as usize];
             }
         }
     }
@@ -589,10 +612,41 @@ impl Dae {
         let mut queue: Vec<usize> = (0..nrows).filter(|&j| open[j] == 1).collect();
         let mut steps: Vec<Step> = Vec::new();
         let mut is_kept = vec![true; n];
+        // Several integrals of one rate (the positions that a cylinder, a mass and a sensor each
+        // integrate from the shared velocity of their node) are one state plus constant offsets:
+        // d/dt (x_k − x_r) = 0. The first of each group stays; the others follow it.
+        let mut merged_dep: Vec<(u32, u32)> = Vec::new();
+        let mut merged_rows: Vec<(u32, u32)> = Vec::new();
+        {
+            // ((rate, factor), state, its start, its row)
+            let mut groups: Vec<((u32, u64), u32, f64, usize)> = Vec::new();
+            for (j, x, v, f) in self.integrators(rows, &src) {
+                let key = (v, f.to_bits());
+                let x0 = self.y0[x as usize];
+                match groups.iter().find(|g| g.0 == key) {
+                    None => groups.push((key, x, x0, j)),
+                    Some(&(_, r, r0, jr)) => {
+                        merged_rows.push((j as u32, jr as u32));
+                        used[j] = true;
+                        is_kept[x as usize] = false;
+                        merged_dep.push((x, r));
+                        steps.push(Step {
+                            u: x,
+                            src: Src::Offset { from: r, c: x0 - r0 },
+                            row: j as u32,
+                            neg_inv_coef: 0.0,
+                        });
+                    }
+                }
+            }
+        }
         let mut remaining = known.iter().filter(|&&k| !k).count();
         let mut next_tear = 0usize;
         // Dependence of each unknown on kept unknowns (full indices): a kept one on itself.
         let mut dep: Vec<Vec<u32>> = (0..n).map(|u| vec![u as u32]).collect();
+        for &(x, r) in &merged_dep {
+            dep[x as usize] = vec![r];
+        }
         fn mark_known(
             u: usize,
             known: &mut [bool],
@@ -740,6 +794,10 @@ impl Dae {
             for st in steps.iter().rev() {
                 if wanted[st.u as usize] {
                     picked.push(*st);
+                    if let Src::Offset { from, .. } = st.src {
+                        wanted[from as usize] = true;
+                        continue;
+                    }
                     for &(v, _, _) in &rows[st.row as usize] {
                         wanted[v as usize] = true;
                     }
@@ -764,7 +822,9 @@ impl Dae {
         let output_steps = closure(&mut wanted);
         let max_slots = self.max_slots();
         let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
-        let outputs_read_yp = output_steps.iter().any(|st| rows[st.row as usize].iter().any(|&(_, _, d)| d));
+        let outputs_read_yp = output_steps.iter().any(|st| {
+            !matches!(st.src, Src::Offset { .. }) && rows[st.row as usize].iter().any(|&(_, _, d)| d)
+        });
         let ncomps = self.comps.len();
         let (gathers, slot_init) = gathers(&self.comps, rows);
         let el = Elimination {
@@ -773,6 +833,7 @@ impl Dae {
             surfaces: schedule(&surface_steps, rows, n, ncomps, None),
             outputs: schedule(&output_steps, rows, n, ncomps, None),
             outputs_read_yp,
+            merged_rows,
             keep: keep.clone(),
             kept_rows,
             groups,
@@ -790,12 +851,85 @@ impl Dae {
         self.pattern = Csc { col_ptr, row_idx };
         self.stats.substituted = el.substituted();
         self.stats.evaluations = el.evaluations();
+        self.stats.differential = self.differential.iter().filter(|&&d| d).count();
         self.stats.algebraic = nred - self.stats.differential;
         self.stats.nnz = self.pattern.row_idx.len();
         self.n = nred;
         // Keep the full starts: substituted unknowns get their values from the chain, but a guess
         // for them was only a guess.
         self.elim = Some(Box::new(el));
+    }
+
+    /// Rows `a·ẋ + b·v = 0` of components, with `x` differential, `v` another unknown and `a`, `b`
+    /// constant (checked with dual numbers at three points in every mode combination):
+    /// `(row, x, v, −b/a)`, so that `ẋ = (−b/a)·v`.
+    fn integrators(&mut self, rows: &[Vec<(u32, bool, bool)>], src: &[Src]) -> Vec<(usize, u32, u32, f64)> {
+        let mut out = Vec::new();
+        let max_slots = self.max_slots();
+        let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
+        let mut w: Work<Dual> = Work::new(self.n, rows.len(), max_slots, max_eq);
+        let mut rng = 0x3C6E_F372_FE94_F82Bu64;
+        let mut rand = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let saved_modes = self.modes.clone();
+        for (j, row) in rows.iter().enumerate() {
+            let Src::Comp { comp } = src[j] else { continue };
+            let (x, v) = match row.as_slice() {
+                [(x, false, true), (v, true, false)] | [(v, true, false), (x, false, true)] => (*x, *v),
+                _ => continue,
+            };
+            if !self.differential[x as usize] || x == v {
+                continue;
+            }
+            let c = &self.comps[comp as usize];
+            let jl = j - c.row0;
+            let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
+            let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(16);
+            let mut ab: Option<(f64, f64)> = None;
+            let mut ok = true;
+            'combos: for combo in 0..combos {
+                let mut rest = combo;
+                for (m, vals) in values.iter().enumerate() {
+                    let l = vals.len().max(1);
+                    self.modes[c.mode0 + m] = vals.get(rest % l).copied().unwrap_or(0);
+                    rest /= l;
+                }
+                for _point in 0..3 {
+                    for &s in &c.slots {
+                        if let SlotRef::Var { idx, .. } = s {
+                            let y0 = self.y0[idx as usize];
+                            w.z[idx as usize] = Dual::new(y0 + 0.5 * rand() * (y0.abs() + 1.0), 0.0);
+                            w.zp[idx as usize] = Dual::new(0.5 * rand() * (y0.abs() + 1.0), 0.0);
+                        }
+                    }
+                    w.zp[x as usize].d = 1.0;
+                    eval_comp(c, &self.modes, 0.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    w.zp[x as usize].d = 0.0;
+                    let (a, r) = (w.rc[jl].d, w.rc[jl].v);
+                    w.z[v as usize].d = 1.0;
+                    eval_comp(c, &self.modes, 0.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    w.z[v as usize].d = 0.0;
+                    let b = w.rc[jl].d;
+                    let (xd, vv) = (w.zp[x as usize].v, w.z[v as usize].v);
+                    let linear = (r - (a * xd + b * vv)).abs() <= 1e-12 * ((a * xd).abs() + (b * vv).abs());
+                    if a == 0.0 || !linear || ab.is_some_and(|p| p != (a, b)) {
+                        ok = false;
+                        break 'combos;
+                    }
+                    ab = Some((a, b));
+                }
+            }
+            self.modes[c.mode0..c.mode0 + c.nmodes]
+                .copy_from_slice(&saved_modes[c.mode0..c.mode0 + c.nmodes]);
+            if let (true, Some((a, b))) = (ok, ab) {
+                out.push((j, x, v, -b / a));
+            }
+        }
+        out
     }
 
     /// For every row and each of its unknowns: `Some(slope)` when the row is affine in that
@@ -921,7 +1055,7 @@ mod tests {
     fn check(text: &str) {
         let (mut red, mut full) = both(text);
         let el = red.elim.as_ref().unwrap();
-        let (keep, kept_rows) = (el.keep.clone(), el.kept_rows.clone());
+        let (keep, kept_rows, merged) = (el.keep.clone(), el.kept_rows.clone(), el.merged_rows.clone());
         let mut rng = 0x9E37_79B9_7F4A_7C15u64;
         let mut rand = move || {
             rng ^= rng << 13;
@@ -949,6 +1083,11 @@ mod tests {
             full.residual(t, &z, &zp, &mut rf);
             let scale = z.iter().chain(&zp).fold(1.0f64, |a, v| a.max(v.abs()));
             for (j, v) in rf.iter().enumerate() {
+                if let Some(&(_, jr)) = merged.iter().find(|m| m.0 as usize == j) {
+                    // A merged state's integral: the same rate as the state it follows.
+                    assert!(same(*v, rf[jr as usize]), "merged row {j}: {v} vs {}", rf[jr as usize]);
+                    continue;
+                }
                 match kept_rows.iter().position(|&k| k as usize == j) {
                     // (Both NaN where a random point divides by zero, as in a `Division` block.)
                     Some(ri) => {
@@ -998,13 +1137,15 @@ mod tests {
 
     #[test]
     fn one_evaluation_serves_several_rows() {
-        // Hand count for the EHA: its 21 substitutions take rows from 12 components (acc, pump
-        // ×4, cylinder ×2, fex, fex_sign, external, load, x_cmd, error, kp, limit, drive) and 6
-        // node balances; each of the 12 is evaluated once. The kept rows then need cv1, cv2,
-        // motor and x_sensor, and acc and cylinder once more: their kept rows read flows computed
-        // after their first evaluation. 18 evaluations, against 16 + 7 = 23 one per row.
+        // Hand count for the EHA: the cylinder, the load mass and the position sensor each
+        // integrate the rod velocity; two of those positions follow the third. The other 21
+        // substitutions take rows from 12 components (acc, pump ×4, cylinder ×2, fex, fex_sign,
+        // external, load, x_cmd, error, kp, limit, drive) and 6 node balances; each of the 12 is
+        // evaluated once. The kept rows then need cv1, cv2 and motor, and acc and cylinder once
+        // more: their kept rows read flows computed after their first evaluation. 17 evaluations,
+        // against 16 + 7 = 23 one per row.
         let (red, _) = both(include_str!("../../../models/eha.ron"));
-        assert_eq!(red.stats.substituted, 21);
-        assert_eq!(red.stats.evaluations, 18);
+        assert_eq!((red.n, red.stats.substituted), (7, 23));
+        assert_eq!(red.stats.evaluations, 17);
     }
 }

@@ -356,10 +356,17 @@ impl Run<'_> {
         if let Some(h) = o.max_step {
             ida.set_max_step(h).map_err(ida_err)?;
         }
+        // IDA evaluates the surfaces at the end of every step for its own root test; the screen
+        // below reuses those values (same t, same interpolated state) instead of recomputing them.
+        let last_g: Rc<RefCell<(f64, Vec<f64>)>> = Rc::new(RefCell::new((f64::NAN, vec![0.0; nsurf])));
         if nsurf > 0 {
             let dae_g = self.dae.clone();
+            let cache = last_g.clone();
             ida.set_roots(nsurf, move |t, y, yp, g| {
                 dae_g.borrow_mut().surface_values(t, y, yp, g);
+                let mut c = cache.borrow_mut();
+                c.0 = t;
+                c.1.copy_from_slice(g);
                 Ok(())
             })
             .map_err(ida_err)?;
@@ -403,7 +410,9 @@ impl Run<'_> {
                 let t_lo = t_last.max(tn - h);
                 let missed = {
                     let mut dae = self.dae.borrow_mut();
-                    scan.screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp())
+                    let cache = last_g.borrow();
+                    let g_end = (cache.0 == step.t).then_some(cache.1.as_slice());
+                    scan.screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp(), g_end)
                         .map_err(|e| self.fail(&ida, e))?
                 };
                 if let Some((ts, s, dir)) = missed {
@@ -771,8 +780,11 @@ impl Scan {
     /// Surfaces `g` and their rates `ġ` at a solution point `(t, y, ẏ)` (ġ by a directional
     /// difference along ẏ over a millionth of the step `h`).
     /// Into `self.cur` and `self.cur_d`, without allocating.
-    fn point(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64], h: f64) {
-        dae.surface_values(t, y, yp, &mut self.cur);
+    fn point(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64], h: f64, g: Option<&[f64]>) {
+        match g {
+            Some(g) => self.cur.copy_from_slice(g),
+            None => dae.surface_values(t, y, yp, &mut self.cur),
+        }
         let d = 1e-6 * h.max(1e-300);
         for (yk, (&y0, &p)) in self.y.iter_mut().zip(y.iter().zip(yp)) {
             *yk = y0 + d * p;
@@ -788,7 +800,8 @@ impl Scan {
         self.prev = None;
     }
 
-    /// Cheap screen of the step `[t_lo, t_hi]` ending at the solution `(y, ẏ)`: a cubic Hermite
+    /// Cheap screen of the step `[t_lo, t_hi]` ending at the solution `(y, ẏ)` (with surfaces
+    /// `g_end` there when IDA's root test has just computed them): a cubic Hermite
     /// curve through each surface's values and rates at both ends. Only when, for a surface with
     /// the same sign at both ends, that curve turns towards zero by at least half of the nearer
     /// end's distance, is the step scanned on IDA's interpolant ([`Scan::find`]).
@@ -801,9 +814,10 @@ impl Scan {
         t_hi: f64,
         y: &[f64],
         yp: &[f64],
+        g_end: Option<&[f64]>,
     ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
         let h = t_hi - t_lo;
-        self.point(dae, t_hi, y, yp, h);
+        self.point(dae, t_hi, y, yp, h, g_end);
         // The previous step's end is this step's start (up to the rounding of tn − h).
         let have_start = self.prev.is_some_and(|t0| (t0 - t_lo).abs() <= 1e-9 * h);
         std::mem::swap(&mut self.cur, &mut self.prev_g);
