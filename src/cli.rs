@@ -412,6 +412,13 @@ fn check(model: &Path) -> ExitCode {
         "  after substitution:       {} unknowns for IDA ({} algebraic unknowns computed from explicit equations)",
         dae.n, s.substituted
     );
+    if s.merged > 0 {
+        let _ = writeln!(
+            out,
+            "  merged states:            {} (integrals of a rate another state already integrates, kept as offsets)",
+            s.merged
+        );
+    }
     if s.substituted > 0 {
         let _ = writeln!(
             out,

@@ -929,6 +929,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         nnz: row_idx.len(),
         substituted: 0,
         evaluations: comps.iter().filter(|c| c.neq > 0).count(),
+        merged: 0,
     };
     let mut dae = Dae::assemble(
         names,

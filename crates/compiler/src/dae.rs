@@ -245,6 +245,8 @@ pub struct StructureStats {
     /// Component evaluations per residual evaluation of the reduced system (the number of
     /// components with equations when nothing is substituted).
     pub evaluations: usize,
+    /// States that follow another state integrating the same rate (counted in `substituted`).
+    pub merged: usize,
 }
 
 impl Dae {

@@ -851,6 +851,7 @@ impl Dae {
         self.pattern = Csc { col_ptr, row_idx };
         self.stats.substituted = el.substituted();
         self.stats.evaluations = el.evaluations();
+        self.stats.merged = el.merged_rows.len();
         self.stats.differential = self.differential.iter().filter(|&&d| d).count();
         self.stats.algebraic = nred - self.stats.differential;
         self.stats.nnz = self.pattern.row_idx.len();
