@@ -624,6 +624,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         // The unknowns the surfaces read, over every mode combination (the substitution computes
         // only those before evaluating the surfaces).
         let mut surface_reads: Vec<u32> = Vec::new();
+        let mut surface_slots: Vec<u16> = Vec::new();
         if !surf_names.is_empty() {
             let mut g = vec![Pattern::default(); surf_names.len()];
             let mut smask = 0u64;
@@ -643,8 +644,11 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             }
             for (k, s) in slots.iter().enumerate() {
                 if let SlotRef::Var { idx, .. } = *s {
-                    if smask >> k & 1 == 1 && !surface_reads.contains(&idx) {
-                        surface_reads.push(idx);
+                    if smask >> k & 1 == 1 {
+                        surface_slots.push(k as u16);
+                        if !surface_reads.contains(&idx) {
+                            surface_reads.push(idx);
+                        }
                     }
                 }
             }
@@ -669,6 +673,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             surf0,
             nsurf: surf_names.len(),
             surface_reads,
+            surface_slots,
             touched,
             seeds,
             jac_pos: Vec::new(),

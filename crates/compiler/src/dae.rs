@@ -80,6 +80,8 @@ pub struct CompiledComponent {
     pub nsurf: usize,
     /// The unknowns the surfaces read (their values or derivatives), over all modes.
     pub surface_reads: Vec<u32>,
+    /// The local slots (of unknowns) the surfaces read.
+    pub surface_slots: Vec<u16>,
     /// Distinct unknowns this component's equations depend on.
     pub touched: Vec<u32>,
     /// For each touched unknown, the local slots that map to it and their signs.
@@ -388,6 +390,10 @@ impl Dae {
 
     /// Surface values `g` (one per [`Dae::surfaces`]).
     pub fn surface_values(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
+        if self.elim.is_some() {
+            self.reduced_surfaces(t, y, yp, g);
+            return;
+        }
         if let Some((z, zp)) = self.take_full(t, y, yp, crate::reduce::Need::Surfaces) {
             self.surface_values_full(t, &z, &zp, g);
             self.put_back(z, zp);

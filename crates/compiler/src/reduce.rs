@@ -93,6 +93,32 @@ enum Src {
         from: u32,
         c: f64,
     },
+    /// A component row that is affine with constant coefficients (see [`Lin`]).
+    Lin {
+        l: u32,
+    },
+}
+
+/// A component's residual row that is affine in its unknowns and their derivatives with
+/// coefficients constant in time and in every mode (a gain, a sum, a motor's voltage equation,
+/// Newton's law of a mass): evaluated as a sparse dot product instead of through the component.
+#[derive(Clone, Debug)]
+struct Lin {
+    terms: Vec<(u32, f64)>,
+    dterms: Vec<(u32, f64)>,
+    c0: f64,
+}
+
+#[inline]
+fn eval_lin<S: Num>(l: &Lin, z: &[S], zp: &[S]) -> S {
+    let mut acc = S::cst(l.c0);
+    for &(i, c) in &l.terms {
+        acc += z[i as usize] * c;
+    }
+    for &(i, c) in &l.dterms {
+        acc += zp[i as usize] * c;
+    }
+    acc
 }
 
 /// `z[u] = −r(z with z[u] = 0) / coef`, exact because `r` is affine in `z[u]` with slope `coef`.
@@ -118,6 +144,10 @@ enum Op {
     NodeRow(u32),
     /// `z[u] = z[from] + c`, `zp[u] = zp[from]` (a merged state).
     FromOffset { u: u32, from: u32, c: f64 },
+    /// `z[u] = (affine row with z[u] = 0) · nic`.
+    FromLin { u: u32, l: u32, nic: f64 },
+    /// `rf[row] = affine row` for a kept affine row.
+    LinRow { row: u32, l: u32 },
 }
 
 /// A substitution chain compiled for one caller: the unknowns it assigns (zeroed before it runs,
@@ -159,6 +189,7 @@ fn schedule(
             }
             Src::Node { ns } => ops.push(Op::FromNode { u: st.u, ns, nic: st.neg_inv_coef }),
             Src::Offset { from, c } => ops.push(Op::FromOffset { u: st.u, from, c }),
+            Src::Lin { l } => ops.push(Op::FromLin { u: st.u, l, nic: st.neg_inv_coef }),
         }
         written[st.u as usize] = clock;
         clock += 1;
@@ -175,6 +206,7 @@ fn schedule(
                     }
                 }
                 Src::Node { ns } => nodes.push(Op::NodeRow(ns)),
+                Src::Lin { l } => nodes.push(Op::LinRow { row: j, l }),
                 Src::Offset { .. } => {}
             }
         }
@@ -210,7 +242,7 @@ fn regroup(steps: &[Step], rows: &[Vec<(u32, bool, bool)>], n: usize, ncomps: us
     }
     let comp_of = |k: usize| match steps[k].src {
         Src::Comp { comp } => Some(comp as usize),
-        Src::Node { .. } | Src::Offset { .. } => None,
+        Src::Node { .. } | Src::Offset { .. } | Src::Lin { .. } => None,
     };
     let mut pending = vec![0u32; ncomps];
     for k in 0..ns {
@@ -419,6 +451,9 @@ pub struct Elimination {
     pub(crate) merged_rows: Vec<(u32, u32)>,
     groups: Vec<Group>,
     gathers: Vec<Gather>,
+    /// Components with surfaces.
+    surface_comps: Vec<u32>,
+    lins: Vec<Lin>,
     wf: Work<f64>,
     wd: Work<Dual>,
 }
@@ -447,6 +482,7 @@ fn run<S: Num>(
     ch: &Chain,
     comps: &[CompiledComponent],
     gathers: &[Gather],
+    lins: &[Lin],
     sums: &[NodeSum],
     modes: &[i32],
     t: f64,
@@ -489,6 +525,8 @@ fn run<S: Num>(
                 w.z[u as usize] = w.z[from as usize] + c;
                 w.zp[u as usize] = w.zp[from as usize];
             }
+            Op::FromLin { u, l, nic } => w.z[u as usize] = eval_lin(&lins[l as usize], &w.z, &w.zp) * nic,
+            Op::LinRow { row, l } => w.rf[row as usize] = eval_lin(&lins[l as usize], &w.z, &w.zp),
         }
     }
 }
@@ -506,7 +544,7 @@ impl Dae {
             Need::Surfaces => &el.surfaces,
             Need::Outputs => &el.outputs,
         };
-        run(ch, &self.comps, &el.gathers, &self.node_sums, &self.modes, t, &mut el.wf);
+        run(ch, &self.comps, &el.gathers, &el.lins, &self.node_sums, &self.modes, t, &mut el.wf);
     }
 
     /// Takes the expanded full vectors out of the scratch (no allocation) to call a full-system
@@ -528,6 +566,34 @@ impl Dae {
         if let Some(el) = self.elim.as_deref_mut() {
             el.wf.z = z;
             el.wf.zp = zp;
+        }
+    }
+
+    /// Surfaces of the reduced system: the surfaces' chain, then each surface component on the
+    /// slots its surfaces read (the others keep whatever the last evaluation left).
+    pub(crate) fn reduced_surfaces(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
+        self.expand_f64(t, y, yp, Need::Surfaces);
+        let Some(el) = self.elim.as_deref_mut() else { return };
+        let w = &mut el.wf;
+        for &ci in &el.surface_comps {
+            let c = &self.comps[ci as usize];
+            let off = el.gathers[ci as usize].off as usize;
+            let ns = c.slots.len();
+            for &k in &c.surface_slots {
+                if let SlotRef::Var { idx, sign } = c.slots[k as usize] {
+                    w.xs[off + k as usize] = w.z[idx as usize] * sign;
+                    w.dxs[off + k as usize] = w.zp[idx as usize] * sign;
+                }
+            }
+            let e = Eval::new(
+                t,
+                &w.xs[off..off + ns],
+                &w.dxs[off..off + ns],
+                &c.port_slot,
+                c.var_base,
+                &self.modes[c.mode0..c.mode0 + c.nmodes],
+            );
+            c.model.surfaces_f64(&e, &mut g[c.surf0..c.surf0 + c.nsurf]);
         }
     }
 
@@ -562,7 +628,7 @@ impl Dae {
                 w.z[k].d = 1.0;
                 w.zp[k].d = cj;
             }
-            run(&el.all, &self.comps, &el.gathers, &self.node_sums, &self.modes, t, w);
+            run(&el.all, &self.comps, &el.gathers, &el.lins, &self.node_sums, &self.modes, t, w);
             for &(rr, col, pos) in &g.entries {
                 put(rr as usize, col as usize, pos, w.rf[el.kept_rows[rr as usize] as usize].d);
             }
@@ -642,6 +708,14 @@ impl Dae {
         }
         let mut remaining = known.iter().filter(|&&k| !k).count();
         let mut next_tear = 0usize;
+        // Affine rows become dot products (after the merging, which reads the component rows).
+        let mut lins: Vec<Lin> = Vec::new();
+        for (j, l) in self.linear_rows(rows, &src) {
+            if !used[j] {
+                src[j] = Src::Lin { l: lins.len() as u32 };
+                lins.push(l);
+            }
+        }
         // Dependence of each unknown on kept unknowns (full indices): a kept one on itself.
         let mut dep: Vec<Vec<u32>> = (0..n).map(|u| vec![u as u32]).collect();
         for &(x, r) in &merged_dep {
@@ -834,6 +908,8 @@ impl Dae {
             outputs: schedule(&output_steps, rows, n, ncomps, None),
             outputs_read_yp,
             merged_rows,
+            lins,
+            surface_comps: (0..ncomps as u32).filter(|&c| self.comps[c as usize].nsurf > 0).collect(),
             keep: keep.clone(),
             kept_rows,
             groups,
@@ -859,6 +935,132 @@ impl Dae {
         // Keep the full starts: substituted unknowns get their values from the chain, but a guess
         // for them was only a guess.
         self.elim = Some(Box::new(el));
+    }
+
+    /// The component rows that are affine with constant coefficients: their values and dual
+    /// derivatives at four random points (and random times) in every mode combination must be
+    /// `c0 + Σ c_i·z_i + Σ d_i·ż_i` with the same `c_i`, `d_i` and, to rounding, the same `c0`.
+    fn linear_rows(&mut self, rows: &[Vec<(u32, bool, bool)>], src: &[Src]) -> Vec<(usize, Lin)> {
+        let mut out = Vec::new();
+        let max_slots = self.max_slots();
+        let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
+        let mut w: Work<Dual> = Work::new(self.n, rows.len(), max_slots, max_eq);
+        let mut rng = 0xA076_1D64_78BD_642Fu64;
+        let mut rand = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let saved_modes = self.modes.clone();
+        // Per row of the current component: its affine form so far, or `None` once disproved.
+        let mut cand: Vec<Option<Lin>> = Vec::new();
+        for (ci, c) in self.comps.iter().enumerate() {
+            let own = |j: usize| matches!(src[j], Src::Comp { comp } if comp as usize == ci);
+            if c.neq == 0 || !(c.row0..c.row0 + c.neq).all(own) {
+                continue;
+            }
+            cand.clear();
+            cand.extend(
+                (0..c.neq).map(|_| Some(Lin { terms: Vec::new(), dterms: Vec::new(), c0: f64::NAN })),
+            );
+            let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
+            let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(16);
+            let mut first = true;
+            for combo in 0..combos {
+                let mut rest = combo;
+                for (m, vals) in values.iter().enumerate() {
+                    let l = vals.len().max(1);
+                    self.modes[c.mode0 + m] = vals.get(rest % l).copied().unwrap_or(0);
+                    rest /= l;
+                }
+                for _point in 0..4 {
+                    for &s in &c.slots {
+                        if let SlotRef::Var { idx, .. } = s {
+                            let y0 = self.y0[idx as usize];
+                            w.z[idx as usize] = Dual::new(y0 + 0.5 * rand() * (y0.abs() + 1.0), 0.0);
+                            w.zp[idx as usize] = Dual::new(0.5 * rand() * (y0.abs() + 1.0), 0.0);
+                        }
+                    }
+                    let t = 10.0 * (rand() + 0.5);
+                    eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    let r0: Vec<f64> = w.rc[..c.neq].iter().map(|d| d.v).collect();
+                    let modes = &self.modes;
+                    let pass = |w: &mut Work<Dual>, u: u32, der: bool| -> Vec<f64> {
+                        if der {
+                            w.zp[u as usize].d = 1.0;
+                        } else {
+                            w.z[u as usize].d = 1.0;
+                        }
+                        eval_comp(c, modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                        w.zp[u as usize].d = 0.0;
+                        w.z[u as usize].d = 0.0;
+                        w.rc[..c.neq].iter().map(|d| d.d).collect()
+                    };
+                    let mut slope_y: Vec<Vec<f64>> = Vec::with_capacity(c.touched.len());
+                    let mut slope_d: Vec<Vec<f64>> = Vec::with_capacity(c.touched.len());
+                    for &u in &c.touched {
+                        slope_y.push(pass(&mut w, u, false));
+                        slope_d.push(pass(&mut w, u, true));
+                    }
+                    for (jl, slot) in cand.iter_mut().enumerate() {
+                        let Some(l) = slot else { continue };
+                        let mut terms = Vec::new();
+                        let mut dterms = Vec::new();
+                        let mut lin_part = 0.0;
+                        let mut size = r0[jl].abs();
+                        for (ti, &u) in c.touched.iter().enumerate() {
+                            let (a, b) = (slope_y[ti][jl], slope_d[ti][jl]);
+                            if a != 0.0 {
+                                terms.push((u, a));
+                                lin_part += a * w.z[u as usize].v;
+                                size += (a * w.z[u as usize].v).abs();
+                            }
+                            if b != 0.0 {
+                                dterms.push((u, b));
+                                lin_part += b * w.zp[u as usize].v;
+                                size += (b * w.zp[u as usize].v).abs();
+                            }
+                        }
+                        let c0 = r0[jl] - lin_part;
+                        let same = first
+                            || (terms == l.terms && dterms == l.dterms && (c0 - l.c0).abs() <= 1e-12 * size);
+                        if !same || !c0.is_finite() {
+                            *slot = None;
+                        } else if first {
+                            *l = Lin { terms, dterms, c0 };
+                        }
+                    }
+                    first = false;
+                }
+            }
+            self.modes[c.mode0..c.mode0 + c.nmodes]
+                .copy_from_slice(&saved_modes[c.mode0..c.mode0 + c.nmodes]);
+            if cand.iter().any(Option::is_some) {
+                // The constant exactly: the row's value where every unknown and rate is zero.
+                for &s in &c.slots {
+                    if let SlotRef::Var { idx, .. } = s {
+                        w.z[idx as usize] = Dual::new(0.0, 0.0);
+                        w.zp[idx as usize] = Dual::new(0.0, 0.0);
+                    }
+                }
+                eval_comp(c, &self.modes, 1.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                for (jl, l) in cand.iter_mut().enumerate() {
+                    if let Some(l) = l {
+                        let c0 = w.rc[jl].v;
+                        if c0.is_finite() && (c0 - l.c0).abs() <= 1e-12 * (1.0 + c0.abs()) {
+                            l.c0 = c0;
+                        }
+                    }
+                }
+            }
+            for (jl, l) in cand.drain(..).enumerate() {
+                if let Some(l) = l {
+                    out.push((c.row0 + jl, l));
+                }
+            }
+        }
+        out
     }
 
     /// Rows `a·ẋ + b·v = 0` of components, with `x` differential, `v` another unknown and `a`, `b`
@@ -1091,9 +1293,13 @@ mod tests {
                 }
                 match kept_rows.iter().position(|&k| k as usize == j) {
                     // (Both NaN where a random point divides by zero, as in a `Division` block.)
-                    Some(ri) => {
-                        assert!(same(*v, r[ri]), "kept row {j} ({}): {v} vs {}", full.describe_row(j), r[ri])
-                    }
+                    // Affine rows are dot products in the reduced system: equal to rounding.
+                    Some(ri) => assert!(
+                        (v - r[ri]).abs() <= 1e-12 * scale || same(*v, r[ri]),
+                        "kept row {j} ({}): {v} vs {}",
+                        full.describe_row(j),
+                        r[ri]
+                    ),
                     None => assert!(
                         v.abs() <= 1e-12 * scale || v.is_nan() && z.iter().any(|x| x.is_nan()),
                         "row {j} ({}) = {v}",
@@ -1139,14 +1345,15 @@ mod tests {
     #[test]
     fn one_evaluation_serves_several_rows() {
         // Hand count for the EHA: the cylinder, the load mass and the position sensor each
-        // integrate the rod velocity; two of those positions follow the third. The other 21
-        // substitutions take rows from 12 components (acc, pump ×4, cylinder ×2, fex, fex_sign,
-        // external, load, x_cmd, error, kp, limit, drive) and 6 node balances; each of the 12 is
-        // evaluated once. The kept rows then need cv1, cv2 and motor, and acc and cylinder once
-        // more: their kept rows read flows computed after their first evaluation. 17 evaluations,
-        // against 16 + 7 = 23 one per row.
+        // integrate the rod velocity; two of those positions follow the third. Of the other 21
+        // substitutions and 7 kept rows, only those of acc (polytropic law), cylinder (chamber
+        // balances, nonlinear in x), x_cmd (a table in time), limit, cv1 and cv2 (laws that change
+        // with the mode) are not affine with constant coefficients; every other row (gains, sums,
+        // the pump's flows and torque, the motor, Newton's law, the kinematics, the accumulator's
+        // volume balance, the node balances) is a dot product. Each of the six components is
+        // evaluated once per residual.
         let (red, _) = both(include_str!("../../../models/eha.ron"));
-        assert_eq!((red.n, red.stats.substituted), (7, 23));
-        assert_eq!(red.stats.evaluations, 17);
+        assert_eq!((red.n, red.stats.substituted, red.stats.merged), (7, 23, 2));
+        assert_eq!(red.stats.evaluations, 6);
     }
 }

@@ -741,13 +741,11 @@ fn add_stats(a: Stats, b: Stats) -> Stats {
 /// extremum that a golden-section search on the interpolant pushes across zero — crossed inside
 /// the step. The first such crossing is located by bisection on the interpolant.
 struct Scan {
-    /// Time of the last screened step end, whose surfaces and rates are in `prev_g`, `prev_gd`.
-    prev: Option<f64>,
-    prev_g: Vec<f64>,
-    prev_gd: Vec<f64>,
-    cur: Vec<f64>,
-    cur_d: Vec<f64>,
-    /// Steps that the cubic screen sent to the full scan, and steps screened.
+    /// The last step ends since the last restart, oldest first (at most [`Scan::HISTORY`]), and
+    /// the surfaces there.
+    hist_t: Vec<f64>,
+    hist_g: Vec<Vec<f64>>,
+    /// Steps that the screen sent to the full scan, and steps screened.
     pub scanned: usize,
     pub screened: usize,
     y: Vec<f64>,
@@ -759,14 +757,12 @@ struct Scan {
 
 impl Scan {
     const SAMPLES: usize = 8;
+    const HISTORY: usize = 4;
 
     fn new(n: usize, nsurf: usize) -> Self {
         Scan {
-            prev: None,
-            prev_g: vec![0.0; nsurf],
-            prev_gd: vec![0.0; nsurf],
-            cur: vec![0.0; nsurf],
-            cur_d: vec![0.0; nsurf],
+            hist_t: Vec::with_capacity(Self::HISTORY),
+            hist_g: Vec::with_capacity(Self::HISTORY),
             scanned: 0,
             screened: 0,
             y: vec![0.0; n],
@@ -777,34 +773,19 @@ impl Scan {
         }
     }
 
-    /// Surfaces `g` and their rates `ġ` at a solution point `(t, y, ẏ)` (ġ by a directional
-    /// difference along ẏ over a millionth of the step `h`).
-    /// Into `self.cur` and `self.cur_d`, without allocating.
-    fn point(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64], h: f64, g: Option<&[f64]>) {
-        match g {
-            Some(g) => self.cur.copy_from_slice(g),
-            None => dae.surface_values(t, y, yp, &mut self.cur),
-        }
-        let d = 1e-6 * h.max(1e-300);
-        for (yk, (&y0, &p)) in self.y.iter_mut().zip(y.iter().zip(yp)) {
-            *yk = y0 + d * p;
-        }
-        dae.surface_values(t + d, &self.y, yp, &mut self.gtmp);
-        for ((gd, a), b) in self.cur_d.iter_mut().zip(&self.cur).zip(&self.gtmp) {
-            *gd = (b - a) / d;
-        }
-    }
-
-    /// Forgets the step start (after a restart).
+    /// Forgets the past step ends (after a restart).
     fn reset(&mut self) {
-        self.prev = None;
+        self.hist_t.clear();
+        self.hist_g.clear();
     }
 
     /// Cheap screen of the step `[t_lo, t_hi]` ending at the solution `(y, ẏ)` (with surfaces
-    /// `g_end` there when IDA's root test has just computed them): a cubic Hermite
-    /// curve through each surface's values and rates at both ends. Only when, for a surface with
-    /// the same sign at both ends, that curve turns towards zero by at least half of the nearer
-    /// end's distance, is the step scanned on IDA's interpolant ([`Scan::find`]).
+    /// `g_end` there when IDA's root test has just computed them). Each surface with the same sign
+    /// at both ends gets the polynomial through its values at the last three or four step ends
+    /// (IDA's own root-test values: no extra evaluation). Only when that curve, as a cubic
+    /// Hermite over the step, turns towards zero by at least half of the nearer end's distance
+    /// is the step scanned on IDA's interpolant ([`Scan::find`]). The first two steps after a
+    /// restart, which have no such history, are always scanned.
     #[allow(clippy::too_many_arguments)]
     fn screen(
         &mut self,
@@ -817,24 +798,53 @@ impl Scan {
         g_end: Option<&[f64]>,
     ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
         let h = t_hi - t_lo;
-        self.point(dae, t_hi, y, yp, h, g_end);
         // The previous step's end is this step's start (up to the rounding of tn − h).
-        let have_start = self.prev.is_some_and(|t0| (t0 - t_lo).abs() <= 1e-9 * h);
-        std::mem::swap(&mut self.cur, &mut self.prev_g);
-        std::mem::swap(&mut self.cur_d, &mut self.prev_gd);
-        self.prev = Some(t_hi);
+        let continues = self.hist_t.last().is_some_and(|&t0| (t0 - t_lo).abs() <= 1e-9 * h);
+        if !continues {
+            self.reset();
+        }
+        let mut g = if self.hist_g.len() == Self::HISTORY {
+            self.hist_t.remove(0);
+            self.hist_g.remove(0)
+        } else {
+            vec![0.0; self.gtmp.len()]
+        };
+        match g_end {
+            Some(e) => g.copy_from_slice(e),
+            None => dae.surface_values(t_hi, y, yp, &mut g),
+        }
+        self.hist_t.push(t_hi);
+        self.hist_g.push(g);
         self.screened += 1;
-        // Now `prev_g`/`prev_gd` hold this step's end and `cur`/`cur_d` its start.
-        let (g0, gd0, g1, gd1) = (&self.cur, &self.cur_d, &self.prev_g, &self.prev_gd);
-        let suspicious = match have_start {
-            false => true,
-            true => (0..g1.len()).any(|s| {
+        let k = self.hist_t.len();
+        let suspicious = k < 3 || {
+            let ts = &self.hist_t;
+            // Rates at the step's two ends from the interpolating polynomial (Lagrange form):
+            // ṗ(t_j) = Σ_i g_i·L_i'(t_j), with the weights computed once for all surfaces.
+            let mut w = [[0.0f64; Self::HISTORY]; 2];
+            for (row, j) in [k - 2, k - 1].into_iter().enumerate() {
+                for i in 0..k {
+                    w[row][i] = if i == j {
+                        (0..k).filter(|&m| m != j).map(|m| 1.0 / (ts[j] - ts[m])).sum::<f64>()
+                    } else {
+                        let mut c = 1.0 / (ts[i] - ts[j]);
+                        for m in (0..k).filter(|&m| m != i && m != j) {
+                            c *= (ts[j] - ts[m]) / (ts[i] - ts[m]);
+                        }
+                        c
+                    };
+                }
+            }
+            let hist = &self.hist_g;
+            let rate = |row: usize, s: usize| -> f64 { (0..k).map(|i| w[row][i] * hist[i][s]).sum() };
+            let (g0, g1) = (&self.hist_g[k - 2], &self.hist_g[k - 1]);
+            (0..g1.len()).any(|s| {
                 let (a, b) = (g0[s], g1[s]);
                 if a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
                     return false; // IDA itself reports sign changes at the step ends.
                 }
                 let side = a.signum();
-                let (da, db) = (gd0[s] * h * side, gd1[s] * h * side);
+                let (da, db) = (rate(0, s) * h * side, rate(1, s) * h * side);
                 let (a, b) = (a * side, b * side);
                 // Hermite cubic p(u) on [0, 1]; its minimum over the interior extrema.
                 let c3 = 2.0 * a - 2.0 * b + da + db;
@@ -860,7 +870,7 @@ impl Scan {
                     }
                 }
                 lowest <= 0.5 * a.min(b)
-            }),
+            })
         };
         if !suspicious {
             return Ok(None);
