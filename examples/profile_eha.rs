@@ -7,6 +7,9 @@
 //! ```
 //!
 //! Both solve 0–2 s with 1 ms outputs kept in memory, as `cargo bench --bench eha` does.
+//! `profile_eha ratio N` alternates the two N times and prints the fastest and the median of
+//! each and their ratios: on a shared machine the fastest of many alternating runs is the
+//! steadiest estimate of the ratio.
 
 #[path = "../benches/eha_hand.rs"]
 mod eha_hand;
@@ -26,8 +29,37 @@ fn main() {
             let x = mem.column("x").unwrap();
             println!("netlist: {} steps, x(2 s) = {:.6} mm", summary.stats.steps, x.last().unwrap() * 1e3);
         }
+        "ratio" => {
+            let n: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(30);
+            let text = std::fs::read_to_string("models/eha.ron").expect("run from the repository root");
+            let nl = kirchhoff::parse("eha.ron", &text).unwrap();
+            let opts = kirchhoff::options(&nl.simulation);
+            let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            for _ in 0..n {
+                let t = std::time::Instant::now();
+                std::hint::black_box(kirchhoff::run_netlist(&nl, &opts).unwrap());
+                a.push(t.elapsed().as_secs_f64());
+                let t = std::time::Instant::now();
+                std::hint::black_box(eha_hand::simulate(eha_hand::Eha::nominal(), 2.0, 1e-3, 1e-6, 1e-8));
+                b.push(t.elapsed().as_secs_f64());
+            }
+            a.sort_by(f64::total_cmp);
+            b.sort_by(f64::total_cmp);
+            let (am, bm) = (a[n / 2], b[n / 2]);
+            println!(
+                "netlist (parse excluded, compile + solve): fastest {:.2} ms, median {:.2} ms",
+                a[0] * 1e3,
+                am * 1e3
+            );
+            println!(
+                "hand-written:                               fastest {:.2} ms, median {:.2} ms",
+                b[0] * 1e3,
+                bm * 1e3
+            );
+            println!("ratio: fastest {:.3}, median {:.3} ({n} alternating runs each)", a[0] / b[0], am / bm);
+        }
         other => {
-            eprintln!("usage: profile_eha [netlist|hand], not `{other}`");
+            eprintln!("usage: profile_eha [netlist|hand|ratio N], not `{other}`");
             std::process::exit(2);
         }
     }

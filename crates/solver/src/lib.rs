@@ -745,6 +745,8 @@ struct Scan {
     /// the surfaces there.
     hist_t: Vec<f64>,
     hist_g: Vec<Vec<f64>>,
+    /// Each surface's rate at the last step end (from the polynomial through the history).
+    rate: Vec<f64>,
     /// Steps that the screen sent to the full scan, and steps screened.
     pub scanned: usize,
     pub screened: usize,
@@ -763,6 +765,7 @@ impl Scan {
         Scan {
             hist_t: Vec::with_capacity(Self::HISTORY),
             hist_g: Vec::with_capacity(Self::HISTORY),
+            rate: vec![0.0; nsurf],
             scanned: 0,
             screened: 0,
             y: vec![0.0; n],
@@ -819,12 +822,12 @@ impl Scan {
         let k = self.hist_t.len();
         let suspicious = k < 3 || {
             let ts = &self.hist_t;
-            // Rates at the step's two ends from the interpolating polynomial (Lagrange form):
-            // ṗ(t_j) = Σ_i g_i·L_i'(t_j), with the weights computed once for all surfaces.
-            let mut w = [[0.0f64; Self::HISTORY]; 2];
-            for (row, j) in [k - 2, k - 1].into_iter().enumerate() {
-                for i in 0..k {
-                    w[row][i] = if i == j {
+            // The rate at node `j` of the polynomial through all `k` nodes (Lagrange form):
+            // ṗ(t_j) = Σ_i g_i·L_i'(t_j), with weights computed once for all surfaces.
+            let weights = |j: usize| {
+                let mut w = [0.0f64; Self::HISTORY];
+                for (i, wi) in w.iter_mut().enumerate().take(k) {
+                    *wi = if i == j {
                         (0..k).filter(|&m| m != j).map(|m| 1.0 / (ts[j] - ts[m])).sum::<f64>()
                     } else {
                         let mut c = 1.0 / (ts[i] - ts[j]);
@@ -834,18 +837,37 @@ impl Scan {
                         c
                     };
                 }
+                w
+            };
+            let rate_at = |w: &[f64; Self::HISTORY], s: usize| -> f64 {
+                w.iter().zip(&self.hist_g).map(|(wi, g)| wi * g[s]).sum()
+            };
+            // The start's rate is the one computed when it was the end of the previous step
+            // (from the nodes up to it); right after the history has grown to three, from those.
+            let w_end = weights(k - 1);
+            if k == 3 {
+                let w_start = weights(k - 2);
+                for s in 0..self.rate.len() {
+                    self.rate[s] = rate_at(&w_start, s);
+                }
             }
-            let hist = &self.hist_g;
-            let rate = |row: usize, s: usize| -> f64 { (0..k).map(|i| w[row][i] * hist[i][s]).sum() };
             let (g0, g1) = (&self.hist_g[k - 2], &self.hist_g[k - 1]);
-            (0..g1.len()).any(|s| {
+            let mut any = false;
+            for s in 0..g1.len() {
                 let (a, b) = (g0[s], g1[s]);
-                if a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
-                    return false; // IDA itself reports sign changes at the step ends.
+                let r1 = rate_at(&w_end, s);
+                let r0 = std::mem::replace(&mut self.rate[s], r1);
+                if any || a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
+                    continue; // IDA itself reports sign changes at the step ends.
                 }
                 let side = a.signum();
-                let (da, db) = (rate(0, s) * h * side, rate(1, s) * h * side);
+                let (da, db) = (r0 * h * side, r1 * h * side);
                 let (a, b) = (a * side, b * side);
+                // The Hermite basis functions of the slopes stay within ±4/27 on [0, 1], so the
+                // curve cannot come nearer to zero than min(a, b) − 4/27·(|da| + |db|).
+                if 4.0 / 27.0 * (da.abs() + db.abs()) < 0.5 * a.min(b) {
+                    continue;
+                }
                 // Hermite cubic p(u) on [0, 1]; its minimum over the interior extrema.
                 let c3 = 2.0 * a - 2.0 * b + da + db;
                 let c2 = -3.0 * a + 3.0 * b - 2.0 * da - db;
@@ -869,8 +891,9 @@ impl Scan {
                         consider((-qb - r) / (2.0 * qa));
                     }
                 }
-                lowest <= 0.5 * a.min(b)
-            })
+                any = lowest <= 0.5 * a.min(b);
+            }
+            any
         };
         if !suspicious {
             return Ok(None);
