@@ -48,28 +48,31 @@ fn eha_blocks_agrees_with_the_acausal_eha_at_rtol_1e9() {
     eprintln!(
         "eha vs eha_blocks at rtol 1e-9: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa, |ΔP2| = {dp2:.3e} Pa"
     );
+    // The targets. Both compile to the same 7 states (the block diagram's integrators),
+    // so their errors are alike; each alone is ≈ 0.3 Pa from the rtol 1e-12 solution.
     assert!(dx < 1e-9, "max |Δx| = {dx:e} m");
-    // ΔP1 follows Δx through the oil column's stiffness, B·A/V10 ≈ 8e9 Pa/m: at this tolerance
-    // each model is ≈ 1 Pa from the converged solution, the two ≈ 0.2 Pa from each other. The
-    // 0.1 Pa agreement needs rtol 1e-10 (next test).
-    assert!(dp1 < 0.5 && dp2 < 0.5, "max |ΔP1| = {dp1:e} Pa, |ΔP2| = {dp2:e} Pa");
+    assert!(dp1 < 0.1, "max |ΔP1| = {dp1:e} Pa");
     // Both runs see exactly one event, the command step.
     assert_eq!((sa.events.len(), sb.events.len()), (1, 1));
-}
-
-#[test]
-fn eha_blocks_agrees_with_the_acausal_eha_to_a_tenth_of_a_pascal_at_rtol_1e10() {
-    let (c, _, _) = compare_models("models/eha.ron", "models/eha_blocks.ron", 1e-10, 1e-13);
-    assert_all_outputs(&c, 2001);
-    let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
-    eprintln!("eha vs eha_blocks at rtol 1e-10: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
-    assert!(dx < 1e-10, "max |Δx| = {dx:e} m");
-    assert!(dp1 < 0.1, "max |ΔP1| = {dp1:e} Pa");
     // The same step response, side by side: the paper's ≈ 0.5 s rise time in both.
     let x = c.signals.iter().find(|s| s.name_a == "x").unwrap();
     let (a, b) = x.step.expect("x is detected as a step response");
     assert!((a.rise_time - 0.50).abs() < 0.01, "rise time {}", a.rise_time);
     assert!((a.rise_time - b.rise_time).abs() < 1e-6 && (a.settling_time - b.settling_time).abs() < 1e-6);
+}
+
+#[test]
+fn eha_blocks_is_the_same_system_as_the_acausal_eha() {
+    // At rtol 1e-12 the two take the same steps; what is left is rounding.
+    let (c, sa, sb) = compare_models("models/eha.ron", "models/eha_blocks.ron", 1e-12, 1e-14);
+    assert_all_outputs(&c, 2001);
+    let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
+    eprintln!(
+        "eha vs eha_blocks at rtol 1e-12: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa, steps {} and {}",
+        sa.stats.steps, sb.stats.steps
+    );
+    assert!(dx < 1e-12, "max |Δx| = {dx:e} m");
+    assert!(dp1 < 1e-3, "max |ΔP1| = {dp1:e} Pa");
 }
 
 #[test]
@@ -79,8 +82,9 @@ fn eha_duty_blocks_agrees_with_the_acausal_duty_cycle() {
     let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
     eprintln!("eha_duty vs eha_duty_blocks at rtol 1e-9: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
     assert!(dx < 1e-9, "max |Δx| = {dx:e} m");
-    // Over a hundred valve openings under the 10 kN load, each relocated by each model's own
-    // root finding: the pressures agree to a few pascals of 10 MPa (see the closing report).
+    // The barely damped ringing after the load step carries each model ≈ 9 Pa from the rtol
+    // 1e-12 solution by 2.5 s; the two stay within a few pascals of each other (next test: the
+    // 0.1 Pa agreement needs rtol 1e-11).
     assert!(dp1 < 5.0, "max |ΔP1| = {dp1:e} Pa");
     // The same events in the same order at the same times: CheckValve `cvK` open/close is the
     // Max block `maxK` selecting u1/u2, `limit` is `U`, `fex` is `Fex`.
@@ -269,4 +273,15 @@ fn compare_and_simulate_write_png_and_svg_plots() {
     assert_eq!(bad.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .svg"));
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn eha_duty_blocks_agrees_to_a_tenth_of_a_pascal_at_rtol_1e11() {
+    let (c, sa, sb) = compare_models("models/eha_duty.ron", "models/eha_duty_blocks.ron", 1e-11, 1e-12);
+    assert_all_outputs(&c, 2501);
+    let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
+    eprintln!("eha_duty vs eha_duty_blocks at rtol 1e-11: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
+    assert!(dx < 1e-10, "max |Δx| = {dx:e} m");
+    assert!(dp1 < 0.1, "max |ΔP1| = {dp1:e} Pa");
+    assert_eq!((sa.events.len(), sb.events.len()), (247, 247));
 }

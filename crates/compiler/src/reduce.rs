@@ -1266,12 +1266,15 @@ mod tests {
             rng ^= rng << 17;
             (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
-        let nm = red.modes.len();
         let mut finite = 0;
         for trial in 0..24 {
-            for m in 0..nm {
-                let v = (rand() + 0.5) * 2.0;
-                red.modes[m] = v as i32;
+            // A random valid value for every mode (the modes' structure is the union over them).
+            for c in &red.comps {
+                for m in 0..c.nmodes {
+                    let vals = c.model.mode_values(m);
+                    let k = ((rand() + 0.5) * vals.len() as f64) as usize;
+                    red.modes[c.mode0 + m] = vals[k.min(vals.len() - 1)];
+                }
             }
             full.modes.copy_from_slice(&red.modes);
             let y: Vec<f64> =

@@ -181,12 +181,13 @@ pub static PRODUCT: ComponentType = ComponentType {
     },
 };
 
-/// `y = u1/u2`, solved in the form `y·u2 = u1`.
+/// `y = u1/u2`, in the quotient form `y − u1/u2 = 0`.
 ///
-/// The product form is smooth everywhere, so the Newton iterations of the consistent
-/// initialisation converge from rough guesses (the quotient form has a pole at the default guess
-/// 0). Before that initialisation the block guesses 1 for its denominator if nothing else
-/// initialises it (a guess only: a state's initial value always wins).
+/// The quotient form is explicit in `y`, so the compiler computes `y` in causal order instead of
+/// leaving it (and what depends on it) to IDA's Newton iteration: a block diagram then compiles to
+/// the same states as the physical model it describes. Before the consistent initialisation the
+/// block guesses 1 for its denominator if nothing else initialises it (a guess only: a state's
+/// initial value always wins), which keeps the quotient finite there.
 ///
 /// Near zero: no regularisation, because a regularised quotient would be a different model. The
 /// denominator is a zero-crossing surface; when it reaches zero the block's residual becomes not
@@ -209,7 +210,7 @@ impl Component for Division {
         ]
     }
     fn equations(&self) -> Vec<&'static str> {
-        vec!["quotient y·u2 = u1 (the run stops where u2 reaches 0)"]
+        vec!["quotient y = u1/u2 (the run stops where u2 reaches 0)"]
     }
     fn starts(&self) -> Vec<Start> {
         vec![Start { slot: 1, value: 1.0, fixed: false }]
@@ -218,7 +219,7 @@ impl Component for Division {
         r[0] = if e.mode(0) == ZERO_DENOMINATOR {
             S::cst(f64::NAN)
         } else {
-            e.signal(2) * e.signal(1) - e.signal(0)
+            e.signal(2) - e.signal(0) / e.signal(1)
         };
     }
     fn n_modes(&self) -> usize {
@@ -254,7 +255,7 @@ pub static DIVISION: ComponentType = ComponentType {
     domain: "signal",
     summary:
         "quotient of two inputs; a denominator reaching zero stops the run with an error naming the block",
-    doc: "y = u1/u2, solved as y·u2 = u1; the run stops with an error where u2 reaches 0 (no regularisation)",
+    doc: "y = u1/u2; the run stops with an error where u2 reaches 0 (no regularisation)",
     params: &[],
     build: |_| Ok(Box::new(Division) as Box<dyn Model>),
 };
