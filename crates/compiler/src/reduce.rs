@@ -155,7 +155,8 @@ enum Op {
 /// evaluation serves every later row of that component whose unknowns have not changed since.
 #[derive(Default)]
 struct Chain {
-    zero: Vec<u32>,
+    /// Values of the assigned unknowns before the operations: zero, or the value of a constant.
+    init: Vec<(u32, f64)>,
     ops: Vec<Op>,
 }
 
@@ -164,6 +165,7 @@ struct Chain {
 /// whatever evaluations the kept rows (the reduced residual) still need.
 fn schedule(
     steps: &[Step],
+    lins: &[Lin],
     rows: &[Vec<(u32, bool, bool)>],
     n: usize,
     ncomps: usize,
@@ -177,7 +179,15 @@ fn schedule(
     let fresh = |row: usize, at: i64, written: &[i64]| {
         at != NEVER && rows[row].iter().all(|&(v, _, _)| written[v as usize] < at)
     };
+    let mut init = Vec::with_capacity(steps.len());
     for st in steps {
+        match st.src {
+            Src::Lin { l } if lins[l as usize].terms.is_empty() && lins[l as usize].dterms.is_empty() => {
+                init.push((st.u, lins[l as usize].c0));
+                continue; // a constant: assigned once, before the operations
+            }
+            _ => init.push((st.u, 0.0)),
+        }
         match st.src {
             Src::Comp { comp, .. } => {
                 if !fresh(st.row as usize, evaluated[comp as usize], &written) {
@@ -212,7 +222,7 @@ fn schedule(
         }
         ops.extend(nodes);
     }
-    Chain { zero: steps.iter().map(|s| s.u).collect(), ops }
+    Chain { init, ops }
 }
 
 /// Reorders the substitution `steps` (a valid causal order) into another causal order that lets
@@ -488,8 +498,8 @@ fn run<S: Num>(
     t: f64,
     w: &mut Work<S>,
 ) {
-    for &u in &ch.zero {
-        w.z[u as usize] = S::cst(0.0);
+    for &(u, v) in &ch.init {
+        w.z[u as usize] = S::cst(v);
     }
     for op in &ch.ops {
         match *op {
@@ -788,7 +798,42 @@ impl Dae {
             // IDA needs at least one unknown, so such a model is solved whole.
             return;
         }
-        let steps = regroup(&steps, rows, n, self.comps.len());
+        let mut steps = regroup(&steps, rows, n, self.comps.len());
+        // Substitutions from affine rows and node balances are stored solved for their unknown,
+        // `z[u] = c0 + Σ c_i·z_i` (the own term dropped, the slope ±1 folded in). A solved row
+        // without terms is a constant, and constants are folded into the rows that read them.
+        let mut konst: Vec<Option<f64>> = vec![None; n];
+        for st in steps.iter_mut() {
+            let (terms, dterms, c0) = match st.src {
+                Src::Lin { l } => {
+                    let l = &lins[l as usize];
+                    (l.terms.clone(), l.dterms.clone(), l.c0)
+                }
+                Src::Node { ns } => (self.node_sums[ns as usize].terms.clone(), Vec::new(), 0.0),
+                _ => continue,
+            };
+            let nic = st.neg_inv_coef;
+            let mut solved = Lin { terms: Vec::new(), dterms: Vec::new(), c0: c0 * nic };
+            for (i, c) in terms {
+                match konst[i as usize] {
+                    _ if i == st.u => {}
+                    Some(v) => solved.c0 += c * nic * v,
+                    None => solved.terms.push((i, c * nic)),
+                }
+            }
+            // (A constant's rate is zero.)
+            solved.dterms = dterms
+                .into_iter()
+                .filter(|&(i, _)| konst[i as usize].is_none())
+                .map(|(i, c)| (i, c * nic))
+                .collect();
+            if solved.terms.is_empty() && solved.dterms.is_empty() {
+                konst[st.u as usize] = Some(solved.c0);
+            }
+            st.src = Src::Lin { l: lins.len() as u32 };
+            st.neg_inv_coef = 1.0;
+            lins.push(solved);
+        }
         let keep: Vec<u32> = (0..n as u32).filter(|&u| is_kept[u as usize]).collect();
         let mut red_of = vec![u32::MAX; n];
         for (i, &k) in keep.iter().enumerate() {
@@ -903,9 +948,9 @@ impl Dae {
         let (gathers, slot_init) = gathers(&self.comps, rows);
         let el = Elimination {
             nsub: steps.len(),
-            all: schedule(&steps, rows, n, ncomps, Some((&kept_rows, &src))),
-            surfaces: schedule(&surface_steps, rows, n, ncomps, None),
-            outputs: schedule(&output_steps, rows, n, ncomps, None),
+            all: schedule(&steps, &lins, rows, n, ncomps, Some((&kept_rows, &src))),
+            surfaces: schedule(&surface_steps, &lins, rows, n, ncomps, None),
+            outputs: schedule(&output_steps, &lins, rows, n, ncomps, None),
             outputs_read_yp,
             merged_rows,
             lins,

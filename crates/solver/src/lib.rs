@@ -356,22 +356,10 @@ impl Run<'_> {
         if let Some(h) = o.max_step {
             ida.set_max_step(h).map_err(ida_err)?;
         }
-        // IDA evaluates the surfaces at the end of every step for its own root test; the screen
-        // below reuses those values (same t, same interpolated state) instead of recomputing them.
-        let last_g: Rc<RefCell<(f64, Vec<f64>)>> = Rc::new(RefCell::new((f64::NAN, vec![0.0; nsurf])));
-        if nsurf > 0 {
-            let dae_g = self.dae.clone();
-            let cache = last_g.clone();
-            ida.set_roots(nsurf, move |t, y, yp, g| {
-                dae_g.borrow_mut().surface_values(t, y, yp, g);
-                let mut c = cache.borrow_mut();
-                c.0 = t;
-                c.1.copy_from_slice(g);
-                Ok(())
-            })
-            .map_err(ida_err)?;
-            ida.set_no_inactive_root_warning().map_err(ida_err)?;
-        }
+        // Surfaces are not given to IDA's root finding: IDA would interpolate the solution at
+        // every step's end to evaluate them (IDAGetSolution) although the step's own solution is
+        // at hand. Sign changes at the step ends are found here and located by bisection on IDA's
+        // interpolant, together with the crossings inside a step that IDA could not see.
         let time_events: Vec<f64> = self.dae.borrow().time_events.iter().map(|e| e.t).collect();
         let mut next_te = time_events.partition_point(|&t| t <= o.start);
         let first_target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
@@ -392,88 +380,111 @@ impl Run<'_> {
             ida.reinit(o.start, &y, &yp).map_err(|e| self.fail(&ida, e))?;
             self.consistent_init(&mut ida, tout1, o.start)?;
         }
-        self.emit_upto(&ida, o.start, true)?;
+        self.emit_upto(&ida, o.start, true, true)?;
 
-        let mut roots = vec![0i32; nsurf];
         let mut t = o.start;
         let mut t_last = o.start;
         let mut recent: Vec<Vec<f64>> = vec![Vec::new(); nsurf];
         let mut scan = Scan::new(n, nsurf);
+        // Surfaces at the last step end (or restart point) and at the new one.
+        let mut g_prev = self.surfaces_at(o.start, ida.y(), ida.yp());
+        let mut g_end = vec![0.0; nsurf];
+        scan.seed(o.start, &g_prev);
         while t < o.stop {
             let target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
             ida.set_stop_time(target).map_err(|e| self.fail(&ida, e))?;
             let step = ida.solve(target, Task::OneStep).map_err(|e| self.fail(&ida, e))?;
-            // Crossings that begin and end within one step change no sign at the step's ends, so
-            // IDA cannot see them: look inside the step on IDA's interpolating polynomial.
-            if nsurf > 0 && o.interior_scan {
+            // Crossings within the step: a sign change of a surface between the step's ends, or
+            // (the interior scan) one that begins and ends inside it, found on IDA's interpolant.
+            // The earliest wins; the state there is interpolated.
+            let mut event: Option<(f64, Vec<(usize, Direction)>, Vec<f64>, Vec<f64>)> = None;
+            let mut interior = false;
+            if nsurf > 0 {
                 let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
                 let t_lo = t_last.max(tn - h);
-                let missed = {
-                    let mut dae = self.dae.borrow_mut();
-                    let cache = last_g.borrow();
-                    let g_end = (cache.0 == step.t).then_some(cache.1.as_slice());
-                    scan.screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp(), g_end)
-                        .map_err(|e| self.fail(&ida, e))?
-                };
-                if let Some((ts, s, dir)) = missed {
-                    let (y, yp) = (scan.y.clone(), scan.yp.clone());
-                    let g_before = self.surfaces_at(ts, &y, &yp);
-                    if self.surface_event(s, dir, ts, &y, &yp, &mut recent, &ida)? {
-                        // The step went past a switch: emit up to it and restart there; IDA's
-                        // solution beyond `ts` belonged to the old mode and is discarded.
-                        self.summary.interior_events += 1;
-                        self.emit_upto(&ida, ts, false)?;
-                        t = ts;
-                        t_last = ts;
-                        self.restart(&mut ida, t, &y, &yp, target, &[s], g_before)?;
+                let mut dae = self.dae.borrow_mut();
+                dae.surface_values(step.t, ida.y(), ida.yp(), &mut g_end);
+                let crossing: Vec<usize> = (0..nsurf).filter(|&s| crossed(g_prev[s], g_end[s])).collect();
+                if !crossing.is_empty() {
+                    let (tc, fired) = scan
+                        .locate(&ida, &mut dae, t_lo, step.t, &g_prev, &g_end, &crossing)
+                        .map_err(|e| self.fail(&ida, e))?;
+                    event = Some((tc, fired, scan.y.clone(), scan.yp.clone()));
+                }
+                if o.interior_scan {
+                    let missed = scan
+                        .screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp(), Some(&g_end))
+                        .map_err(|e| self.fail(&ida, e))?;
+                    if let Some((ts, s, dir)) = missed {
+                        if event.as_ref().is_none_or(|e| ts < e.0) {
+                            event = Some((ts, vec![(s, dir)], scan.y.clone(), scan.yp.clone()));
+                            interior = true;
+                        }
+                    }
+                }
+            }
+            let mut end_fired: Vec<usize> = Vec::new();
+            let mut end_g_before: Option<Vec<f64>> = None;
+            if let Some((tc, fired, y, yp)) = event {
+                let g_before = self.surfaces_at(tc, &y, &yp);
+                let at_time_event = tc >= step.t && step.kind == StepKind::StopTime;
+                if !at_time_event {
+                    self.emit_upto(&ida, tc, false, false)?;
+                }
+                let mut switched = Vec::new();
+                for (s, dir) in fired {
+                    if self.surface_event(s, dir, tc, &y, &yp, &mut recent, &ida)? {
+                        switched.push(s);
+                    }
+                }
+                if !switched.is_empty() {
+                    if at_time_event {
+                        // Restart once, below, with the time events of this instant.
+                        end_fired = switched;
+                        end_g_before = Some(g_before);
+                    } else {
+                        // The step went past a switch: restart there; IDA's solution beyond `tc`
+                        // belonged to the old modes and is discarded.
+                        if interior {
+                            self.summary.interior_events += 1;
+                        }
+                        t = tc;
+                        t_last = tc;
+                        self.restart(&mut ida, t, &y, &yp, target, &switched, g_before)?;
+                        g_prev = self.surfaces_at(t, ida.y(), ida.yp());
                         scan.reset();
+                        scan.seed(t, &g_prev);
                         continue;
                     }
                 }
             }
             t = step.t;
             t_last = t;
-            self.emit_upto(&ida, t, false)?;
-            match step.kind {
-                StepKind::Reached => {}
-                StepKind::Root => {
-                    ida.roots_found(&mut roots).map_err(|e| self.fail(&ida, e))?;
-                    let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
-                    let g_before = self.surfaces_at(t, &y, &yp);
-                    let mut fired = Vec::new();
-                    for (s, &dir) in roots.iter().enumerate() {
-                        if dir == 0 {
-                            continue;
-                        }
-                        let d = if dir > 0 { Direction::Rising } else { Direction::Falling };
-                        if self.surface_event(s, d, t, &y, &yp, &mut recent, &ida)? {
-                            fired.push(s);
-                        }
-                    }
-                    if !fired.is_empty() {
-                        self.restart(&mut ida, t, &y, &yp, target, &fired, g_before)?;
-                        scan.reset();
-                    }
+            std::mem::swap(&mut g_prev, &mut g_end);
+            self.emit_upto(&ida, t, false, true)?;
+            if step.kind == StepKind::StopTime {
+                let mut changed = !end_fired.is_empty();
+                let g_before = match end_g_before {
+                    Some(g) => g,
+                    None => self.surfaces_at(t, ida.y(), ida.yp()),
+                };
+                while next_te < time_events.len() && time_events[next_te] <= t {
+                    let (what, component) = {
+                        let mut dae = self.dae.borrow_mut();
+                        let what = dae.on_time_event(next_te);
+                        (what, dae.comps[dae.time_events[next_te].comp].name.clone())
+                    };
+                    self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
+                    next_te += 1;
+                    changed = true;
                 }
-                StepKind::StopTime => {
-                    let mut changed = false;
-                    let g_before = self.surfaces_at(t, ida.y(), ida.yp());
-                    while next_te < time_events.len() && time_events[next_te] <= t {
-                        let (what, component) = {
-                            let mut dae = self.dae.borrow_mut();
-                            let what = dae.on_time_event(next_te);
-                            (what, dae.comps[dae.time_events[next_te].comp].name.clone())
-                        };
-                        self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
-                        next_te += 1;
-                        changed = true;
-                    }
-                    if changed && t < o.stop {
-                        let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
-                        let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
-                        self.restart(&mut ida, t, &y, &yp, next, &[], g_before)?;
-                        scan.reset();
-                    }
+                if changed && t < o.stop {
+                    let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
+                    let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+                    self.restart(&mut ida, t, &y, &yp, next, &end_fired, g_before)?;
+                    g_prev = self.surfaces_at(t, ida.y(), ida.yp());
+                    scan.reset();
+                    scan.seed(t, &g_prev);
                 }
             }
         }
@@ -666,8 +677,15 @@ impl Run<'_> {
         None
     }
 
-    /// Writes the output rows due up to time `t` by interpolation (or the current point).
-    fn emit_upto(&mut self, ida: &Ida, t: f64, first: bool) -> Result<(), (SolveError, Option<Stats>)> {
+    /// Writes the output rows due up to time `t` by interpolation, or from IDA's current solution
+    /// where `t` is its time (`at_solution`; not so at an event located inside the last step).
+    fn emit_upto(
+        &mut self,
+        ida: &Ida,
+        t: f64,
+        first: bool,
+        at_solution: bool,
+    ) -> Result<(), (SolveError, Option<Stats>)> {
         let mut dae = self.dae.borrow_mut();
         // Buffers kept across calls: this runs after every step.
         let (mut vals, mut y, mut yp) = std::mem::take(&mut self.out_buf);
@@ -678,7 +696,14 @@ impl Run<'_> {
         let io = |e: std::io::Error| (SolveError::Io(e), None);
         match self.opts.output_step {
             None => {
-                dae.output_values(t, ida.y(), ida.yp(), &mut vals);
+                if at_solution {
+                    dae.output_values(t, ida.y(), ida.yp(), &mut vals);
+                } else {
+                    let bad = |e| (SolveError::Ida { t, source: e, hint: None }, None);
+                    ida.dky(t, 0, &mut y).map_err(bad)?;
+                    ida.dky(t, 1, &mut yp).map_err(bad)?;
+                    dae.output_values(t, &y, &yp, &mut vals);
+                }
                 if first || t > self.summary.t_end {
                     self.sink.row(t, &vals).map_err(io)?;
                     self.summary.rows += 1;
@@ -694,7 +719,7 @@ impl Run<'_> {
                 if tk > t + 1e-12 * t.abs().max(1.0) {
                     break;
                 }
-                if (tk - t).abs() <= 1e-14 * t.abs().max(1.0) {
+                if at_solution && (tk - t).abs() <= 1e-14 * t.abs().max(1.0) {
                     y.copy_from_slice(ida.y());
                     yp.copy_from_slice(ida.yp());
                 } else {
@@ -731,6 +756,12 @@ fn add_stats(a: Stats, b: Stats) -> Stats {
         step_solve_fails: a.step_solve_fails + b.step_solve_fails,
         ..b
     }
+}
+
+/// Whether a surface at `a` has crossed zero when it is at `g`: a sign change, or reaching zero
+/// from a nonzero value (a surface exactly at zero at the start of a step has no side yet).
+fn crossed(a: f64, g: f64) -> bool {
+    (a < 0.0 && g >= 0.0) || (a > 0.0 && g <= 0.0)
 }
 
 /// Looks for surface crossings inside the last step, on IDA's interpolating polynomial.
@@ -780,6 +811,66 @@ impl Scan {
     fn reset(&mut self) {
         self.hist_t.clear();
         self.hist_g.clear();
+    }
+
+    /// Starts the history at a restart point.
+    fn seed(&mut self, t: f64, g: &[f64]) {
+        self.reset();
+        self.hist_t.push(t);
+        self.hist_g.push(g.to_vec());
+    }
+
+    /// The first crossing in `(t_lo, t_hi]` of the surfaces `crossing`, whose signs at the ends
+    /// (`g_lo`, `g_hi`) differ: bisection on IDA's interpolant to a few ulps of `t`, for the
+    /// earliest time by which any of them has crossed. Returns that time and every surface that
+    /// has crossed by then, with its direction; the state there is in `self.y`, `self.yp`.
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &mut self,
+        ida: &Ida,
+        dae: &mut Dae,
+        t_lo: f64,
+        t_hi: f64,
+        g_lo: &[f64],
+        g_hi: &[f64],
+        crossing: &[usize],
+    ) -> Result<(f64, Vec<(usize, Direction)>), sundials_wrapper::Error> {
+        let (mut a, mut b) = (t_lo, t_hi);
+        let mut at_b_from_end = true;
+        for _ in 0..80 {
+            if b - a <= 4.0 * f64::EPSILON * b.abs().max(1e-300) {
+                break;
+            }
+            let c = 0.5 * (a + b);
+            self.eval(ida, dae, c)?;
+            if crossing.iter().any(|&s| crossed(g_lo[s], self.gtmp[s])) {
+                b = c;
+                at_b_from_end = false;
+            } else {
+                a = c;
+            }
+        }
+        // The state (and the surfaces) at `b`.
+        if at_b_from_end {
+            self.gtmp.copy_from_slice(g_hi);
+        } else {
+            self.eval(ida, dae, b)?;
+        }
+        ida.dky(b, 0, &mut self.y)?;
+        ida.dky(b, 1, &mut self.yp)?;
+        let mut fired: Vec<(usize, Direction)> = crossing
+            .iter()
+            .filter(|&&s| crossed(g_lo[s], self.gtmp[s]))
+            .map(|&s| (s, if g_lo[s] < 0.0 { Direction::Rising } else { Direction::Falling }))
+            .collect();
+        if fired.is_empty() {
+            // Round-off between the interpolant and the step's own solution at `t_hi`.
+            fired = crossing
+                .iter()
+                .map(|&s| (s, if g_lo[s] < 0.0 { Direction::Rising } else { Direction::Falling }))
+                .collect();
+        }
+        Ok((b, fired))
     }
 
     /// Cheap screen of the step `[t_lo, t_hi]` ending at the solution `(y, ẏ)` (with surfaces
