@@ -293,6 +293,15 @@ struct Run<'a> {
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
 
+/// A surface crossing located inside the last step: its time, the surfaces that crossed by then
+/// with their directions, and the interpolated state there.
+struct Located {
+    t: f64,
+    fired: Vec<(usize, Direction)>,
+    y: Vec<f64>,
+    yp: Vec<f64>,
+}
+
 impl Run<'_> {
     fn go(&mut self, ls: LinearSolver) -> RunResult {
         let o = self.opts;
@@ -397,7 +406,7 @@ impl Run<'_> {
             // Crossings within the step: a sign change of a surface between the step's ends, or
             // (the interior scan) one that begins and ends inside it, found on IDA's interpolant.
             // The earliest wins; the state there is interpolated.
-            let mut event: Option<(f64, Vec<(usize, Direction)>, Vec<f64>, Vec<f64>)> = None;
+            let mut event: Option<Located> = None;
             let mut interior = false;
             if nsurf > 0 {
                 let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
@@ -409,15 +418,20 @@ impl Run<'_> {
                     let (tc, fired) = scan
                         .locate(&ida, &mut dae, t_lo, step.t, &g_prev, &g_end, &crossing)
                         .map_err(|e| self.fail(&ida, e))?;
-                    event = Some((tc, fired, scan.y.clone(), scan.yp.clone()));
+                    event = Some(Located { t: tc, fired, y: scan.y.clone(), yp: scan.yp.clone() });
                 }
                 if o.interior_scan {
                     let missed = scan
                         .screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp(), Some(&g_end))
                         .map_err(|e| self.fail(&ida, e))?;
                     if let Some((ts, s, dir)) = missed {
-                        if event.as_ref().is_none_or(|e| ts < e.0) {
-                            event = Some((ts, vec![(s, dir)], scan.y.clone(), scan.yp.clone()));
+                        if event.as_ref().is_none_or(|e| ts < e.t) {
+                            event = Some(Located {
+                                t: ts,
+                                fired: vec![(s, dir)],
+                                y: scan.y.clone(),
+                                yp: scan.yp.clone(),
+                            });
                             interior = true;
                         }
                     }
@@ -425,7 +439,7 @@ impl Run<'_> {
             }
             let mut end_fired: Vec<usize> = Vec::new();
             let mut end_g_before: Option<Vec<f64>> = None;
-            if let Some((tc, fired, y, yp)) = event {
+            if let Some(Located { t: tc, fired, y, yp }) = event {
                 let g_before = self.surfaces_at(tc, &y, &yp);
                 let at_time_event = tc >= step.t && step.kind == StepKind::StopTime;
                 if !at_time_event {
