@@ -9,10 +9,13 @@
 //! Both solve 0–2 s with 1 ms outputs kept in memory, as `cargo bench --bench eha` does.
 //! `profile_eha ratio N` alternates the two N times and prints the fastest and the median of
 //! each and their ratios: on a shared machine the fastest of many alternating runs is the
-//! steadiest estimate of the ratio.
+//! steadiest estimate of the ratio. `profile_eha fleet N [dense|klu]` solves N independent EHAs
+//! (`benches/fleet.rs`, 0–0.15 s) once and prints IDA's statistics and the time per step.
 
 #[path = "../benches/eha_hand.rs"]
 mod eha_hand;
+#[path = "../benches/fleet.rs"]
+mod fleet;
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_else(|| "netlist".into());
@@ -58,8 +61,32 @@ fn main() {
             );
             println!("ratio: fastest {:.3}, median {:.3} ({n} alternating runs each)", a[0] / b[0], am / bm);
         }
+        "fleet" => {
+            let n: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(10);
+            let ls = std::env::args().nth(3).unwrap_or_else(|| "klu".into());
+            let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet(n, 0.15, &ls)).unwrap();
+            let opts = kirchhoff::options(&nl.simulation);
+            let t0 = std::time::Instant::now();
+            let dae = kirchhoff::compiler::compile(&nl).unwrap();
+            let unknowns = dae.n;
+            let compiled = t0.elapsed().as_secs_f64();
+            let mut mem = kirchhoff::solver::Memory::default();
+            let t1 = std::time::Instant::now();
+            let s = kirchhoff::solver::simulate(dae, &opts, &mut mem).unwrap();
+            let solve = t1.elapsed().as_secs_f64();
+            let st = &s.stats;
+            println!(
+                "fleet N={n} {ls}: {unknowns} unknowns, compile {:.3} s, solve {:.3} s; {} steps, {} residual and {} Jacobian evaluations; {:.2} µs per step",
+                compiled,
+                solve,
+                st.steps,
+                st.residual_evals,
+                st.jacobian_evals,
+                solve / st.steps as f64 * 1e6
+            );
+        }
         other => {
-            eprintln!("usage: profile_eha [netlist|hand|ratio N], not `{other}`");
+            eprintln!("usage: profile_eha [netlist|hand|ratio N|fleet N dense|klu], not `{other}`");
             std::process::exit(2);
         }
     }
