@@ -4,7 +4,9 @@
 //! Every trampoline is generic over the closure type, so the closure call is
 //! statically dispatched. The closure lives in its own heap allocation
 //! ([`Erased`]); [`UserData`] lives in another one whose address is given to
-//! `IDASetUserData` / `IDASetErrHandlerFn` and never changes while IDA lives.
+//! `IDASetUserData` and to the error handler (`IDASetErrHandlerFn` in
+//! SUNDIALS 6, `SUNContext_PushErrHandler` in 7) and never changes while IDA
+//! lives.
 //! Neither allocation moves when the owning [`crate::Ida`] is moved.
 //!
 //! A trampoline
@@ -167,7 +169,7 @@ unsafe fn slice_mut<'a>(v: sys::N_Vector, n: usize) -> &'a mut [f64] {
 /// `residual` was built from an `F`; `yy`, `yp`, `rr` are distinct serial
 /// vectors of length `n`.
 pub(crate) unsafe extern "C" fn residual_trampoline<F>(
-    t: sys::realtype,
+    t: sys::sunrealtype,
     yy: sys::N_Vector,
     yp: sys::N_Vector,
     rr: sys::N_Vector,
@@ -197,10 +199,10 @@ where
 /// Called by IDA only, with `user_data` = the solver's `UserData` whose
 /// `roots` was built from a `G`; `gout` has `nroots` entries.
 pub(crate) unsafe extern "C" fn root_trampoline<G>(
-    t: sys::realtype,
+    t: sys::sunrealtype,
     yy: sys::N_Vector,
     yp: sys::N_Vector,
-    gout: *mut sys::realtype,
+    gout: *mut sys::sunrealtype,
     user_data: *mut c_void,
 ) -> c_int
 where
@@ -231,8 +233,8 @@ where
 /// was built from a `J`; `jac` is the `n x n` dense matrix attached to IDA.
 #[allow(clippy::too_many_arguments)]
 pub(crate) unsafe extern "C" fn dense_jac_trampoline<J>(
-    t: sys::realtype,
-    cj: sys::realtype,
+    t: sys::sunrealtype,
+    cj: sys::sunrealtype,
     yy: sys::N_Vector,
     yp: sys::N_Vector,
     rr: sys::N_Vector,
@@ -275,8 +277,8 @@ where
 /// matrix was allocated for (`n+1` pointers, `nnz` indices and values).
 #[allow(clippy::too_many_arguments)]
 pub(crate) unsafe extern "C" fn sparse_jac_trampoline<J>(
-    t: sys::realtype,
-    cj: sys::realtype,
+    t: sys::sunrealtype,
+    cj: sys::sunrealtype,
     yy: sys::N_Vector,
     yp: sys::N_Vector,
     rr: sys::N_Vector,
@@ -317,11 +319,41 @@ where
     }
 }
 
-/// `IDAErrHandlerFn`: store the message instead of printing it.
+/// A C string IDA handed over, or `""` for null.
+///
+/// # Safety
+/// `p` is null or a NUL-terminated string that lives for `'a`.
+unsafe fn c_text<'a>(p: *const c_char) -> std::borrow::Cow<'a, str> {
+    if p.is_null() {
+        std::borrow::Cow::Borrowed("")
+    } else {
+        // SAFETY: (caller contract) NUL-terminated and alive for `'a`.
+        unsafe { CStr::from_ptr(p) }.to_string_lossy()
+    }
+}
+
+/// Replace the stored message with `[module kind code in function] msg`.
+///
+/// # Safety
+/// `ud` must point to the live `UserData` of the solver, and no other
+/// reference into it may be alive (error handlers run outside user callbacks).
+unsafe fn store_message(ud: *mut UserData, module: &str, kind: &str, code: c_int, function: &str, msg: &str) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        use std::fmt::Write;
+        // SAFETY: (caller contract) `ud` is live and not otherwise borrowed.
+        let ud = unsafe { &mut *ud };
+        ud.last_message.clear();
+        let _ = write!(ud.last_message, "[{module} {kind} {code} in {function}] {msg}");
+        ud.has_message = true;
+    }));
+}
+
+/// `IDAErrHandlerFn` (SUNDIALS 6): store the message instead of printing it.
 ///
 /// # Safety
 /// Called by IDA only, with `eh_data` = the solver's `UserData`, and
 /// NUL-terminated (or null) strings.
+#[cfg(sundials_version_major = "6")]
 pub(crate) unsafe extern "C" fn error_handler(
     error_code: c_int,
     module: *const c_char,
@@ -329,26 +361,46 @@ pub(crate) unsafe extern "C" fn error_handler(
     msg: *mut c_char,
     eh_data: *mut c_void,
 ) {
-    let ud = eh_data.cast::<UserData>();
-    let text = |p: *const c_char| {
-        if p.is_null() {
-            std::borrow::Cow::Borrowed("")
-        } else {
-            // SAFETY: IDA passes NUL-terminated C strings.
-            unsafe { CStr::from_ptr(p) }.to_string_lossy()
-        }
-    };
-    let (module, function, msg) = (text(module), text(function), text(msg));
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        use std::fmt::Write;
-        // SAFETY: IDA calls the handler outside of any user callback, so no
-        // other reference into `UserData` is alive.
-        let ud = unsafe { &mut *ud };
-        ud.last_message.clear();
-        let kind = if error_code == sys::IDA_WARNING { "warning" } else { "error" };
-        let _ = write!(ud.last_message, "[{module} {kind} {error_code} in {function}] {msg}");
-        ud.has_message = true;
-    }));
+    // SAFETY: IDA passes NUL-terminated C strings (or null) that live for the
+    // duration of this call.
+    let (module, function, msg) = unsafe { (c_text(module), c_text(function), c_text(msg)) };
+    let kind = if error_code == sys::IDA_WARNING { "warning" } else { "error" };
+    // SAFETY: `eh_data` is the solver's `UserData` (registered in
+    // `Ida::new`); IDA calls the handler outside of any user callback, so no
+    // other reference into it is alive.
+    unsafe { store_message(eh_data.cast(), &module, kind, error_code, &function, &msg) };
+}
+
+/// `SUNErrHandlerFn` (SUNDIALS 7): store the message instead of logging it.
+///
+/// SUNDIALS 7 replaced IDA's error handler with a stack of handlers on the
+/// `SUNContext`; IDA reports its failures there with its own flag as the
+/// error code (warnings go to the `SUNLogger` instead, see
+/// `handles::Context::new`). There is no module name any more, so the source
+/// file's stem stands in for it (`IDA`, `IDA_LS`, `IDA_IC`...).
+///
+/// # Safety
+/// Called by SUNDIALS only, with `err_user_data` = the solver's `UserData`,
+/// and NUL-terminated (or null) strings.
+#[cfg(sundials_version_major = "7")]
+pub(crate) unsafe extern "C" fn error_handler(
+    _line: c_int,
+    function: *const c_char,
+    file: *const c_char,
+    msg: *const c_char,
+    err_code: sys::SUNErrCode,
+    err_user_data: *mut c_void,
+    _sunctx: sys::SUNContext,
+) {
+    // SAFETY: SUNDIALS passes NUL-terminated C strings (or null) that live for
+    // the duration of this call.
+    let (function, file, msg) = unsafe { (c_text(function), c_text(file), c_text(msg)) };
+    let stem = file.rsplit(['/', '\\']).next().unwrap_or("").split('.').next().unwrap_or("");
+    let module = if stem.is_empty() { "SUNDIALS".to_owned() } else { stem.to_ascii_uppercase() };
+    // SAFETY: `err_user_data` is the solver's `UserData` (pushed in
+    // `Ida::new`); SUNDIALS calls the handler outside of any user callback,
+    // so no other reference into it is alive.
+    unsafe { store_message(err_user_data.cast(), &module, "error", err_code, &function, &msg) };
 }
 
 /// Owns the boxed [`UserData`] through a raw pointer, so that the C side and

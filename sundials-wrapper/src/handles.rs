@@ -17,9 +17,9 @@ pub(crate) struct Context(sys::SUNContext);
 impl Context {
     pub(crate) fn new() -> Result<Self, Error> {
         let mut ctx: sys::SUNContext = ptr::null_mut();
-        // SAFETY: `ctx` is a valid out-pointer; the communicator of a non-MPI
-        // build of SUNDIALS 6 is a null `void*`, which is what
-        // `comm_no_mpi()` returns.
+        // SAFETY: `ctx` is a valid out-pointer; `comm_no_mpi()` is the
+        // communicator of a non-MPI build (a null `void*` in SUNDIALS 6,
+        // `SUN_COMM_NULL` in 7).
         let flag = unsafe { sys::SUNContext_Create(sys::comm_no_mpi(), &mut ctx) };
         if flag != 0 || ctx.is_null() {
             return Err(Error::Ida {
@@ -29,7 +29,35 @@ impl Context {
                 message: String::new(),
             });
         }
-        Ok(Context(ctx))
+        let ctx = Context(ctx);
+        #[cfg(sundials_version_major = "7")]
+        ctx.warnings_to_stderr()?;
+        Ok(ctx)
+    }
+
+    /// SUNDIALS 7 sends IDA's warnings (not its errors) to the context's
+    /// logger, which prints them on stdout by default; send them to stderr
+    /// instead, so that they never mix with a program's output, unless the
+    /// user chose a destination with `SUNLOGGER_WARNING_FILENAME`.
+    #[cfg(sundials_version_major = "7")]
+    fn warnings_to_stderr(&self) -> Result<(), Error> {
+        if std::env::var_os("SUNLOGGER_WARNING_FILENAME").is_some() {
+            return Ok(());
+        }
+        let mut logger: sys::SUNLogger = ptr::null_mut();
+        // SAFETY: the context is live; `logger` is a valid out-pointer.
+        let flag = unsafe { sys::SUNContext_GetLogger(self.0, &mut logger) };
+        if flag != 0 || logger.is_null() {
+            return Err(sun_error("SUNContext_GetLogger", flag));
+        }
+        // SAFETY: `logger` is the context's live logger (owned and freed by
+        // the context); "stderr" is a NUL-terminated name that SUNDIALS maps
+        // to the `stderr` stream without opening a file.
+        let flag = unsafe { sys::SUNLogger_SetWarningFilename(logger, c"stderr".as_ptr()) };
+        if flag != 0 {
+            return Err(sun_error("SUNLogger_SetWarningFilename", flag));
+        }
+        Ok(())
     }
 
     pub(crate) fn raw(&self) -> sys::SUNContext {
@@ -46,6 +74,22 @@ impl Drop for Context {
             sys::SUNContext_Free(&mut self.0);
         }
     }
+}
+
+/// The error for a SUNDIALS 7 core function that returned a `SUNErrCode`
+/// (these have no IDA flag name; `SUNGetErrMsg` describes the code).
+#[cfg(sundials_version_major = "7")]
+pub(crate) fn sun_error(function: &'static str, flag: sys::SUNErrCode) -> Error {
+    // SAFETY: `SUNGetErrMsg` accepts any code and returns a pointer to a
+    // static NUL-terminated string (or null).
+    let p = unsafe { sys::SUNGetErrMsg(flag) };
+    let message = if p.is_null() {
+        String::new()
+    } else {
+        // SAFETY: non-null pointers from `SUNGetErrMsg` are static C strings.
+        unsafe { std::ffi::CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    };
+    Error::Ida { function, flag, flag_name: format!("SUNErrCode {flag}"), message }
 }
 
 /// Owns a serial `N_Vector`.

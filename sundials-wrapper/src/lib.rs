@@ -37,6 +37,15 @@
 //! Written against SUNDIALS 6.4.1 (Debian bookworm). That release has no
 //! `IDAClearStopTime`; [`Ida::clear_stop_time`] emulates it (see there).
 //!
+//! With the `vendored` feature the crate links SUNDIALS 7 instead (built by
+//! `sundials-sys` from its bundled sources) and compiles the few
+//! version-specific parts under `cfg(sundials_version_major = "7")`: error
+//! capture goes through `SUNContext_PushErrHandler`, and IDA's warnings, which
+//! SUNDIALS 7 sends to its logger rather than to the error handler, are not
+//! captured in [`Ida::last_ida_message`]; the logger prints them on stderr
+//! (not SUNDIALS' default, stdout) unless `SUNLOGGER_WARNING_FILENAME` says
+//! otherwise. [`sundials_version`] reports the library actually linked.
+//!
 //! # Restarts
 //! IDA initialises its linear solver and root finding only before the first
 //! step after `IDAInit`/`IDAReInit`. Replacing the linear solver or the root
@@ -58,6 +67,43 @@ use callbacks::{Erased, Failure, SparseIndex, UserData, UserDataOwner};
 use handles::{Context, IdaMem, LinearSolver, LinearSystem, Matrix, NVector};
 
 pub use error::{CallbackError, Error};
+
+// Loads suitesparse_sys so that its `-lklu -lamd -lcolamd -lbtf
+// -lsuitesparseconfig` reach the link of the static SUNDIALS 7 (see Cargo.toml).
+#[cfg(feature = "vendored")]
+use suitesparse_sys as _;
+
+// The cfg comes from this crate's build script (the `vendored` feature); the
+// constant from the headers `sundials-sys` bound. A mismatch (for example
+// `sundials-sys` silently building its vendored SUNDIALS 7 because the system
+// headers are missing) stops the build here instead of failing on a missing
+// function.
+#[cfg(sundials_version_major = "6")]
+const _: () = assert!(sys::SUNDIALS_VERSION_MAJOR == 6, "sundials-sys did not bind SUNDIALS 6 headers");
+#[cfg(sundials_version_major = "7")]
+const _: () = assert!(sys::SUNDIALS_VERSION_MAJOR == 7, "sundials-sys did not bind SUNDIALS 7 headers");
+
+// `sundials/sundials_version.h` is not among the headers `sundials-sys` binds
+// for SUNDIALS 6, so the declaration is written out; every SUNDIALS 6 library
+// and SUNDIALS 7's `sundials_core` define it.
+extern "C" {
+    fn SUNDIALSGetVersion(version: *mut c_char, len: c_int) -> c_int;
+}
+
+/// The version string of the SUNDIALS library linked in (`SUNDIALSGetVersion`),
+/// e.g. `"6.4.1"` for Debian bookworm's.
+pub fn sundials_version() -> String {
+    let mut buf = [0 as c_char; 32];
+    // SAFETY: the declaration matches `sundials_version.h`; `buf` is writable
+    // for `len` bytes, and SUNDIALS copies the version string, NUL-terminated,
+    // only if it fits (it returns -1 otherwise).
+    let flag = unsafe { SUNDIALSGetVersion(buf.as_mut_ptr(), buf.len() as c_int) };
+    if flag != 0 {
+        return String::from("unknown");
+    }
+    // SAFETY: on success the buffer holds a NUL-terminated string.
+    unsafe { CStr::from_ptr(buf.as_ptr()) }.to_string_lossy().into_owned()
+}
 
 /// What every callback returns.
 pub type CallbackResult = Result<(), CallbackError>;
@@ -448,14 +494,11 @@ impl Ida {
             restart_required: None,
         };
         let ud = ida.user_data.ptr().cast();
-        // SAFETY: `mem` is live; `ud` is the stable address of the boxed user
-        // data, which outlives the IDA memory (field order); the handler only
-        // touches that block.
-        let flag = unsafe { sys::IDASetErrHandlerFn(ida.mem.raw(), Some(callbacks::error_handler), ud) };
-        ida.check("IDASetErrHandlerFn", flag)?;
-        // SAFETY: as above; the residual trampoline is instantiated with the
-        // closure type stored in `user_data.residual`, and the vectors are
-        // live serial vectors of length n (IDA copies them).
+        ida.capture_errors(ud)?;
+        // SAFETY: `mem` is live; the residual trampoline is instantiated with
+        // the closure type stored in `user_data.residual`, whose boxed block
+        // outlives the IDA memory (field order), and the vectors are live
+        // serial vectors of length n (IDA copies them).
         let flag = unsafe {
             sys::IDAInit(
                 ida.mem.raw(),
@@ -470,6 +513,45 @@ impl Ida {
         let flag = unsafe { sys::IDASetUserData(ida.mem.raw(), ud) };
         ida.check("IDASetUserData", flag)?;
         Ok(ida)
+    }
+
+    /// Route IDA's error messages into the user data (see
+    /// [`Ida::last_ida_message`]) instead of stderr.
+    #[cfg(sundials_version_major = "6")]
+    fn capture_errors(&self, ud: *mut std::ffi::c_void) -> Result<(), Error> {
+        // SAFETY: `mem` is live; `ud` is the stable address of the boxed user
+        // data, which outlives the IDA memory (field order); the handler only
+        // touches that block.
+        let flag = unsafe { sys::IDASetErrHandlerFn(self.mem.raw(), Some(callbacks::error_handler), ud) };
+        self.check("IDASetErrHandlerFn", flag)
+    }
+
+    /// Route IDA's error messages into the user data (see
+    /// [`Ida::last_ida_message`]) instead of SUNDIALS' logger.
+    ///
+    /// SUNDIALS 7 removed `IDASetErrHandlerFn`: errors go to a stack of
+    /// handlers on the context, all of which are called, and the bottom one
+    /// (`SUNLogErrHandlerFn`) prints to stderr. The stack is cleared and ours
+    /// pushed alone, which is what `IDASetErrHandlerFn` did in 6.
+    #[cfg(sundials_version_major = "7")]
+    fn capture_errors(&self, ud: *mut std::ffi::c_void) -> Result<(), Error> {
+        let ctx = self.ctx.raw();
+        // SAFETY: `ctx` is live and owned by this `Ida`; popping its handlers
+        // only frees their list nodes.
+        let flag = unsafe { sys::SUNContext_ClearErrHandlers(ctx) };
+        if flag != 0 {
+            return Err(handles::sun_error("SUNContext_ClearErrHandlers", flag));
+        }
+        // SAFETY: `ctx` is live; `ud` is the stable address of the boxed user
+        // data. Everything that can report to the context (IDA memory, linear
+        // solver, matrix, vectors) is freed before the user data (field
+        // order), and `SUNContext_Free`, which runs after it, only frees the
+        // handler list without calling it.
+        let flag = unsafe { sys::SUNContext_PushErrHandler(ctx, Some(callbacks::error_handler), ud) };
+        if flag != 0 {
+            return Err(handles::sun_error("SUNContext_PushErrHandler", flag));
+        }
+        Ok(())
     }
 
     /// Number of unknowns.
@@ -495,7 +577,8 @@ impl Ida {
 
     /// The last message IDA sent to its error handler (errors and warnings,
     /// e.g. the inactive-root warning) during the most recent wrapper call
-    /// (every call that reaches IDA clears it first).
+    /// (every call that reaches IDA clears it first). With SUNDIALS 7
+    /// (feature `vendored`) errors only: IDA 7 sends warnings to its logger.
     pub fn last_ida_message(&self) -> Option<String> {
         // SAFETY: no IDA call is running, so nothing writes the user data.
         let ud = unsafe { &*self.ud() };
@@ -1082,7 +1165,7 @@ impl Ida {
                     f: unsafe extern "C" fn(*mut std::ffi::c_void, *mut f64) -> c_int|
          -> Result<f64, Error> {
             let mut v = 0.0;
-            // SAFETY: as above, for the `realtype` getters.
+            // SAFETY: as above, for the `sunrealtype` getters.
             let flag = unsafe { f(mem, &mut v) };
             self.check(name, flag)?;
             Ok(v)

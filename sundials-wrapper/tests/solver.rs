@@ -356,3 +356,12 @@ fn root_functions_changed_mid_run_need_reinit() {
     ida.roots_found(&mut found).unwrap();
     assert_eq!(found, [-1]);
 }
+
+#[test]
+fn linked_sundials_is_the_one_the_headers_came_from() {
+    // Debian ships static SUNDIALS 6 archives too; a vendored build that
+    // picked those up would report 6.x here while binding 7.x headers.
+    let v = sundials_wrapper::sundials_version();
+    let major = if cfg!(feature = "vendored") { "7." } else { "6." };
+    assert!(v.starts_with(major), "linked SUNDIALS {v}, expected {major}x");
+}
