@@ -8,7 +8,7 @@
 //! forward-mode dual numbers pushed through the substitution chain, one pass per colour of a
 //! greedy column colouring of the reduced sparsity pattern.
 
-use kirchhoff_model::{Dual, Eval, Model, Scalar};
+use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 
 use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, Origin, SlotRef};
 
@@ -37,6 +37,13 @@ impl Num for Dual {
     #[inline]
     fn call(m: &dyn Model, e: &Eval<Dual>, r: &mut [Dual]) {
         m.residuals_dual(e, r)
+    }
+}
+
+impl Num for DualV {
+    #[inline]
+    fn call(m: &dyn Model, e: &Eval<DualV>, r: &mut [DualV]) {
+        m.residuals_dualv(e, r)
     }
 }
 
@@ -107,18 +114,6 @@ struct Lin {
     terms: Vec<(u32, f64)>,
     dterms: Vec<(u32, f64)>,
     c0: f64,
-}
-
-#[inline]
-fn eval_lin<S: Num>(l: &Lin, z: &[S], zp: &[S]) -> S {
-    let mut acc = S::cst(l.c0);
-    for &(i, c) in &l.terms {
-        acc += z[i as usize] * c;
-    }
-    for &(i, c) in &l.dterms {
-        acc += zp[i as usize] * c;
-    }
-    acc
 }
 
 /// `z[u] = −r(z with z[u] = 0) / coef`, exact because `r` is affine in `z[u]` with slope `coef`.
@@ -378,25 +373,37 @@ struct Work<S> {
 /// `off` on and persist between evaluations: constants are written once, values of unknowns on
 /// every evaluation, and derivatives only of the unknowns whose derivative the component's rows
 /// read (the others stay zero).
+/// The value entries are `terms[v0..v1]` and the derivative entries `terms[v1..d1]` of
+/// [`Gathers::terms`], `(slot, unknown, sign)`.
+#[derive(Clone, Copy)]
 struct Gather {
     off: u32,
-    vals: Vec<(u16, u32, f64)>,
-    ders: Vec<(u16, u32, f64)>,
+    v0: u32,
+    v1: u32,
+    d1: u32,
+}
+
+/// Every component's [`Gather`], with all entries in one array (locality in large models).
+struct Gathers {
+    of: Vec<Gather>,
+    terms: Vec<(u16, u32, f64)>,
 }
 
 /// The gathers of all components, and the slot buffers' initial contents.
-fn gathers(comps: &[CompiledComponent], rows: &[Vec<(u32, bool, bool)>]) -> (Vec<Gather>, Vec<f64>) {
-    let mut out = Vec::with_capacity(comps.len());
+fn gathers(comps: &[CompiledComponent], rows: &[Vec<(u32, bool, bool)>]) -> (Gathers, Vec<f64>) {
+    let mut of = Vec::with_capacity(comps.len());
+    let mut terms = Vec::new();
     let mut init = Vec::new();
+    let mut ders = Vec::new();
     for c in comps {
         let off = init.len() as u32;
-        let mut vals = Vec::new();
-        let mut ders = Vec::new();
+        let v0 = terms.len() as u32;
+        ders.clear();
         for (k, s) in c.slots.iter().enumerate() {
             match *s {
                 SlotRef::Var { idx, sign } => {
                     init.push(0.0);
-                    vals.push((k as u16, idx, sign));
+                    terms.push((k as u16, idx, sign));
                     let read =
                         (c.row0..c.row0 + c.neq).any(|j| rows[j].iter().any(|&(u, _, d)| d && u == idx));
                     if read {
@@ -406,9 +413,46 @@ fn gathers(comps: &[CompiledComponent], rows: &[Vec<(u32, bool, bool)>]) -> (Vec
                 SlotRef::Const(v) => init.push(v),
             }
         }
-        out.push(Gather { off, vals, ders });
+        let v1 = terms.len() as u32;
+        terms.extend_from_slice(&ders);
+        of.push(Gather { off, v0, v1, d1: terms.len() as u32 });
     }
-    (out, init)
+    (Gathers { of, terms }, init)
+}
+
+/// Every affine row, with all terms in one array: row `l`'s value terms are
+/// `terms[a..b]` and its rate terms `terms[b..c]` for `spans[l] = (a, b, c, c0)`.
+struct LinTable {
+    spans: Vec<(u32, u32, u32, f64)>,
+    terms: Vec<(u32, f64)>,
+}
+
+impl LinTable {
+    fn new(lins: &[Lin]) -> Self {
+        let mut spans = Vec::with_capacity(lins.len());
+        let mut terms = Vec::new();
+        for l in lins {
+            let a = terms.len() as u32;
+            terms.extend_from_slice(&l.terms);
+            let b = terms.len() as u32;
+            terms.extend_from_slice(&l.dterms);
+            spans.push((a, b, terms.len() as u32, l.c0));
+        }
+        LinTable { spans, terms }
+    }
+
+    #[inline]
+    fn eval<S: Num>(&self, l: u32, z: &[S], zp: &[S]) -> S {
+        let (a, b, c, c0) = self.spans[l as usize];
+        let mut acc = S::cst(c0);
+        for &(i, k) in &self.terms[a as usize..b as usize] {
+            acc += z[i as usize] * k;
+        }
+        for &(i, k) in &self.terms[b as usize..c as usize] {
+            acc += zp[i as usize] * k;
+        }
+        acc
+    }
 }
 
 impl<S: Num> Work<S> {
@@ -460,12 +504,12 @@ pub struct Elimination {
     /// have equal residuals).
     pub(crate) merged_rows: Vec<(u32, u32)>,
     groups: Vec<Group>,
-    gathers: Vec<Gather>,
+    gathers: Gathers,
     /// Components with surfaces.
     surface_comps: Vec<u32>,
-    lins: Vec<Lin>,
+    lins: LinTable,
     wf: Work<f64>,
-    wd: Work<Dual>,
+    wd: Work<DualV>,
 }
 
 impl Elimination {
@@ -491,8 +535,8 @@ impl Elimination {
 fn run<S: Num>(
     ch: &Chain,
     comps: &[CompiledComponent],
-    gathers: &[Gather],
-    lins: &[Lin],
+    gathers: &Gathers,
+    lins: &LinTable,
     sums: &[NodeSum],
     modes: &[i32],
     t: f64,
@@ -505,14 +549,14 @@ fn run<S: Num>(
         match *op {
             Op::Eval(comp) => {
                 let c = &comps[comp as usize];
-                let g = &gathers[comp as usize];
+                let g = gathers.of[comp as usize];
                 let ns = c.slots.len();
                 let x = &mut w.xs[g.off as usize..g.off as usize + ns];
-                for &(k, idx, sign) in &g.vals {
+                for &(k, idx, sign) in &gathers.terms[g.v0 as usize..g.v1 as usize] {
                     x[k as usize] = w.z[idx as usize] * sign;
                 }
                 let dx = &mut w.dxs[g.off as usize..g.off as usize + ns];
-                for &(k, idx, sign) in &g.ders {
+                for &(k, idx, sign) in &gathers.terms[g.v1 as usize..g.d1 as usize] {
                     dx[k as usize] = w.zp[idx as usize] * sign;
                 }
                 let e = Eval::new(
@@ -535,8 +579,8 @@ fn run<S: Num>(
                 w.z[u as usize] = w.z[from as usize] + c;
                 w.zp[u as usize] = w.zp[from as usize];
             }
-            Op::FromLin { u, l, nic } => w.z[u as usize] = eval_lin(&lins[l as usize], &w.z, &w.zp) * nic,
-            Op::LinRow { row, l } => w.rf[row as usize] = eval_lin(&lins[l as usize], &w.z, &w.zp),
+            Op::FromLin { u, l, nic } => w.z[u as usize] = lins.eval(l, &w.z, &w.zp) * nic,
+            Op::LinRow { row, l } => w.rf[row as usize] = lins.eval(l, &w.z, &w.zp),
         }
     }
 }
@@ -587,7 +631,7 @@ impl Dae {
         let w = &mut el.wf;
         for &ci in &el.surface_comps {
             let c = &self.comps[ci as usize];
-            let off = el.gathers[ci as usize].off as usize;
+            let off = el.gathers.of[ci as usize].off as usize;
             let ns = c.slots.len();
             for &k in &c.surface_slots {
                 if let SlotRef::Var { idx, sign } = c.slots[k as usize] {
@@ -629,23 +673,28 @@ impl Dae {
         let Some(el) = self.elim.as_deref_mut() else { return };
         let w = &mut el.wd;
         for (i, &k) in el.keep.iter().enumerate() {
-            w.z[k as usize] = Dual::new(y[i], 0.0);
-            w.zp[k as usize] = Dual::new(yp[i], 0.0);
+            w.z[k as usize] = DualV::cst(y[i]);
+            w.zp[k as usize] = DualV::cst(yp[i]);
         }
-        for g in &el.groups {
-            for &c in &g.cols {
-                let k = el.keep[c as usize] as usize;
-                w.z[k].d = 1.0;
-                w.zp[k].d = cj;
+        // Up to `DualV::LANES` colours per pass through the chain, one lane each.
+        for chunk in el.groups.chunks(DualV::LANES) {
+            for (lane, g) in chunk.iter().enumerate() {
+                for &c in &g.cols {
+                    let k = el.keep[c as usize] as usize;
+                    w.z[k].d[lane] = 1.0;
+                    w.zp[k].d[lane] = cj;
+                }
             }
             run(&el.all, &self.comps, &el.gathers, &el.lins, &self.node_sums, &self.modes, t, w);
-            for &(rr, col, pos) in &g.entries {
-                put(rr as usize, col as usize, pos, w.rf[el.kept_rows[rr as usize] as usize].d);
-            }
-            for &c in &g.cols {
-                let k = el.keep[c as usize] as usize;
-                w.z[k].d = 0.0;
-                w.zp[k].d = 0.0;
+            for (lane, g) in chunk.iter().enumerate() {
+                for &(rr, col, pos) in &g.entries {
+                    put(rr as usize, col as usize, pos, w.rf[el.kept_rows[rr as usize] as usize].d[lane]);
+                }
+                for &c in &g.cols {
+                    let k = el.keep[c as usize] as usize;
+                    w.z[k].d[lane] = 0.0;
+                    w.zp[k].d[lane] = 0.0;
+                }
             }
         }
     }
@@ -953,7 +1002,7 @@ impl Dae {
             outputs: schedule(&output_steps, &lins, rows, n, ncomps, None),
             outputs_read_yp,
             merged_rows,
-            lins,
+            lins: LinTable::new(&lins),
             surface_comps: (0..ncomps as u32).filter(|&c| self.comps[c as usize].nsurf > 0).collect(),
             keep: keep.clone(),
             kept_rows,

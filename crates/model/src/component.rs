@@ -5,7 +5,7 @@
 //! the component's own variables. Its residual equations read slots through an [`Eval`], which maps
 //! port and variable indices to slots once, so the hot path does no name lookup.
 
-use crate::scalar::{Dual, Pattern, Scalar};
+use crate::scalar::{Dual, DualV, Pattern, Scalar};
 
 /// A physical domain, or causal signals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -323,6 +323,8 @@ pub trait Residuals {
     fn residuals_f64(&self, e: &Eval<f64>, r: &mut [f64]);
     /// Directional derivatives.
     fn residuals_dual(&self, e: &Eval<Dual>, r: &mut [Dual]);
+    /// Several directional derivatives at once.
+    fn residuals_dualv(&self, e: &Eval<DualV>, r: &mut [DualV]);
     /// Structure.
     fn residuals_pattern(&self, e: &Eval<Pattern>, r: &mut [Pattern]);
     /// Surface values.
@@ -336,6 +338,9 @@ impl<T: Component> Residuals for T {
         self.residuals(e, r)
     }
     fn residuals_dual(&self, e: &Eval<Dual>, r: &mut [Dual]) {
+        self.residuals(e, r)
+    }
+    fn residuals_dualv(&self, e: &Eval<DualV>, r: &mut [DualV]) {
         self.residuals(e, r)
     }
     fn residuals_pattern(&self, e: &Eval<Pattern>, r: &mut [Pattern]) {

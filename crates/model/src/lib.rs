@@ -12,4 +12,4 @@ pub use component::{
     Alias, Causality, Component, Direction, Domain, Eval, Model, Port, Residuals, Start, Var,
 };
 pub use param::{Check, ComponentType, Kind, ParamSpec, Params, Registry, Value};
-pub use scalar::{Dual, Pattern, Scalar};
+pub use scalar::{Dual, DualV, Pattern, Scalar};

@@ -240,6 +240,173 @@ impl Scalar for Dual {
     }
 }
 
+/// Forward-mode dual number with [`DualV::LANES`] directional derivatives at once: one
+/// evaluation gives as many Jacobian columns (or colours of columns) as it has lanes, sharing the
+/// value computation between them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DualV {
+    /// Value.
+    pub v: f64,
+    /// Derivatives along the seeded directions.
+    pub d: [f64; DualV::LANES],
+}
+
+impl DualV {
+    /// Number of derivative lanes.
+    pub const LANES: usize = 8;
+    #[inline]
+    fn chain(self, f: f64, df: f64) -> Self {
+        let mut d = self.d;
+        for x in &mut d {
+            *x *= df;
+        }
+        DualV { v: f, d }
+    }
+    #[inline]
+    fn zip(a: [f64; Self::LANES], b: [f64; Self::LANES], f: impl Fn(f64, f64) -> f64) -> [f64; Self::LANES] {
+        let mut d = [0.0; Self::LANES];
+        for k in 0..Self::LANES {
+            d[k] = f(a[k], b[k]);
+        }
+        d
+    }
+}
+
+impl Add for DualV {
+    type Output = DualV;
+    #[inline]
+    fn add(self, o: DualV) -> DualV {
+        DualV { v: self.v + o.v, d: DualV::zip(self.d, o.d, |a, b| a + b) }
+    }
+}
+impl Sub for DualV {
+    type Output = DualV;
+    #[inline]
+    fn sub(self, o: DualV) -> DualV {
+        DualV { v: self.v - o.v, d: DualV::zip(self.d, o.d, |a, b| a - b) }
+    }
+}
+impl Mul for DualV {
+    type Output = DualV;
+    #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // the product rule
+    fn mul(self, o: DualV) -> DualV {
+        let (a, b) = (self.v, o.v);
+        DualV { v: a * b, d: DualV::zip(self.d, o.d, |x, y| x * b + a * y) }
+    }
+}
+impl Div for DualV {
+    type Output = DualV;
+    #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // the quotient rule
+    fn div(self, o: DualV) -> DualV {
+        let v = self.v / o.v;
+        let b = o.v;
+        DualV { v, d: DualV::zip(self.d, o.d, |x, y| (x - v * y) / b) }
+    }
+}
+impl Neg for DualV {
+    type Output = DualV;
+    #[inline]
+    fn neg(self) -> DualV {
+        self.chain(-self.v, -1.0)
+    }
+}
+impl Add<f64> for DualV {
+    type Output = DualV;
+    #[inline]
+    fn add(self, o: f64) -> DualV {
+        DualV { v: self.v + o, d: self.d }
+    }
+}
+impl Sub<f64> for DualV {
+    type Output = DualV;
+    #[inline]
+    fn sub(self, o: f64) -> DualV {
+        DualV { v: self.v - o, d: self.d }
+    }
+}
+impl Mul<f64> for DualV {
+    type Output = DualV;
+    #[inline]
+    fn mul(self, o: f64) -> DualV {
+        self.chain(self.v * o, o)
+    }
+}
+impl Div<f64> for DualV {
+    type Output = DualV;
+    #[inline]
+    fn div(self, o: f64) -> DualV {
+        let mut d = self.d;
+        for x in &mut d {
+            *x /= o;
+        }
+        DualV { v: self.v / o, d }
+    }
+}
+impl AddAssign for DualV {
+    #[inline]
+    fn add_assign(&mut self, o: DualV) {
+        *self = *self + o;
+    }
+}
+impl SubAssign for DualV {
+    #[inline]
+    fn sub_assign(&mut self, o: DualV) {
+        *self = *self - o;
+    }
+}
+impl MulAssign for DualV {
+    #[inline]
+    fn mul_assign(&mut self, o: DualV) {
+        *self = *self * o;
+    }
+}
+
+impl Scalar for DualV {
+    #[inline]
+    fn cst(v: f64) -> Self {
+        DualV { v, d: [0.0; DualV::LANES] }
+    }
+    #[inline]
+    fn value(self) -> f64 {
+        self.v
+    }
+    #[inline]
+    fn powf(self, e: f64) -> Self {
+        let f = self.v.powf(e);
+        let df = if e == 0.0 { 0.0 } else { e * self.v.powf(e - 1.0) };
+        self.chain(f, df)
+    }
+    #[inline]
+    fn exp(self) -> Self {
+        let f = self.v.exp();
+        self.chain(f, f)
+    }
+    #[inline]
+    fn ln(self) -> Self {
+        self.chain(self.v.ln(), 1.0 / self.v)
+    }
+    #[inline]
+    fn sqrt(self) -> Self {
+        let f = self.v.sqrt();
+        self.chain(f, 0.5 / f)
+    }
+    #[inline]
+    fn sin(self) -> Self {
+        self.chain(self.v.sin(), self.v.cos())
+    }
+    #[inline]
+    fn cos(self) -> Self {
+        self.chain(self.v.cos(), -self.v.sin())
+    }
+    #[inline]
+    fn tanh(self) -> Self {
+        let f = self.v.tanh();
+        self.chain(f, 1.0 - f * f)
+    }
+}
+
 /// Structural dependence: which local slots a value depends on through `y` and through `ẏ`.
 /// Carries the value too, so that code may branch on values like the `f64` path does.
 /// Local slot `k` is bit `k`; at most [`Pattern::MAX_SLOTS`] slots per component.
@@ -367,6 +534,33 @@ mod tests {
             let fd = (f(x + h) - f(x - h)) / (2.0 * h);
             assert!((d - fd).abs() <= 1e-7 * fd.abs().max(1.0), "x={x}: {d} vs {fd}");
             assert_eq!(f(Dual::new(x, 1.0)).v, f(x));
+        }
+    }
+
+    /// Each lane of a multi-lane dual carries the derivative along its own seed: lane k of
+    /// g(x, y) with seeds (k, −k/2) against central differences of g along that direction.
+    #[test]
+    fn dualv_lanes_match_central_differences() {
+        fn g<S: Scalar>(x: S, y: S) -> S {
+            (x * y + x / y - y.powf(1.5)).exp() * 0.1 + (x - y).sin() * x.sqrt() - -y / (x + 2.0)
+        }
+        let (x0, y0) = (0.7, 1.3);
+        let mut x = DualV::cst(x0);
+        let mut y = DualV::cst(y0);
+        for k in 0..DualV::LANES {
+            x.d[k] = k as f64;
+            y.d[k] = -(k as f64) / 2.0;
+        }
+        let r = g(x, y);
+        assert_eq!(r.v, g(x0, y0));
+        for k in 0..DualV::LANES {
+            let (dx, dy) = (k as f64, -(k as f64) / 2.0);
+            let h = 1e-6;
+            let fd = (g(x0 + h * dx, y0 + h * dy) - g(x0 - h * dx, y0 - h * dy)) / (2.0 * h);
+            assert!((r.d[k] - fd).abs() <= 1e-7 * fd.abs().max(1.0), "lane {k}: {} vs {fd}", r.d[k]);
+            // The single-direction dual agrees to rounding.
+            let one = g(Dual::new(x0, dx), Dual::new(y0, dy)).d;
+            assert!((r.d[k] - one).abs() <= 1e-14 * one.abs().max(1.0), "lane {k}: {} vs {one}", r.d[k]);
         }
     }
 
