@@ -253,6 +253,12 @@ impl Direction {
 /// The contract every component fulfils. All methods but the residual are called at compile time
 /// or at events; [`Component::residuals`] is the hot path and is generic over the scalar so the
 /// same code gives values, exact Jacobian columns and sparsity.
+///
+/// Residuals and surfaces switch only on modes (and time), never by branching on the values of
+/// their slots: within a mode they are smooth. The compiler relies on it when it reads their
+/// structure from one evaluation per mode combination, and when it recognises rows that are
+/// affine with constant coefficients (checked at random points and times in every mode) and
+/// evaluates those as dot products.
 pub trait Component: Send + Sync {
     /// Ports, in slot order.
     fn ports(&self) -> Vec<Port>;
