@@ -368,3 +368,38 @@ fn initial_modes_follow_the_consistent_values() {
     let y = m.column("y").unwrap();
     assert!(y.iter().all(|&v| (v - 4.0).abs() < 1e-9), "{y:?}");
 }
+
+#[test]
+fn saturation_of_a_capacitor_current_switches_at_the_closed_form_time() {
+    // A ramp v = a·t (a = 1 V/s) drives R = 1 kΩ in series with C = 1 mF: the current is
+    // i = C·a·(1 − e^(−t/RC)), RC = 1 s, and reaches the saturation's 0.5 mA at t = ln 2. The
+    // current is the capacitor's C·v̇: a surface that reads a derivative through substitution,
+    // located by bisection on IDA's interpolant (which must interpolate the derivatives too).
+    let (mem, s) = run(
+        "rc_current_limit.ron",
+        r#"(
+            version: 1,
+            components: {
+                "ramp": LinearTable(times: [0, 2], values: [0, 2]),
+                "drive": SignalVoltageSource,
+                "r": Resistor(r: "1 kOhm"),
+                "c": Capacitor(c: "1 mF", v0: "0 V"),
+                "gnd": Ground,
+                "sense": CurrentSensor,
+                "limit": Saturation(max: 0.0005, min: -1),
+            },
+            connections: [
+                ["ramp.y", "drive.v"], ["drive.p", "r.p"], ["r.n", "sense.p"], ["sense.n", "c.p"],
+                ["c.n", "drive.n", "gnd.p"], ["sense.y", "limit.u"],
+            ],
+            outputs: { "i": "sense.y", "y": "limit.y" },
+            simulation: (stop: 1.5, output_step: "10 ms", rtol: 1e-10, atol: 1e-13, error_control: "states"),
+        )"#,
+    );
+    let hit = event_times(&s, "limit", "saturate high");
+    assert_eq!(hit.len(), 1, "{:?}", s.events);
+    let exact = 2f64.ln();
+    assert!((hit[0] - exact).abs() < 1e-8, "saturates at {} s, exact {exact} s", hit[0]);
+    check(&mem, "i", |t| 1e-3 * (1.0 - (-t).exp()), 1e-9);
+    check(&mem, "y", |t| (1e-3 * (1.0 - (-t).exp())).min(5e-4), 1e-9);
+}

@@ -18,6 +18,15 @@ const MAX_DEPENDENCE: usize = 12;
 /// Largest system (unknowns after alias elimination) that substitution is tried on.
 const MAX_UNKNOWNS: usize = 50_000;
 
+/// Most mode combinations of one component that the analyses below try; a component with more is
+/// left to IDA as it is (its rows are neither substituted, merged nor made dot products).
+const MAX_COMBOS: usize = 4096;
+
+/// All mode combinations of a component, or `None` beyond [`MAX_COMBOS`].
+fn mode_combos(values: &[Vec<i32>]) -> Option<usize> {
+    values.iter().try_fold(1usize, |acc, v| acc.checked_mul(v.len().max(1))).filter(|&n| n <= MAX_COMBOS)
+}
+
 /// Most colours of the reduced Jacobian; beyond, substitution is not worth it.
 const MAX_COLOURS: usize = 48;
 
@@ -1059,7 +1068,7 @@ impl Dae {
                 (0..c.neq).map(|_| Some(Lin { terms: Vec::new(), dterms: Vec::new(), c0: f64::NAN })),
             );
             let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
-            let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(16);
+            let Some(combos) = mode_combos(&values) else { continue };
             let mut first = true;
             for combo in 0..combos {
                 let mut rest = combo;
@@ -1185,7 +1194,7 @@ impl Dae {
             let c = &self.comps[comp as usize];
             let jl = j - c.row0;
             let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
-            let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(16);
+            let Some(combos) = mode_combos(&values) else { continue };
             let mut ab: Option<(f64, f64)> = None;
             let mut ok = true;
             'combos: for combo in 0..combos {
@@ -1203,12 +1212,13 @@ impl Dae {
                             w.zp[idx as usize] = Dual::new(0.5 * rand() * (y0.abs() + 1.0), 0.0);
                         }
                     }
+                    let t = 10.0 * (rand() + 0.5);
                     w.zp[x as usize].d = 1.0;
-                    eval_comp(c, &self.modes, 0.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                     w.zp[x as usize].d = 0.0;
                     let (a, r) = (w.rc[jl].d, w.rc[jl].v);
                     w.z[v as usize].d = 1.0;
-                    eval_comp(c, &self.modes, 0.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                     w.z[v as usize].d = 0.0;
                     let b = w.rc[jl].d;
                     let (xd, vv) = (w.zp[x as usize].v, w.z[v as usize].v);
@@ -1272,7 +1282,12 @@ impl Dae {
                 continue;
             }
             let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
-            let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(16);
+            let Some(combos) = mode_combos(&values) else {
+                for j in 0..c.neq {
+                    out[c.row0 + j].iter_mut().for_each(|o| *o = None);
+                }
+                continue;
+            };
             for combo in 0..combos {
                 let mut rest = combo;
                 for (m, vals) in values.iter().enumerate() {

@@ -405,72 +405,100 @@ impl Run<'_> {
             let step = ida.solve(target, Task::OneStep).map_err(|e| self.fail(&ida, e))?;
             // Crossings within the step: a sign change of a surface between the step's ends, or
             // (the interior scan) one that begins and ends inside it, found on IDA's interpolant.
-            // The earliest wins; the state there is interpolated.
-            let mut event: Option<Located> = None;
-            let mut interior = false;
-            if nsurf > 0 {
-                let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
-                let t_lo = t_last.max(tn - h);
-                let mut dae = self.dae.borrow_mut();
-                dae.surface_values(step.t, ida.y(), ida.yp(), &mut g_end);
-                let crossing: Vec<usize> = (0..nsurf).filter(|&s| crossed(g_prev[s], g_end[s])).collect();
-                if !crossing.is_empty() {
-                    let (tc, fired) = scan
-                        .locate(&ida, &mut dae, t_lo, step.t, &g_prev, &g_end, &crossing)
-                        .map_err(|e| self.fail(&ida, e))?;
-                    event = Some(Located { t: tc, fired, y: scan.y.clone(), yp: scan.yp.clone() });
-                }
-                if o.interior_scan {
-                    let missed = scan
-                        .screen(&ida, &mut dae, t_lo, step.t, ida.y(), ida.yp(), Some(&g_end))
-                        .map_err(|e| self.fail(&ida, e))?;
-                    if let Some((ts, s, dir)) = missed {
-                        if event.as_ref().is_none_or(|e| ts < e.t) {
-                            event = Some(Located {
-                                t: ts,
-                                fired: vec![(s, dir)],
-                                y: scan.y.clone(),
-                                yp: scan.yp.clone(),
-                            });
-                            interior = true;
-                        }
-                    }
-                }
-            }
+            // The earliest wins; the state there is interpolated. A crossing that switches
+            // nothing (a flicker, a mode already taken) is passed, and the rest of the step is
+            // searched again from it.
             let mut end_fired: Vec<usize> = Vec::new();
             let mut end_g_before: Option<Vec<f64>> = None;
-            if let Some(Located { t: tc, fired, y, yp }) = event {
-                let g_before = self.surfaces_at(tc, &y, &yp);
-                let at_time_event = tc >= step.t && step.kind == StepKind::StopTime;
-                if !at_time_event {
-                    self.emit_upto(&ida, tc, false, false)?;
-                }
-                let mut switched = Vec::new();
-                for (s, dir) in fired {
-                    if self.surface_event(s, dir, tc, &y, &yp, &mut recent, &ida)? {
-                        switched.push(s);
-                    }
-                }
-                if !switched.is_empty() {
-                    if at_time_event {
-                        // Restart once, below, with the time events of this instant.
-                        end_fired = switched;
-                        end_g_before = Some(g_before);
-                    } else {
-                        // The step went past a switch: restart there; IDA's solution beyond `tc`
-                        // belonged to the old modes and is discarded.
-                        if interior {
-                            self.summary.interior_events += 1;
+            let mut restarted = false;
+            if nsurf > 0 {
+                let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
+                let mut from = t_last.max(tn - h);
+                self.dae.borrow_mut().surface_values(step.t, ida.y(), ida.yp(), &mut g_end);
+                let mut g_from = g_prev.clone();
+                for pass in 0..4 * nsurf + 8 {
+                    let mut event: Option<Located> = None;
+                    let mut interior = false;
+                    {
+                        let mut dae = self.dae.borrow_mut();
+                        let crossing: Vec<usize> =
+                            (0..nsurf).filter(|&s| crossed(g_from[s], g_end[s])).collect();
+                        if !crossing.is_empty() {
+                            let (tc, fired) = scan
+                                .locate(&ida, &mut dae, from, step.t, &g_from, &g_end, &crossing)
+                                .map_err(|e| self.fail(&ida, e))?;
+                            event = Some(Located { t: tc, fired, y: scan.y.clone(), yp: scan.yp.clone() });
                         }
-                        t = tc;
-                        t_last = tc;
-                        self.restart(&mut ida, t, &y, &yp, target, &switched, g_before)?;
-                        g_prev = self.surfaces_at(t, ida.y(), ida.yp());
-                        scan.reset();
-                        scan.seed(t, &g_prev);
-                        continue;
+                        if o.interior_scan {
+                            let missed = if pass == 0 {
+                                scan.screen(&ida, &mut dae, from, step.t, ida.y(), ida.yp(), Some(&g_end))
+                            } else {
+                                scan.find(&ida, &mut dae, from, step.t)
+                            }
+                            .map_err(|e| self.fail(&ida, e))?;
+                            if let Some((ts, s, dir)) = missed {
+                                if event.as_ref().is_none_or(|e| ts < e.t) {
+                                    event = Some(Located {
+                                        t: ts,
+                                        fired: vec![(s, dir)],
+                                        y: scan.y.clone(),
+                                        yp: scan.yp.clone(),
+                                    });
+                                    interior = true;
+                                }
+                            }
+                        }
                     }
+                    let Some(Located { t: mut tc, fired, mut y, mut yp }) = event else { break };
+                    // A crossing a few ulps before a time event is at the time event: restarting
+                    // in between would leave IDA a step too short to take.
+                    if step.kind == StepKind::StopTime
+                        && step.t - tc <= 100.0 * f64::EPSILON * step.t.abs().max(1.0)
+                    {
+                        tc = step.t;
+                        y.copy_from_slice(ida.y());
+                        yp.copy_from_slice(ida.yp());
+                    }
+                    let at_end = tc >= step.t;
+                    let g_before = self.surfaces_at(tc, &y, &yp);
+                    // The rows up to the crossing, in the modes before it.
+                    self.emit_upto(&ida, tc, false, at_end)?;
+                    let mut switched = Vec::new();
+                    for (s, dir) in fired {
+                        if self.surface_event(s, dir, tc, &y, &yp, &mut recent, &ida)? {
+                            switched.push(s);
+                        }
+                    }
+                    if !switched.is_empty() {
+                        if at_end && step.kind == StepKind::StopTime {
+                            // Restart once, below, with the time events of this instant.
+                            end_fired = switched;
+                            end_g_before = Some(g_before);
+                        } else {
+                            // The step went past a switch: restart there; IDA's solution beyond
+                            // `tc` belonged to the old modes and is discarded.
+                            if interior {
+                                self.summary.interior_events += 1;
+                            }
+                            t = tc;
+                            t_last = tc;
+                            self.restart(&mut ida, t, &y, &yp, target, &switched, g_before)?;
+                            g_prev = self.surfaces_at(t, ida.y(), ida.yp());
+                            scan.reset();
+                            scan.seed(t, &g_prev);
+                            restarted = true;
+                        }
+                        break;
+                    }
+                    if at_end {
+                        break;
+                    }
+                    from = tc;
+                    g_from = g_before;
                 }
+            }
+            if restarted {
+                continue;
             }
             t = step.t;
             t_last = t;
@@ -1009,8 +1037,10 @@ impl Scan {
 
     /// Surfaces at time `t` on the interpolant, into `self.gtmp` (state into `self.y`, `self.yp`).
     fn eval(&mut self, ida: &Ida, dae: &mut Dae, t: f64) -> Result<(), sundials_wrapper::Error> {
-        // Surfaces read values only; the derivative is interpolated at the located point alone.
+        // Surfaces may read derivatives (through substituted unknowns such as a capacitor's
+        // current C·v̇): interpolate both.
         ida.dky(t, 0, &mut self.y)?;
+        ida.dky(t, 1, &mut self.yp)?;
         dae.surface_values(t, &self.y, &self.yp, &mut self.gtmp);
         Ok(())
     }
