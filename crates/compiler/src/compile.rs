@@ -578,12 +578,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         let mut r = vec![Pattern::default(); neq];
         let mut mode_buf = vec![0; nmodes];
         for combo in 0..combos {
-            let mut rest = combo;
-            for (m, vals) in values.iter().enumerate() {
-                let l = vals.len().max(1);
-                mode_buf[m] = vals.get(rest % l).copied().unwrap_or(0);
-                rest /= l;
-            }
+            decode_modes(&values, combo, &mut mode_buf);
             let e = Eval::new(netlist.simulation.start, &x, &dx, &inst.port_slot, inst.var_base, &mode_buf);
             inst.model.residuals_pattern(&e, &mut r);
             for j in 0..neq {
@@ -629,12 +624,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             let mut g = vec![Pattern::default(); surf_names.len()];
             let mut smask = 0u64;
             for combo in 0..combos {
-                let mut rest = combo;
-                for (m, vals) in values.iter().enumerate() {
-                    let l = vals.len().max(1);
-                    mode_buf[m] = vals.get(rest % l).copied().unwrap_or(0);
-                    rest /= l;
-                }
+                decode_modes(&values, combo, &mut mode_buf);
                 let e =
                     Eval::new(netlist.simulation.start, &x, &dx, &inst.port_slot, inst.var_base, &mode_buf);
                 inst.model.surfaces_pattern(&e, &mut g);
@@ -1061,6 +1051,17 @@ fn resolve_outputs(
         outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[*k], unit: unit.clone() });
     }
     Ok(outputs)
+}
+
+/// Mode combination number `combo` of a component whose modes take the `values`, into `out`
+/// (mixed-radix digits, the first mode fastest).
+pub(crate) fn decode_modes(values: &[Vec<i32>], combo: usize, out: &mut [i32]) {
+    let mut rest = combo;
+    for (m, vals) in values.iter().enumerate() {
+        let l = vals.len().max(1);
+        out[m] = vals.get(rest % l).copied().unwrap_or(0);
+        rest /= l;
+    }
 }
 
 /// Placeholder while the real instance is still borrowed; replaced before `compile` returns.

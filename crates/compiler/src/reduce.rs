@@ -10,6 +10,7 @@
 
 use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 
+use crate::compile::decode_modes;
 use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, Origin, SlotRef};
 
 /// Most reduced unknowns a substituted unknown may depend on (keeps the reduced Jacobian sparse).
@@ -29,6 +30,25 @@ fn mode_combos(values: &[Vec<i32>]) -> Option<usize> {
 
 /// Most colours of the reduced Jacobian; beyond, substitution is not worth it.
 const MAX_COLOURS: usize = 48;
+
+/// Sets the unknowns of component `c` in `w` to a random point around the starts `y0`: values
+/// `y0 ± rel·(|y0| + abs)` and rates `± rel·(|y0| + abs)`, without derivative seeds.
+fn random_point(
+    c: &CompiledComponent,
+    y0: &[f64],
+    w: &mut Work<Dual>,
+    rand: &mut impl FnMut() -> f64,
+    rel: f64,
+    abs: f64,
+) {
+    for &s in &c.slots {
+        if let SlotRef::Var { idx, .. } = s {
+            let y = y0[idx as usize];
+            w.z[idx as usize] = Dual::new(y + rel * rand() * (y.abs() + abs), 0.0);
+            w.zp[idx as usize] = Dual::new(rel * rand() * (y.abs() + abs), 0.0);
+        }
+    }
+}
 
 /// `f64` and [`Dual`] through one entry point.
 pub(crate) trait Num: Scalar + Default {
@@ -1071,20 +1091,9 @@ impl Dae {
             let Some(combos) = mode_combos(&values) else { continue };
             let mut first = true;
             for combo in 0..combos {
-                let mut rest = combo;
-                for (m, vals) in values.iter().enumerate() {
-                    let l = vals.len().max(1);
-                    self.modes[c.mode0 + m] = vals.get(rest % l).copied().unwrap_or(0);
-                    rest /= l;
-                }
+                decode_modes(&values, combo, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
                 for _point in 0..4 {
-                    for &s in &c.slots {
-                        if let SlotRef::Var { idx, .. } = s {
-                            let y0 = self.y0[idx as usize];
-                            w.z[idx as usize] = Dual::new(y0 + 0.5 * rand() * (y0.abs() + 1.0), 0.0);
-                            w.zp[idx as usize] = Dual::new(0.5 * rand() * (y0.abs() + 1.0), 0.0);
-                        }
-                    }
+                    random_point(c, &self.y0, &mut w, &mut rand, 0.5, 1.0);
                     let t = 10.0 * (rand() + 0.5);
                     eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                     let r0: Vec<f64> = w.rc[..c.neq].iter().map(|d| d.v).collect();
@@ -1198,20 +1207,9 @@ impl Dae {
             let mut ab: Option<(f64, f64)> = None;
             let mut ok = true;
             'combos: for combo in 0..combos {
-                let mut rest = combo;
-                for (m, vals) in values.iter().enumerate() {
-                    let l = vals.len().max(1);
-                    self.modes[c.mode0 + m] = vals.get(rest % l).copied().unwrap_or(0);
-                    rest /= l;
-                }
+                decode_modes(&values, combo, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
                 for _point in 0..3 {
-                    for &s in &c.slots {
-                        if let SlotRef::Var { idx, .. } = s {
-                            let y0 = self.y0[idx as usize];
-                            w.z[idx as usize] = Dual::new(y0 + 0.5 * rand() * (y0.abs() + 1.0), 0.0);
-                            w.zp[idx as usize] = Dual::new(0.5 * rand() * (y0.abs() + 1.0), 0.0);
-                        }
-                    }
+                    random_point(c, &self.y0, &mut w, &mut rand, 0.5, 1.0);
                     let t = 10.0 * (rand() + 0.5);
                     w.zp[x as usize].d = 1.0;
                     eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
@@ -1289,20 +1287,9 @@ impl Dae {
                 continue;
             };
             for combo in 0..combos {
-                let mut rest = combo;
-                for (m, vals) in values.iter().enumerate() {
-                    let l = vals.len().max(1);
-                    self.modes[c.mode0 + m] = vals.get(rest % l).copied().unwrap_or(0);
-                    rest /= l;
-                }
+                decode_modes(&values, combo, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
                 for _point in 0..3 {
-                    for &s in &c.slots {
-                        if let SlotRef::Var { idx, .. } = s {
-                            let y0 = self.y0[idx as usize];
-                            w.z[idx as usize] = Dual::new(y0 + 0.05 * rand() * (y0.abs() + 1e-3), 0.0);
-                            w.zp[idx as usize] = Dual::new(0.05 * rand() * (y0.abs() + 1e-3), 0.0);
-                        }
-                    }
+                    random_point(c, &self.y0, &mut w, &mut rand, 0.05, 1e-3);
                     for j in 0..c.neq {
                         let row = c.row0 + j;
                         for k in 0..rows[row].len() {

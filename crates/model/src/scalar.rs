@@ -196,48 +196,56 @@ impl MulAssign for Dual {
     }
 }
 
+/// The value and the elementary functions of a forward-mode dual type with a value `v` and a
+/// `chain(f, df)` that applies the chain rule to its derivative part.
+macro_rules! dual_functions {
+    () => {
+        #[inline]
+        fn value(self) -> f64 {
+            self.v
+        }
+        #[inline]
+        fn powf(self, e: f64) -> Self {
+            let f = self.v.powf(e);
+            let df = if e == 0.0 { 0.0 } else { e * self.v.powf(e - 1.0) };
+            self.chain(f, df)
+        }
+        #[inline]
+        fn exp(self) -> Self {
+            let f = self.v.exp();
+            self.chain(f, f)
+        }
+        #[inline]
+        fn ln(self) -> Self {
+            self.chain(self.v.ln(), 1.0 / self.v)
+        }
+        #[inline]
+        fn sqrt(self) -> Self {
+            let f = self.v.sqrt();
+            self.chain(f, 0.5 / f)
+        }
+        #[inline]
+        fn sin(self) -> Self {
+            self.chain(self.v.sin(), self.v.cos())
+        }
+        #[inline]
+        fn cos(self) -> Self {
+            self.chain(self.v.cos(), -self.v.sin())
+        }
+        #[inline]
+        fn tanh(self) -> Self {
+            let f = self.v.tanh();
+            self.chain(f, 1.0 - f * f)
+        }
+    };
+}
+
 impl Scalar for Dual {
     #[inline]
     fn cst(v: f64) -> Self {
         Dual { v, d: 0.0 }
     }
-    #[inline]
-    fn value(self) -> f64 {
-        self.v
-    }
-    #[inline]
-    fn powf(self, e: f64) -> Self {
-        let f = self.v.powf(e);
-        let df = if e == 0.0 { 0.0 } else { e * self.v.powf(e - 1.0) };
-        self.chain(f, df)
-    }
-    #[inline]
-    fn exp(self) -> Self {
-        let f = self.v.exp();
-        self.chain(f, f)
-    }
-    #[inline]
-    fn ln(self) -> Self {
-        self.chain(self.v.ln(), 1.0 / self.v)
-    }
-    #[inline]
-    fn sqrt(self) -> Self {
-        let f = self.v.sqrt();
-        self.chain(f, 0.5 / f)
-    }
-    #[inline]
-    fn sin(self) -> Self {
-        self.chain(self.v.sin(), self.v.cos())
-    }
-    #[inline]
-    fn cos(self) -> Self {
-        self.chain(self.v.cos(), -self.v.sin())
-    }
-    #[inline]
-    fn tanh(self) -> Self {
-        let f = self.v.tanh();
-        self.chain(f, 1.0 - f * f)
-    }
+    dual_functions!();
 }
 
 /// Forward-mode dual number with [`DualV::LANES`] directional derivatives at once: one
@@ -368,43 +376,7 @@ impl Scalar for DualV {
     fn cst(v: f64) -> Self {
         DualV { v, d: [0.0; DualV::LANES] }
     }
-    #[inline]
-    fn value(self) -> f64 {
-        self.v
-    }
-    #[inline]
-    fn powf(self, e: f64) -> Self {
-        let f = self.v.powf(e);
-        let df = if e == 0.0 { 0.0 } else { e * self.v.powf(e - 1.0) };
-        self.chain(f, df)
-    }
-    #[inline]
-    fn exp(self) -> Self {
-        let f = self.v.exp();
-        self.chain(f, f)
-    }
-    #[inline]
-    fn ln(self) -> Self {
-        self.chain(self.v.ln(), 1.0 / self.v)
-    }
-    #[inline]
-    fn sqrt(self) -> Self {
-        let f = self.v.sqrt();
-        self.chain(f, 0.5 / f)
-    }
-    #[inline]
-    fn sin(self) -> Self {
-        self.chain(self.v.sin(), self.v.cos())
-    }
-    #[inline]
-    fn cos(self) -> Self {
-        self.chain(self.v.cos(), -self.v.sin())
-    }
-    #[inline]
-    fn tanh(self) -> Self {
-        let f = self.v.tanh();
-        self.chain(f, 1.0 - f * f)
-    }
+    dual_functions!();
 }
 
 /// Structural dependence: which local slots a value depends on through `y` and through `ẏ`.
