@@ -1,5 +1,6 @@
 //! Solves a compiled [`Dae`] with SUNDIALS IDA: consistent initial conditions, integration with
-//! root finding, exact time events, mode switches with re-initialisation, chattering detection,
+//! event location (sign changes at step ends and crossings inside a step, bisected on IDA's
+//! interpolant), exact time events, mode switches with re-initialisation, chattering detection,
 //! and output sampled by interpolation and streamed to a [`Sink`] while the run goes.
 #![warn(missing_docs)]
 // The error of the run loop carries IDA's message and the statistics up to the failure; it is
@@ -398,6 +399,8 @@ impl Run<'_> {
         // Surfaces at the last step end (or restart point) and at the new one.
         let mut g_prev = self.surfaces_at(o.start, ida.y(), ida.yp());
         let mut g_end = vec![0.0; nsurf];
+        // Surfaces at the start of the part of the step still to be searched.
+        let mut g_from = vec![0.0; nsurf];
         scan.seed(o.start, &g_prev);
         while t < o.stop {
             let target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
@@ -415,7 +418,7 @@ impl Run<'_> {
                 let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
                 let mut from = t_last.max(tn - h);
                 self.dae.borrow_mut().surface_values(step.t, ida.y(), ida.yp(), &mut g_end);
-                let mut g_from = g_prev.clone();
+                g_from.copy_from_slice(&g_prev);
                 for pass in 0..4 * nsurf + 8 {
                     let mut event: Option<Located> = None;
                     let mut interior = false;
@@ -431,7 +434,7 @@ impl Run<'_> {
                         }
                         if o.interior_scan {
                             let missed = if pass == 0 {
-                                scan.screen(&ida, &mut dae, from, step.t, ida.y(), ida.yp(), Some(&g_end))
+                                scan.screen(&ida, &mut dae, from, step.t, &g_end)
                             } else {
                                 scan.find(&ida, &mut dae, from, step.t)
                             }
@@ -808,8 +811,8 @@ fn crossed(a: f64, g: f64) -> bool {
 
 /// Looks for surface crossings inside the last step, on IDA's interpolating polynomial.
 ///
-/// IDA only compares signs at the ends of a step, so a surface that crosses zero and comes back
-/// within one step is invisible to it. After every step the interval `[t_lo, t_hi]` is sampled at
+/// Signs compared at the ends of a step miss a surface that crosses zero and comes back within
+/// it. When the screen ([`Scan::screen`]) suspects one, the interval `[t_lo, t_hi]` is sampled at
 /// [`Scan::SAMPLES`] points; a surface with a sign change between samples — or with an interior
 /// extremum that a golden-section search on the interpolant pushes across zero — crossed inside
 /// the step. The first such crossing is located by bisection on the interpolant.
@@ -915,23 +918,19 @@ impl Scan {
         Ok((b, fired))
     }
 
-    /// Cheap screen of the step `[t_lo, t_hi]` ending at the solution `(y, ẏ)` (with surfaces
-    /// `g_end` there when IDA's root test has just computed them). Each surface with the same sign
-    /// at both ends gets the polynomial through its values at the last three or four step ends
-    /// (IDA's own root-test values: no extra evaluation). Only when that curve, as a cubic
+    /// Cheap screen of the step `[t_lo, t_hi]` whose end has the surfaces `g_end`. Each surface
+    /// with the same sign at both ends gets the polynomial through its values at the last three or
+    /// four step ends (computed for the sign test anyway: no extra evaluation). Only when that curve, as a cubic
     /// Hermite over the step, turns towards zero by at least half of the nearer end's distance
     /// is the step scanned on IDA's interpolant ([`Scan::find`]). The first two steps after a
     /// restart, which have no such history, are always scanned.
-    #[allow(clippy::too_many_arguments)]
     fn screen(
         &mut self,
         ida: &Ida,
         dae: &mut Dae,
         t_lo: f64,
         t_hi: f64,
-        y: &[f64],
-        yp: &[f64],
-        g_end: Option<&[f64]>,
+        g_end: &[f64],
     ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
         let h = t_hi - t_lo;
         // The previous step's end is this step's start (up to the rounding of tn − h).
@@ -945,10 +944,7 @@ impl Scan {
         } else {
             vec![0.0; self.gtmp.len()]
         };
-        match g_end {
-            Some(e) => g.copy_from_slice(e),
-            None => dae.surface_values(t_hi, y, yp, &mut g),
-        }
+        g.copy_from_slice(g_end);
         self.hist_t.push(t_hi);
         self.hist_g.push(g);
         self.screened += 1;
