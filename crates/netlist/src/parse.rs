@@ -13,7 +13,7 @@ use serde::de::{
 };
 
 use crate::diagnostic::{did_you_mean, Diagnostic, SourceFile, Span};
-use crate::tokens::{field_tokens, token_before, tokenize, Tok, Token};
+use crate::tokens::{field_tokens, outline, token_before, tokenize, Outline, Tok, Token};
 use crate::{ComponentDecl, Connection, LinearSolverChoice, Netlist, OutputDecl, PortRef, Settings};
 
 /// A semantic error raised inside a visitor; ron adds the position.
@@ -93,23 +93,15 @@ struct Raw {
 }
 
 pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist, Diagnostic> {
-    let tokens = tokenize(&src.text);
-    let comp_toks = field_tokens(&tokens, "components");
-    let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
-    let parens = comp_toks
-        .windows(4)
-        .filter(|w| {
-            w[0].depth == key_depth
-                && matches!(w[0].tok, Tok::Str(_))
-                && w[1].tok == Tok::Punct(':')
-                && matches!(w[2].tok, Tok::Ident(_))
-        })
-        .map(|w| w[3].tok == Tok::Punct('('))
-        .collect();
-    let ctx = Ctx { registry, pending: RefCell::new(None), parens: RefCell::new(parens) };
+    // The tokens are kept only to explain an error; a correct file needs its outline only.
+    let Outline { parens, comp_keys, conn_strs, out_strs } = outline(&src.text);
+    let ctx = Ctx { registry, pending: RefCell::new(None), parens: RefCell::new(parens.into()) };
     let raw = match ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx)) {
         Ok(raw) => raw,
         Err(e) => {
+            let tokens = tokenize(&src.text);
+            let comp_toks = field_tokens(&tokens, "components");
+            let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
             let offset = src.offset_of_byte_column(e.position.line, e.position.col);
             let d = match ctx.pending.borrow_mut().take() {
                 Some(p) => {
@@ -119,7 +111,7 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
                     let key = |name: &str, not: &Span| {
                         comp_toks.iter().enumerate().find(|(k, t)| {
                             t.depth == key_depth
-                                && t.tok == Tok::Str(name.to_string())
+                                && t.tok.is_string(name)
                                 && comp_toks.get(k + 1).is_some_and(|c| c.tok == Tok::Punct(':'))
                                 && t.span != *not
                         })
@@ -163,7 +155,7 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
             return Err(d.in_file(&src));
         }
     };
-    Ok(locate(raw, &tokens, src))
+    Ok(locate(raw, Outline { parens: Vec::new(), comp_keys, conn_strs, out_strs }, src))
 }
 
 /// When a syntax error is found back at the top level of the file right after a field's value
@@ -185,7 +177,7 @@ fn closed_too_early(tokens: &[Token], at: &Token) -> Option<(String, Span)> {
     let open =
         tokens[..j].iter().rposition(|t| t.depth == 1 && matches!(t.tok, Tok::Punct('[' | '{' | '(')))?;
     match (open.checked_sub(2).map(|i| &tokens[i].tok), tokens.get(open.wrapping_sub(1)).map(|t| &t.tok)) {
-        (Some(Tok::Ident(field)), Some(Tok::Punct(':'))) => Some((field.clone(), close.span.clone())),
+        (Some(Tok::Ident(field)), Some(Tok::Punct(':'))) => Some((field.to_string(), close.span.clone())),
         _ => None,
     }
 }
@@ -209,19 +201,8 @@ fn short_label(code: &str) -> Option<&'static str> {
 }
 
 /// Gives every name and port reference its span.
-fn locate(raw: Raw, tokens: &[Token], source: Arc<SourceFile>) -> Netlist {
-    let strings = |toks: &[Token]| -> Vec<Span> {
-        toks.iter().filter(|t| matches!(t.tok, Tok::Str(_))).map(|t| t.span.clone()).collect()
-    };
-    let comp_toks = field_tokens(tokens, "components");
-    let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
-    let comp_keys: Vec<Span> = comp_toks
-        .windows(2)
-        .filter(|w| w[0].depth == key_depth && matches!(w[0].tok, Tok::Str(_)) && w[1].tok == Tok::Punct(':'))
-        .map(|w| w[0].span.clone())
-        .collect();
-    let conn_strs = strings(field_tokens(tokens, "connections"));
-    let out_strs = strings(field_tokens(tokens, "outputs"));
+fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> Netlist {
+    let Outline { comp_keys, conn_strs, out_strs, .. } = outline;
     let span_at = |v: &[Span], i: usize| v.get(i).cloned().unwrap_or(0..0);
 
     let components = raw

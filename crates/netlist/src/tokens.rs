@@ -3,24 +3,57 @@
 
 use crate::diagnostic::Span;
 
-/// Kind of token.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Tok {
-    /// A string literal, unescaped.
-    Str(String),
+/// Kind of token. Texts borrow from the file: a large model is tokenized without allocating a
+/// string per token.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Tok<'a> {
+    /// A string literal: the text between its quotes, escapes not yet processed (see
+    /// [`Tok::string`]).
+    Str(&'a str),
     /// An identifier.
-    Ident(String),
+    Ident(&'a str),
     /// A number or other bare word.
     Other,
     /// One punctuation character.
     Punct(char),
 }
 
+impl Tok<'_> {
+    /// The value of a string literal, escapes processed (`\n`, `\t`, and `\x` for any other x).
+    pub fn string(&self) -> Option<std::borrow::Cow<'_, str>> {
+        let Tok::Str(raw) = *self else { return None };
+        if !raw.contains('\\') {
+            return Some(raw.into());
+        }
+        let mut s = String::with_capacity(raw.len());
+        let mut chars = raw.chars();
+        while let Some(ch) = chars.next() {
+            if ch == '\\' {
+                if let Some(e) = chars.next() {
+                    s.push(match e {
+                        'n' => '\n',
+                        't' => '\t',
+                        other => other,
+                    });
+                }
+            } else {
+                s.push(ch);
+            }
+        }
+        Some(s.into())
+    }
+
+    /// Is this the string literal whose value is `value`?
+    pub fn is_string(&self, value: &str) -> bool {
+        self.string().is_some_and(|s| s == value)
+    }
+}
+
 /// A token and its byte range.
 #[derive(Clone, Debug)]
-pub struct Token {
+pub struct Token<'a> {
     /// Kind and text.
-    pub tok: Tok,
+    pub tok: Tok<'a>,
     /// Byte range.
     pub span: Span,
     /// Bracket depth at the token (an opening bracket has the outer depth).
@@ -28,109 +61,213 @@ pub struct Token {
 }
 
 /// Tokenizes `text`; never fails (malformed input is reported by `ron` itself).
-pub fn tokenize(text: &str) -> Vec<Token> {
-    let b = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    let mut depth = 0usize;
-    while i < b.len() {
-        let c = b[i];
-        if c.is_ascii_whitespace() {
-            i += 1;
-        } else if text[i..].starts_with("//") {
-            i = text[i..].find('\n').map_or(b.len(), |k| i + k);
-        } else if text[i..].starts_with("/*") {
-            let mut level = 0;
-            while i < b.len() {
-                if text[i..].starts_with("/*") {
-                    level += 1;
-                    i += 2;
-                } else if text[i..].starts_with("*/") {
-                    level -= 1;
-                    i += 2;
-                    if level == 0 {
-                        break;
-                    }
-                } else {
-                    i += 1;
-                }
+pub fn tokenize(text: &str) -> Vec<Token<'_>> {
+    Lexer::new(text).collect()
+}
+
+/// The tokens of a text, one at a time.
+pub struct Lexer<'a> {
+    text: &'a str,
+    i: usize,
+    depth: usize,
+}
+
+impl<'a> Lexer<'a> {
+    /// A lexer at the start of `text`.
+    pub fn new(text: &'a str) -> Self {
+        Lexer { text, i: 0, depth: 0 }
+    }
+}
+
+impl<'a> Iterator for Lexer<'a> {
+    type Item = Token<'a>;
+
+    fn next(&mut self) -> Option<Token<'a>> {
+        let text = self.text;
+        let b = text.as_bytes();
+        let depth = self.depth;
+        loop {
+            let i = self.i;
+            if i >= b.len() {
+                return None;
             }
-        } else if c == b'"' || (c == b'r' && matches!(b.get(i + 1), Some(b'"' | b'#'))) {
-            let start = i;
-            let (content, end) = if c == b'r' {
-                let hashes = text[i + 1..].bytes().take_while(|&h| h == b'#').count();
-                let open = i + 1 + hashes + 1;
-                let close = format!("\"{}", "#".repeat(hashes));
-                match text.get(open..).and_then(|t| t.find(&close)) {
-                    Some(k) => (text[open..open + k].to_string(), open + k + close.len()),
-                    None => (text[open.min(b.len())..].to_string(), b.len()),
-                }
-            } else {
-                let mut s = String::new();
-                let mut j = i + 1;
-                let mut chars = text[j..].char_indices();
-                let mut end = b.len();
-                while let Some((k, ch)) = chars.next() {
-                    match ch {
-                        '"' => {
-                            end = j + k + 1;
+            let c = b[i];
+            if c.is_ascii_whitespace() {
+                self.i += 1;
+            } else if b[i..].starts_with(b"//") {
+                self.i = text[i..].find('\n').map_or(b.len(), |k| i + k);
+            } else if b[i..].starts_with(b"/*") {
+                let mut j = i;
+                let mut level = 0;
+                while j < b.len() {
+                    if b[j..].starts_with(b"/*") {
+                        level += 1;
+                        j += 2;
+                    } else if b[j..].starts_with(b"*/") {
+                        level -= 1;
+                        j += 2;
+                        if level == 0 {
                             break;
                         }
-                        '\\' => {
-                            if let Some((_, e)) = chars.next() {
-                                s.push(match e {
-                                    'n' => '\n',
-                                    't' => '\t',
-                                    other => other,
-                                });
-                            }
-                        }
-                        other => s.push(other),
+                    } else {
+                        j += 1;
                     }
                 }
-                j = end;
-                (s, j)
-            };
-            out.push(Token { tok: Tok::Str(content), span: start..end, depth });
-            i = end;
-        } else if c.is_ascii_alphabetic() || c == b'_' {
-            let start = i;
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
-                i += 1;
-            }
-            out.push(Token { tok: Tok::Ident(text[start..i].to_string()), span: start..i, depth });
-        } else if c.is_ascii_digit() || c == b'-' || c == b'+' || c == b'.' {
-            let start = i;
-            i += 1;
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'.' | b'_' | b'-' | b'+')) {
-                i += 1;
-            }
-            out.push(Token { tok: Tok::Other, span: start..i, depth });
-        } else {
-            let ch = text[i..].chars().next().unwrap_or(' ');
-            let len = ch.len_utf8();
-            match ch {
-                '(' | '[' | '{' => {
-                    out.push(Token { tok: Tok::Punct(ch), span: i..i + len, depth });
-                    depth += 1;
+                self.i = j;
+            } else if c == b'"' || (c == b'r' && matches!(b.get(i + 1), Some(b'"' | b'#'))) {
+                let (content, end) = if c == b'r' {
+                    let hashes = b[i + 1..].iter().take_while(|&&h| h == b'#').count();
+                    let mut open = (i + 1 + hashes + 1).min(b.len());
+                    while !text.is_char_boundary(open) {
+                        open += 1;
+                    }
+                    let close_at = b[open..]
+                        .windows(hashes + 1)
+                        .position(|w| w[0] == b'"' && w[1..].iter().all(|&h| h == b'#'));
+                    match close_at {
+                        Some(k) => (&text[open..open + k], open + k + 1 + hashes),
+                        None => (&text[open..], b.len()),
+                    }
+                } else {
+                    let mut j = i + 1;
+                    let mut end = None;
+                    while j < b.len() {
+                        match b[j] {
+                            b'"' => {
+                                end = Some(j);
+                                break;
+                            }
+                            b'\\' => j += 2,
+                            _ => j += 1,
+                        }
+                    }
+                    match end {
+                        Some(e) => (&text[i + 1..e], e + 1),
+                        // An escape at the very end may step past the text.
+                        None => (text.get(i + 1..).unwrap_or(""), b.len()),
+                    }
+                };
+                self.i = end;
+                return Some(Token { tok: Tok::Str(content), span: i..end, depth });
+            } else if c.is_ascii_alphabetic() || c == b'_' {
+                let mut j = i;
+                while j < b.len() && (b[j].is_ascii_alphanumeric() || b[j] == b'_') {
+                    j += 1;
                 }
-                ')' | ']' | '}' => {
-                    depth = depth.saturating_sub(1);
-                    out.push(Token { tok: Tok::Punct(ch), span: i..i + len, depth });
+                self.i = j;
+                return Some(Token { tok: Tok::Ident(&text[i..j]), span: i..j, depth });
+            } else if c.is_ascii_digit() || c == b'-' || c == b'+' || c == b'.' {
+                let mut j = i + 1;
+                while j < b.len()
+                    && (b[j].is_ascii_alphanumeric() || matches!(b[j], b'.' | b'_' | b'-' | b'+'))
+                {
+                    j += 1;
                 }
-                _ => out.push(Token { tok: Tok::Punct(ch), span: i..i + len, depth }),
+                self.i = j;
+                return Some(Token { tok: Tok::Other, span: i..j, depth });
+            } else {
+                let ch = text[i..].chars().next().unwrap_or(' ');
+                let len = ch.len_utf8();
+                self.i = i + len;
+                let tok = Token { tok: Tok::Punct(ch), span: i..i + len, depth };
+                match ch {
+                    '(' | '[' | '{' => self.depth += 1,
+                    ')' | ']' | '}' => {
+                        self.depth = depth.saturating_sub(1);
+                        return Some(Token { depth: self.depth, ..tok });
+                    }
+                    _ => {}
+                }
+                return Some(tok);
             }
-            i += len;
         }
+    }
+}
+
+/// What parsing needs from the tokens when the file is correct, gathered in one pass without
+/// keeping the tokens (a 10⁵-component file has millions of them).
+#[derive(Debug, Default, PartialEq)]
+pub struct Outline {
+    /// For each component key of `components` in file order: is its type followed by `(`?
+    pub parens: Vec<bool>,
+    /// The span of each component's key in `components`.
+    pub comp_keys: Vec<Span>,
+    /// The span of every string in `connections`.
+    pub conn_strs: Vec<Span>,
+    /// The span of every string in `outputs`.
+    pub out_strs: Vec<Span>,
+}
+
+/// The [`Outline`] of `text`: the same as scanning [`field_tokens`] of `tokenize(text)`.
+pub fn outline(text: &str) -> Outline {
+    #[derive(PartialEq)]
+    enum Field {
+        Components,
+        Connections,
+        Outputs,
+        Other,
+    }
+    let mut out = Outline::default();
+    // The last three tokens, newest last.
+    let mut back: [Option<Token>; 3] = [None, None, None];
+    // Inside the value of a top-level field: which, and the depth of its first token.
+    let mut inside: Option<(Field, Option<usize>)> = None;
+    // Component key waiting for `:`, then for its type, then for what follows the type.
+    let mut pending_key: Option<(Span, u8)> = None;
+    // Only the first of a field given twice counts (the parser rejects the second).
+    let mut seen = [false; 3];
+    for t in Lexer::new(text) {
+        if let Some((field, first_depth)) = &mut inside {
+            if (t.depth == 1 && t.tok == Tok::Punct(',')) || (t.depth == 0 && t.tok == Tok::Punct(')')) {
+                inside = None;
+                pending_key = None;
+            } else {
+                let key_depth = *first_depth.get_or_insert(t.depth) + 1;
+                match field {
+                    Field::Components => {
+                        if let Some((span, stage)) = pending_key.take() {
+                            match (stage, t.tok) {
+                                (0, Tok::Punct(':')) => {
+                                    out.comp_keys.push(span.clone());
+                                    pending_key = Some((span, 1));
+                                }
+                                (1, Tok::Ident(_)) => pending_key = Some((span, 2)),
+                                (2, tok) => out.parens.push(tok == Tok::Punct('(')),
+                                _ => {}
+                            }
+                        }
+                        if pending_key.is_none() && t.depth == key_depth && matches!(t.tok, Tok::Str(_)) {
+                            pending_key = Some((t.span.clone(), 0));
+                        }
+                    }
+                    Field::Connections if matches!(t.tok, Tok::Str(_)) => out.conn_strs.push(t.span.clone()),
+                    Field::Outputs if matches!(t.tok, Tok::Str(_)) => out.out_strs.push(t.span.clone()),
+                    _ => {}
+                }
+            }
+        } else if t.tok == Tok::Punct(':') {
+            if let Some(Token { tok: Tok::Ident(name), depth: 1, .. }) = &back[2] {
+                let (field, k) = match *name {
+                    "components" => (Field::Components, 0),
+                    "connections" => (Field::Connections, 1),
+                    "outputs" => (Field::Outputs, 2),
+                    _ => (Field::Other, usize::MAX),
+                };
+                let first = k < 3 && !std::mem::replace(&mut seen[k], true);
+                inside = Some((if first { field } else { Field::Other }, None));
+            }
+        }
+        back.rotate_left(1);
+        back[2] = Some(t);
     }
     out
 }
 
 /// Tokens of the value of top-level field `field` (the tokens after `field:` at depth 1, up to
 /// the matching close), or an empty slice.
-pub fn field_tokens<'t>(tokens: &'t [Token], field: &str) -> &'t [Token] {
+pub fn field_tokens<'t, 'a>(tokens: &'t [Token<'a>], field: &str) -> &'t [Token<'a>] {
     for (k, t) in tokens.iter().enumerate() {
-        if t.depth == 1 && t.tok == Tok::Ident(field.to_string()) {
+        if t.depth == 1 && t.tok == Tok::Ident(field) {
             if let Some(colon) = tokens.get(k + 1) {
                 if colon.tok == Tok::Punct(':') {
                     let start = k + 2;
@@ -152,7 +289,7 @@ pub fn field_tokens<'t>(tokens: &'t [Token], field: &str) -> &'t [Token] {
 }
 
 /// The last token that ends at or before byte `offset`.
-pub fn token_before(tokens: &[Token], offset: usize) -> Option<&Token> {
+pub fn token_before<'t, 'a>(tokens: &'t [Token<'a>], offset: usize) -> Option<&'t Token<'a>> {
     tokens.iter().take_while(|t| t.span.end <= offset).last()
 }
 
@@ -164,10 +301,8 @@ mod tests {
     fn strings_comments_and_depth() {
         let text = "( a: { \"x\": R(r: \"1 k\\\"\"), // c\n /* n /* m */ */ }, b: [r\"q\"] )";
         let toks = tokenize(text);
-        let strs: Vec<_> = toks
-            .iter()
-            .filter_map(|t| if let Tok::Str(s) = &t.tok { Some((s.clone(), t.depth)) } else { None })
-            .collect();
+        let strs: Vec<_> =
+            toks.iter().filter_map(|t| t.tok.string().map(|s| (s.into_owned(), t.depth))).collect();
         assert_eq!(strs, vec![("x".into(), 2), ("1 k\"".into(), 3), ("q".into(), 2)]);
         let a = field_tokens(&toks, "a");
         assert_eq!(a.first().map(|t| t.tok.clone()), Some(Tok::Punct('{')));
@@ -175,5 +310,68 @@ mod tests {
         let b = field_tokens(&toks, "b");
         assert_eq!(b.len(), 3);
         assert_eq!(&text[b[1].span.clone()], "r\"q\"");
+    }
+
+    /// The outline by the windows over the field's tokens (how it was computed before it was
+    /// gathered in one pass).
+    fn outline_by_windows(text: &str) -> Outline {
+        let tokens = tokenize(text);
+        let strings = |toks: &[Token]| -> Vec<Span> {
+            toks.iter().filter(|t| matches!(t.tok, Tok::Str(_))).map(|t| t.span.clone()).collect()
+        };
+        let comp_toks = field_tokens(&tokens, "components");
+        let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
+        let parens = comp_toks
+            .windows(4)
+            .filter(|w| {
+                w[0].depth == key_depth
+                    && matches!(w[0].tok, Tok::Str(_))
+                    && w[1].tok == Tok::Punct(':')
+                    && matches!(w[2].tok, Tok::Ident(_))
+            })
+            .map(|w| w[3].tok == Tok::Punct('('))
+            .collect();
+        let comp_keys = comp_toks
+            .windows(2)
+            .filter(|w| {
+                w[0].depth == key_depth && matches!(w[0].tok, Tok::Str(_)) && w[1].tok == Tok::Punct(':')
+            })
+            .map(|w| w[0].span.clone())
+            .collect();
+        Outline {
+            parens,
+            comp_keys,
+            conn_strs: strings(field_tokens(&tokens, "connections")),
+            out_strs: strings(field_tokens(&tokens, "outputs")),
+        }
+    }
+
+    #[test]
+    fn one_pass_outline_is_the_outline_of_the_tokens() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models");
+        let mut n = 0;
+        for e in std::fs::read_dir(dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_some_and(|x| x == "ron") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let o = outline(&text);
+                assert!(!o.comp_keys.is_empty(), "{}", path.display());
+                assert_eq!(o, outline_by_windows(&text), "{}", path.display());
+                n += 1;
+            }
+        }
+        assert!(n >= 3);
+        // Odd shapes: `Ground` without parentheses as the last component, a missing comma, a key
+        // that is not followed by `:`, a string with an escaped quote, raw strings, no
+        // trailing comma at the end, comments.
+        for text in [
+            "( components: { \"a\": R(r: 1), \"g\": Ground }, connections: [[\"a.p\", \"g.p\"]] )",
+            "( components: { \"a\": R(r: 1) \"b\": Ground \"c\" }, outputs: { \"x\": \"a.\\\"i\" } )",
+            "(version: 1, /* components: { \"z\": Q } */ components: {r#\"k\"#: C(c: r\"1 F\"), // \"q\": W\n},)",
+            "( components: { \"a\": R(r: 1), }, connections: [], outputs: {}, components: { \"b\": G } )",
+            "( components: {",
+        ] {
+            assert_eq!(outline(text), outline_by_windows(text), "{text}");
+        }
     }
 }
