@@ -305,8 +305,8 @@ mod tests {
             toks.iter().filter_map(|t| t.tok.string().map(|s| (s.into_owned(), t.depth))).collect();
         assert_eq!(strs, vec![("x".into(), 2), ("1 k\"".into(), 3), ("q".into(), 2)]);
         let a = field_tokens(&toks, "a");
-        assert_eq!(a.first().map(|t| t.tok.clone()), Some(Tok::Punct('{')));
-        assert_eq!(a.last().map(|t| t.tok.clone()), Some(Tok::Punct('}')));
+        assert_eq!(a.first().map(|t| t.tok), Some(Tok::Punct('{')));
+        assert_eq!(a.last().map(|t| t.tok), Some(Tok::Punct('}')));
         let b = field_tokens(&toks, "b");
         assert_eq!(b.len(), 3);
         assert_eq!(&text[b[1].span.clone()], "r\"q\"");
