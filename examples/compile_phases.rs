@@ -2,6 +2,10 @@
 //! netlist) and compile (netlist to DAE). `cargo run --release --example compile_phases FILE`.
 use std::time::Instant;
 
+/// The binary's allocator, so that the phases cost what they cost in `kirchhoff check`.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn rss() -> String {
     let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     s.lines()
