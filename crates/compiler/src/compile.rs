@@ -8,7 +8,7 @@ use kirchhoff_netlist::{did_you_mean, ComponentDecl, Diagnostic, Netlist, PortRe
 use crate::dae::{
     CompiledComponent, Csc, Dae, NodeSum, Origin, Output, SlotRef, StructureStats, SurfaceInfo, TimeEvent,
 };
-use crate::structure::{maximum_matching, over_determined, under_determined};
+use crate::structure::{maximum_matching, over_determined, under_determined, Rows};
 
 /// A component while compiling.
 struct Inst {
@@ -185,6 +185,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         i
     }
     let mut first_ref: Vec<Option<Span>> = vec![None; np];
+    let mut connected = vec![false; np];
     let resolve = |r: &PortRef| -> Result<(usize, usize), Diagnostic> {
         let Some(&ci) = by_name.get(r.component.as_str()) else {
             let mut d = err(
@@ -233,6 +234,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         let d0 = insts[c0].ports[p0].domain;
         let a = port_base[c0] + p0;
         first_ref[a].get_or_insert(conn.ports[0].span.clone());
+        connected[a] = true;
         for r in &conn.ports[1..] {
             let (ci, pi) = resolve(r)?;
             let d = insts[ci].ports[pi].domain;
@@ -256,6 +258,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             }
             let b = port_base[ci] + pi;
             first_ref[b].get_or_insert(r.span.clone());
+            connected[b] = true;
             let (ra, rb) = (root(&mut node_parent, a), root(&mut node_parent, b));
             node_parent[ra] = rb;
         }
@@ -263,13 +266,6 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     // Group ports by node.
     let mut node_of_root: HashMap<usize, usize> = HashMap::new();
     let mut nodes: Vec<Vec<(usize, usize)>> = Vec::new();
-    let mut connected = vec![false; np];
-    for conn in &netlist.connections {
-        for r in &conn.ports {
-            let (ci, pi) = resolve(r)?;
-            connected[port_base[ci] + pi] = true;
-        }
-    }
     for (ci, inst) in insts.iter().enumerate() {
         for pi in 0..inst.ports.len() {
             let id = port_base[ci] + pi;
@@ -293,21 +289,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     let mut cls = Classes::new(nraw);
     let raw_name = |slot: usize| -> String {
         let ci = insts.partition_point(|i| i.offset <= slot) - 1;
-        let inst = &insts[ci];
-        let k = slot - inst.offset;
-        let cname = &decls[ci].name;
-        if k >= inst.var_base {
-            return format!("{cname}.{}", inst.var_names[k - inst.var_base].0);
-        }
-        let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
-        let p = &inst.ports[pi];
-        if p.domain == Domain::Signal {
-            format!("{cname}.{}", p.name)
-        } else if k == inst.port_slot[pi] as usize {
-            format!("{cname}.{}.{}", p.name, p.domain.across().0)
-        } else {
-            format!("{cname}.{}.{}", p.name, p.domain.through().map_or("", |t| t.0))
-        }
+        slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
     };
     let conflict = |(a, b): (usize, usize)| {
         err(
@@ -501,7 +483,11 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     let mut names = Vec::new();
     let mut units = Vec::new();
     let mut slot_ref = Vec::with_capacity(nraw);
+    let mut ci = 0;
     for s in 0..nraw {
+        while insts[ci].offset + insts[ci].nslots <= s {
+            ci += 1;
+        }
         let (r, sign) = cls.find(s);
         let sr = if let Some((v, _)) = cls.constant[r] {
             SlotRef::Const(sign * v)
@@ -509,8 +495,9 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             if unknown_of_root[r] == u32::MAX {
                 unknown_of_root[r] = names.len() as u32;
                 first_sign[r] = sign;
-                names.push(raw_name(s));
-                units.push(raw_unit(&insts, s));
+                let k = s - insts[ci].offset;
+                names.push(slot_name(&decls[ci].name, &insts[ci], k));
+                units.push(slot_unit(&insts[ci], k));
             }
             // value(s) = sign·value(root) and value(root) = first_sign·value(first slot).
             SlotRef::Var { idx: unknown_of_root[r], sign: sign * first_sign[r] }
@@ -522,13 +509,24 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     // 6. Equations, their origins and structure.
     let mut origins = Vec::new();
     let mut comps = Vec::with_capacity(insts.len());
-    let mut rows: Vec<Vec<(u32, bool, bool)>> = Vec::new(); // (unknown, in y, in ẏ)
+    let mut rows: Rows<(u32, bool, bool)> = Rows::new(); // (unknown, in y, in ẏ)
     let mut modes = Vec::new();
     let mut surfaces = Vec::new();
     let mut time_events = Vec::new();
     let mut y0 = vec![0.0; n];
     let mut fixed = vec![false; n];
     let mut start_owner: Vec<Option<usize>> = vec![None; n];
+    /// Per-component work buffers of the structural analysis.
+    #[derive(Default)]
+    struct Buffers {
+        ymask: Vec<u64>,
+        ydmask: Vec<u64>,
+        x: Vec<Pattern>,
+        dx: Vec<Pattern>,
+        r: Vec<Pattern>,
+        modes: Vec<i32>,
+    }
+    let mut buf = Buffers::default();
     for (ci, inst) in insts.iter().enumerate() {
         let slots = slot_ref[inst.offset..inst.offset + inst.nslots].to_vec();
         for Start { slot, value, fixed: fx } in inst.model.starts() {
@@ -567,20 +565,31 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         let nmodes = inst.model.n_modes();
         let mode0 = modes.len();
         modes.resize(mode0 + nmodes, 0);
-        // Structural pattern, union over every combination of mode values.
-        let mut ymask = vec![0u64; neq];
-        let mut ydmask = vec![0u64; neq];
+        // Structural pattern, union over every combination of mode values. The buffers are
+        // reused from component to component.
+        let (ymask, ydmask) = (&mut buf.ymask, &mut buf.ydmask);
+        ymask.clear();
+        ymask.resize(neq, 0);
+        ydmask.clear();
+        ydmask.resize(neq, 0);
         let values: Vec<Vec<i32>> = (0..nmodes).map(|m| inst.model.mode_values(m)).collect();
         let combos: usize = values.iter().map(|v| v.len().max(1)).product::<usize>().min(4096);
-        let x: Vec<Pattern> =
-            (0..inst.nslots).map(|k| Pattern::var(slots[k].value(&y0).max(1e-3), k)).collect();
-        let dx: Vec<Pattern> = (0..inst.nslots).map(|k| Pattern::der(0.0, k)).collect();
-        let mut r = vec![Pattern::default(); neq];
-        let mut mode_buf = vec![0; nmodes];
+        let x = &mut buf.x;
+        x.clear();
+        x.extend((0..inst.nslots).map(|k| Pattern::var(slots[k].value(&y0).max(1e-3), k)));
+        let dx = &mut buf.dx;
+        dx.clear();
+        dx.extend((0..inst.nslots).map(|k| Pattern::der(0.0, k)));
+        let r = &mut buf.r;
+        r.clear();
+        r.resize(neq, Pattern::default());
+        let mode_buf = &mut buf.modes;
+        mode_buf.clear();
+        mode_buf.resize(nmodes, 0);
         for combo in 0..combos {
-            decode_modes(&values, combo, &mut mode_buf);
-            let e = Eval::new(netlist.simulation.start, &x, &dx, &inst.port_slot, inst.var_base, &mode_buf);
-            inst.model.residuals_pattern(&e, &mut r);
+            decode_modes(&values, combo, mode_buf);
+            let e = Eval::new(netlist.simulation.start, x, dx, &inst.port_slot, inst.var_base, mode_buf);
+            inst.model.residuals_pattern(&e, r);
             for j in 0..neq {
                 ymask[j] |= r[j].y;
                 ydmask[j] |= r[j].yd;
@@ -604,15 +613,11 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             }
         }
         for j in 0..neq {
-            let mut row: Vec<(u32, bool, bool)> = Vec::new();
-            for (t, &u) in touched.iter().enumerate() {
+            rows.push_row(touched.iter().enumerate().filter_map(|(t, &u)| {
                 let iny = seeds[t].iter().any(|&(k, _)| ymask[j] >> k & 1 == 1);
                 let inyd = seeds[t].iter().any(|&(k, _)| ydmask[j] >> k & 1 == 1);
-                if iny || inyd {
-                    row.push((u, iny, inyd));
-                }
-            }
-            rows.push(row);
+                (iny || inyd).then_some((u, iny, inyd))
+            }));
         }
         let surf_names = inst.model.surfaces();
         let surf0 = surfaces.len();
@@ -624,9 +629,8 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             let mut g = vec![Pattern::default(); surf_names.len()];
             let mut smask = 0u64;
             for combo in 0..combos {
-                decode_modes(&values, combo, &mut mode_buf);
-                let e =
-                    Eval::new(netlist.simulation.start, &x, &dx, &inst.port_slot, inst.var_base, &mode_buf);
+                decode_modes(&values, combo, mode_buf);
+                let e = Eval::new(netlist.simulation.start, x, dx, &inst.port_slot, inst.var_base, mode_buf);
                 inst.model.surfaces_pattern(&e, &mut g);
                 for p in &g {
                     smask |= p.y | p.yd;
@@ -654,7 +658,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             type_name: decls[ci].ty.name,
             model: Box::new(NoModel),
             slots,
-            port_slot: inst.port_slot.clone(),
+            port_slot: Vec::new(), // moved in below, with the model
             var_base: inst.var_base,
             row0,
             neq,
@@ -672,8 +676,8 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     let mut node_sums = Vec::new();
     for (node, terms) in &node_sums_raw {
         let row = origins.len();
-        let ports: Vec<String> = nodes[*node].iter().map(|&(c, p)| format!("`{}`", pname(c, p))).collect();
-        origins.push(Origin::Node { ports: ports.join(", ") });
+        origins
+            .push(Origin::Node { ports: nodes[*node].iter().map(|&(c, p)| (c as u32, p as u16)).collect() });
         // Terms merged per unknown, in order of first appearance. A ground node can have as many
         // ports as the model has components: look terms up in a map, not by scanning.
         let mut t: Vec<(u32, f64)> = Vec::with_capacity(terms.len());
@@ -690,18 +694,19 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             }
         }
         t.retain(|&(_, s)| s != 0.0);
-        rows.push(t.iter().map(|&(u, _)| (u, true, false)).collect());
+        rows.push_row(t.iter().map(|&(u, _)| (u, true, false)));
         node_sums.push(NodeSum { row, terms: t, pos: Vec::new() });
     }
     // Move the models in (kept out of `comps` above so that `insts` could be borrowed).
     for (c, inst) in comps.iter_mut().zip(insts) {
         c.model = inst.model;
+        c.port_slot = inst.port_slot;
     }
     let neq = rows.len();
 
     // 7. Differential unknowns and structural checks.
     let mut differential = vec![false; n];
-    for row in &rows {
+    for row in rows.iter() {
         for &(u, _, d) in row {
             if d {
                 differential[u as usize] = true;
@@ -728,7 +733,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         Origin::Component { comp, .. } => decls[comp].span.start,
         Origin::Node { .. } => usize::MAX,
     };
-    let full: Vec<Vec<u32>> = rows.iter().map(|r| r.iter().map(|&(u, _, _)| u).collect()).collect();
+    let full: Rows<u32> = rows.filter_map(|&(u, _, _)| Some(u));
     let m = maximum_matching(&full, n);
     if neq != n || m.iter().any(Option::is_none) {
         let (mut over_rows, over_cols) = over_determined(&full, n, &m);
@@ -791,15 +796,8 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         return Err(d);
     }
     // Index 1: the matrix [∂F/∂ẏ_differential, ∂F/∂y_algebraic] must be structurally regular.
-    let index_rows: Vec<Vec<u32>> = rows
-        .iter()
-        .map(|r| {
-            r.iter()
-                .filter(|&&(u, y, d)| if differential[u as usize] { d } else { y })
-                .map(|&(u, _, _)| u)
-                .collect()
-        })
-        .collect();
+    let index_rows: Rows<u32> =
+        rows.filter_map(|&(u, y, d)| (if differential[u as usize] { d } else { y }).then_some(u));
     let m1 = maximum_matching(&index_rows, n);
     if m1.iter().any(Option::is_none) {
         // The equations that cannot be solved for the derivatives and algebraic unknowns: they
@@ -872,19 +870,34 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     }
 
     // 8. Sparse pattern (CSC) and value positions.
-    let mut cols: Vec<Vec<usize>> = vec![Vec::new(); n];
+    // Counting sort by column; rows are visited in order, so each column's rows come sorted.
+    let mut count = vec![0usize; n + 1];
+    for row in rows.iter() {
+        for &(u, _, _) in row {
+            count[u as usize + 1] += 1;
+        }
+    }
+    for c in 0..n {
+        count[c + 1] += count[c];
+    }
+    let mut fill = count.clone();
+    let mut all_rows = vec![0usize; count[n]];
     for (r, row) in rows.iter().enumerate() {
         for &(u, _, _) in row {
-            cols[u as usize].push(r);
+            all_rows[fill[u as usize]] = r;
+            fill[u as usize] += 1;
         }
     }
     let mut col_ptr = Vec::with_capacity(n + 1);
-    let mut row_idx = Vec::new();
+    let mut row_idx = Vec::with_capacity(all_rows.len());
     col_ptr.push(0);
-    for c in cols.iter_mut() {
-        c.sort_unstable();
-        c.dedup();
-        row_idx.extend_from_slice(c);
+    for c in 0..n {
+        for &r in &all_rows[count[c]..count[c + 1]] {
+            // An unknown named twice in one row is one entry.
+            if row_idx.len() == *col_ptr.last().unwrap_or(&0) || row_idx.last() != Some(&r) {
+                row_idx.push(r);
+            }
+        }
         col_ptr.push(row_idx.len());
     }
     let pos_of = |r: usize, c: usize| -> u32 {
@@ -956,50 +969,89 @@ fn owner_of_unknown(comps: &[CompiledComponent], u: usize) -> Option<usize> {
 }
 
 fn describe_origin(origins: &[Origin], comps: &[CompiledComponent], r: usize) -> String {
-    match &origins[r] {
-        Origin::Component { comp, what } => {
-            format!("{} `{}` ({what})", comps[*comp].type_name, comps[*comp].name)
-        }
-        Origin::Node { ports } => format!("the flow balance of node {ports}"),
-    }
+    origins[r].text(comps)
 }
 
-fn raw_unit(insts: &[Inst], slot: usize) -> String {
-    let ci = insts.partition_point(|i| i.offset <= slot) - 1;
-    let inst = &insts[ci];
-    let k = slot - inst.offset;
+/// The name of local slot `k` of component `cname`: `r1.p.v`, `r1.i`, `gain.y`.
+fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
+    // Built by hand, not with `format!`: a large model names hundreds of thousands of these.
+    let join = |parts: &[&str]| {
+        let mut s = String::with_capacity(parts.iter().map(|p| p.len() + 1).sum());
+        for (i, p) in parts.iter().enumerate() {
+            if i > 0 {
+                s.push('.');
+            }
+            s.push_str(p);
+        }
+        s
+    };
     if k >= inst.var_base {
-        return inst.var_names[k - inst.var_base].1.to_string();
+        return join(&[cname, inst.var_names[k - inst.var_base].0]);
     }
     let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
     let p = &inst.ports[pi];
-    if k == inst.port_slot[pi] as usize {
-        p.domain.across().1.to_string()
+    if p.domain == Domain::Signal {
+        join(&[cname, p.name])
+    } else if k == inst.port_slot[pi] as usize {
+        join(&[cname, p.name, p.domain.across().0])
     } else {
-        p.domain.through().map_or("1", |t| t.1).to_string()
+        join(&[cname, p.name, p.domain.through().map_or("", |t| t.0)])
+    }
+}
+
+/// The SI unit of local slot `k` of a component.
+fn slot_unit(inst: &Inst, k: usize) -> &'static str {
+    if k >= inst.var_base {
+        return inst.var_names[k - inst.var_base].1;
+    }
+    let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
+    let p = &inst.ports[pi];
+    if p.domain == Domain::Signal {
+        "1"
+    } else if k == inst.port_slot[pi] as usize {
+        p.domain.across().1
+    } else {
+        p.domain.through().map_or("1", |t| t.1)
     }
 }
 
 /// Every variable path of a component: own variables, signal ports, `port.across`, `port.through`.
-pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, String)> {
-    let ports = c.model.ports();
+pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, &'static str)> {
     let mut out = Vec::new();
-    for (pi, p) in ports.iter().enumerate() {
+    for_each_variable(c, |prefix, a, b, k, unit| {
+        let mut s = String::with_capacity(prefix.len() + a.len() + b.len() + 1);
+        s.push_str(a);
+        if !b.is_empty() {
+            s.push('.');
+            s.push_str(b);
+        }
+        out.push((s, k, unit));
+    });
+    out
+}
+
+/// Calls `f(prefix, a, b, slot, unit)` for every variable path `a` or `a.b` of `c`, in the order
+/// of [`variable_paths`]; `prefix` is passed through (the component name, for full names).
+fn for_each_variable(
+    c: &CompiledComponent,
+    mut f: impl FnMut(&str, &'static str, &'static str, usize, &'static str),
+) {
+    let prefix = c.name.as_str();
+    for (pi, p) in c.model.ports().iter().enumerate() {
         let k = c.port_slot[pi] as usize;
         if p.domain == Domain::Signal {
-            out.push((p.name.to_string(), k, "1".to_string()));
+            f(prefix, p.name, "", k, "1");
         } else {
             let (a, au) = p.domain.across();
-            out.push((format!("{}.{a}", p.name), k, au.to_string()));
+            f(prefix, p.name, a, k, au);
             if let Some((t, tu)) = p.domain.through() {
-                out.push((format!("{}.{t}", p.name), k + 1, tu.to_string()));
+                f(prefix, p.name, t, k + 1, tu);
             }
         }
     }
     for (vi, v) in c.model.variables().iter().enumerate() {
-        out.push((v.name.to_string(), c.var_base + vi, v.unit.to_string()));
+        f(prefix, v.name, "", c.var_base + vi, v.unit);
     }
-    out
 }
 
 /// The outputs the model names, or every variable of every component in file order.
@@ -1013,9 +1065,17 @@ fn resolve_outputs(
     if netlist.outputs.is_empty() {
         for &ci in file_order {
             let c = &comps[ci];
-            for (path, k, unit) in variable_paths(c) {
-                outputs.push(Output { name: format!("{}.{path}", c.name), slot: c.slots[k], unit });
-            }
+            for_each_variable(c, |prefix, a, b, k, unit| {
+                let mut name = String::with_capacity(prefix.len() + a.len() + b.len() + 2);
+                name.push_str(prefix);
+                name.push('.');
+                name.push_str(a);
+                if !b.is_empty() {
+                    name.push('.');
+                    name.push_str(b);
+                }
+                outputs.push(Output { name, slot: c.slots[k], unit });
+            });
         }
         return Ok(outputs);
     }
@@ -1033,8 +1093,23 @@ fn resolve_outputs(
             }
             return Err(d);
         };
-        let paths = variable_paths(&comps[ci]);
-        let Some((_, k, unit)) = paths.iter().find(|(p, _, _)| p == rest) else {
+        // Matched piece by piece: no string is built for the variables not asked for.
+        let mut found = None;
+        for_each_variable(&comps[ci], |_, a, b, k, unit| {
+            let is = if b.is_empty() {
+                rest == a
+            } else {
+                rest.len() == a.len() + 1 + b.len()
+                    && rest.starts_with(a)
+                    && rest.ends_with(b)
+                    && rest.as_bytes()[a.len()] == b'.'
+            };
+            if is && found.is_none() {
+                found = Some((k, unit));
+            }
+        });
+        let Some((k, unit)) = found else {
+            let paths = variable_paths(&comps[ci]);
             let all: Vec<String> = paths.iter().map(|(p, _, _)| format!("{comp}.{p}")).collect();
             let help = match did_you_mean(rest, paths.iter().map(|(p, _, _)| p.as_str())) {
                 Some(s) => format!("did you mean `{comp}.{s}`? available: {}", all.join(", ")),
@@ -1048,7 +1123,7 @@ fn resolve_outputs(
             .label(o.span.clone(), "unknown variable")
             .help(help));
         };
-        outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[*k], unit: unit.clone() });
+        outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[k], unit });
     }
     Ok(outputs)
 }

@@ -47,9 +47,33 @@ pub enum Origin {
     },
     /// The through sum of a node (`a.p + b.p + c.p`).
     Node {
-        /// Names of the ports of the node.
-        ports: String,
+        /// The ports of the node: component index and port index (named only in a message, so
+        /// that a large model does not format a name for every node).
+        ports: Box<[(u32, u16)]>,
     },
+}
+
+impl Origin {
+    /// What the row is, in the model's words: ``Volume `v1` (mass balance)`` or ``the flow
+    /// balance of node `v1.p`, `o1.a` ``.
+    pub fn text(&self, comps: &[CompiledComponent]) -> String {
+        match self {
+            Origin::Component { comp, what } => {
+                format!("{} `{}` ({what})", comps[*comp].type_name, comps[*comp].name)
+            }
+            Origin::Node { ports } => {
+                let names: Vec<String> = ports
+                    .iter()
+                    .map(|&(c, p)| {
+                        let c = &comps[c as usize];
+                        let port = c.model.ports().get(p as usize).map_or("?", |p| p.name);
+                        format!("`{}.{port}`", c.name)
+                    })
+                    .collect();
+                format!("the flow balance of node {}", names.join(", "))
+            }
+        }
+    }
 }
 
 /// A component inside the DAE.
@@ -163,7 +187,7 @@ pub struct Output {
     /// Where its value comes from.
     pub slot: SlotRef,
     /// SI unit.
-    pub unit: String,
+    pub unit: &'static str,
 }
 
 /// Compressed sparse column pattern of the Jacobian.
@@ -182,7 +206,7 @@ pub struct Dae {
     /// Name of each unknown (`c.v`, `r.p.i`).
     pub names: Vec<String>,
     /// SI unit of each unknown.
-    pub units: Vec<String>,
+    pub units: Vec<&'static str>,
     /// Whether each unknown's derivative appears (IDA id 1) or not (0).
     pub differential: Vec<bool>,
     /// Initial values and guesses.
@@ -255,7 +279,7 @@ impl Dae {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn assemble(
         names: Vec<String>,
-        units: Vec<String>,
+        units: Vec<&'static str>,
         differential: Vec<bool>,
         y0: Vec<f64>,
         fixed: Vec<bool>,

@@ -11,7 +11,8 @@
 use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 
 use crate::compile::decode_modes;
-use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, Origin, SlotRef};
+use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, SlotRef};
+use crate::structure::Rows;
 
 /// Most reduced unknowns a substituted unknown may depend on (keeps the reduced Jacobian sparse).
 const MAX_DEPENDENCE: usize = 12;
@@ -190,7 +191,7 @@ struct Chain {
 fn schedule(
     steps: &[Step],
     lins: &[Lin],
-    rows: &[Vec<(u32, bool, bool)>],
+    rows: &Rows<(u32, bool, bool)>,
     n: usize,
     ncomps: usize,
     kept: Option<(&[u32], &[Src])>,
@@ -254,7 +255,7 @@ fn schedule(
 /// computed, it takes first the rows that the last evaluated component still gives, then node
 /// balances (no evaluation), then a component all of whose remaining rows are ready, and only
 /// then a component that will have to be evaluated again later. Linear in the chain's size.
-fn regroup(steps: &[Step], rows: &[Vec<(u32, bool, bool)>], n: usize, ncomps: usize) -> Vec<Step> {
+fn regroup(steps: &[Step], rows: &Rows<(u32, bool, bool)>, n: usize, ncomps: usize) -> Vec<Step> {
     let ns = steps.len();
     let mut producer = vec![u32::MAX; n];
     for (k, st) in steps.iter().enumerate() {
@@ -419,7 +420,7 @@ struct Gathers {
 }
 
 /// The gathers of all components, and the slot buffers' initial contents.
-fn gathers(comps: &[CompiledComponent], rows: &[Vec<(u32, bool, bool)>]) -> (Gathers, Vec<f64>) {
+fn gathers(comps: &[CompiledComponent], rows: &Rows<(u32, bool, bool)>) -> (Gathers, Vec<f64>) {
     let mut of = Vec::with_capacity(comps.len());
     let mut terms = Vec::new();
     let mut init = Vec::new();
@@ -730,7 +731,7 @@ impl Dae {
 
     /// Substitutes every explicit equation it can (see the module documentation). `rows` is the
     /// structure of the full system: per row, `(unknown, in y, in ẏ)`.
-    pub(crate) fn reduce(&mut self, rows: &[Vec<(u32, bool, bool)>]) {
+    pub(crate) fn reduce(&mut self, rows: &Rows<(u32, bool, bool)>) {
         let n = self.n;
         let nrows = rows.len();
         // Above this size the substitution's set-up costs more compile time than it saves and
@@ -1041,9 +1042,8 @@ impl Dae {
             gathers,
         };
         // The reduced system replaces the full one in the public fields.
-        let pick = |v: &Vec<String>| keep.iter().map(|&k| v[k as usize].clone()).collect::<Vec<_>>();
-        self.names = pick(&self.names);
-        self.units = pick(&self.units);
+        self.names = keep.iter().map(|&k| std::mem::take(&mut self.names[k as usize])).collect();
+        self.units = keep.iter().map(|&k| self.units[k as usize]).collect();
         self.differential = keep.iter().map(|&k| self.differential[k as usize]).collect();
         self.y0 = keep.iter().map(|&k| self.y0[k as usize]).collect();
         self.fixed = keep.iter().map(|&k| self.fixed[k as usize]).collect();
@@ -1063,7 +1063,7 @@ impl Dae {
     /// The component rows that are affine with constant coefficients: their values and dual
     /// derivatives at four random points (and random times) in every mode combination must be
     /// `c0 + Σ c_i·z_i + Σ d_i·ż_i` with the same `c_i`, `d_i` and, to rounding, the same `c0`.
-    fn linear_rows(&mut self, rows: &[Vec<(u32, bool, bool)>], src: &[Src]) -> Vec<(usize, Lin)> {
+    fn linear_rows(&mut self, rows: &Rows<(u32, bool, bool)>, src: &[Src]) -> Vec<(usize, Lin)> {
         let mut out = Vec::new();
         let max_slots = self.max_slots();
         let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
@@ -1178,7 +1178,7 @@ impl Dae {
     /// Rows `a·ẋ + b·v = 0` of components, with `x` differential, `v` another unknown and `a`, `b`
     /// constant (checked with dual numbers at three points in every mode combination):
     /// `(row, x, v, −b/a)`, so that `ẋ = (−b/a)·v`.
-    fn integrators(&mut self, rows: &[Vec<(u32, bool, bool)>], src: &[Src]) -> Vec<(usize, u32, u32, f64)> {
+    fn integrators(&mut self, rows: &Rows<(u32, bool, bool)>, src: &[Src]) -> Vec<(usize, u32, u32, f64)> {
         let mut out = Vec::new();
         let max_slots = self.max_slots();
         let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
@@ -1193,7 +1193,7 @@ impl Dae {
         let saved_modes = self.modes.clone();
         for (j, row) in rows.iter().enumerate() {
             let Src::Comp { comp } = src[j] else { continue };
-            let (x, v) = match row.as_slice() {
+            let (x, v) = match row {
                 [(x, false, true), (v, true, false)] | [(v, true, false), (x, false, true)] => (*x, *v),
                 _ => continue,
             };
@@ -1240,7 +1240,7 @@ impl Dae {
     /// For every row and each of its unknowns: `Some(slope)` when the row is affine in that
     /// unknown with slope ±1 (checked with dual numbers at three points in every mode combination),
     /// and the unknown is algebraic.
-    fn explicit_slopes(&mut self, rows: &[Vec<(u32, bool, bool)>], src: &[Src]) -> Vec<Vec<Option<f64>>> {
+    fn explicit_slopes(&mut self, rows: &Rows<(u32, bool, bool)>, src: &[Src]) -> Vec<Vec<Option<f64>>> {
         let n = self.n;
         let mut out: Vec<Vec<Option<f64>>> = rows
             .iter()
@@ -1325,13 +1325,7 @@ impl Dae {
 
     /// Describes the origin of full row `row`.
     pub(crate) fn origin_text(&self, row: usize) -> String {
-        match &self.origins[row] {
-            Origin::Component { comp, what } => {
-                let c = &self.comps[*comp];
-                format!("{} `{}` ({what})", c.type_name, c.name)
-            }
-            Origin::Node { ports } => format!("the flow balance of node {ports}"),
-        }
+        self.origins[row].text(&self.comps)
     }
 }
 

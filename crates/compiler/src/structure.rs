@@ -2,9 +2,74 @@
 //! under-determined parts of a structurally singular system (the coarse Dulmage–Mendelsohn
 //! decomposition), so that a diagnostic can name every equation and unknown involved.
 
+/// Rows of a sparse structure stored flat: one allocation for all rows, not one per row (a
+/// model of 10⁵ components has hundreds of thousands of rows).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rows<T> {
+    ptr: Vec<u32>,
+    data: Vec<T>,
+}
+
+impl<T> Default for Rows<T> {
+    fn default() -> Self {
+        Rows { ptr: vec![0], data: Vec::new() }
+    }
+}
+
+impl<T> Rows<T> {
+    /// No rows.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Appends a row.
+    pub fn push_row(&mut self, row: impl IntoIterator<Item = T>) {
+        self.data.extend(row);
+        self.ptr.push(self.data.len() as u32);
+    }
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.ptr.len() - 1
+    }
+    /// No rows at all?
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The rows in order.
+    pub fn iter(&self) -> impl Iterator<Item = &[T]> + '_ {
+        self.ptr.windows(2).map(|w| &self.data[w[0] as usize..w[1] as usize])
+    }
+    /// Each row's entries mapped, those mapped to `None` left out.
+    pub fn filter_map<U>(&self, mut f: impl FnMut(&T) -> Option<U>) -> Rows<U> {
+        let mut out =
+            Rows { ptr: Vec::with_capacity(self.ptr.len()), data: Vec::with_capacity(self.data.len()) };
+        out.ptr.push(0);
+        for row in self.iter() {
+            out.push_row(row.iter().filter_map(&mut f));
+        }
+        out
+    }
+}
+
+impl<T> std::ops::Index<usize> for Rows<T> {
+    type Output = [T];
+    fn index(&self, r: usize) -> &[T] {
+        &self.data[self.ptr[r] as usize..self.ptr[r + 1] as usize]
+    }
+}
+
+impl<T> From<Vec<Vec<T>>> for Rows<T> {
+    fn from(v: Vec<Vec<T>>) -> Self {
+        let mut out = Rows::new();
+        for row in v {
+            out.push_row(row);
+        }
+        out
+    }
+}
+
 /// A maximum matching of rows (equations) to columns (unknowns) of a sparse structure given as
 /// row adjacency lists. Returns `row_match[r] = Some(col)`.
-pub fn maximum_matching(rows: &[Vec<u32>], ncols: usize) -> Vec<Option<u32>> {
+pub fn maximum_matching(rows: &Rows<u32>, ncols: usize) -> Vec<Option<u32>> {
     let nrows = rows.len();
     let mut row_match: Vec<Option<u32>> = vec![None; nrows];
     let mut col_match: Vec<Option<u32>> = vec![None; ncols];
@@ -67,7 +132,7 @@ pub fn maximum_matching(rows: &[Vec<u32>], ncols: usize) -> Vec<Option<u32>> {
 /// column), and the columns on those paths. These rows are more equations than their columns
 /// can satisfy; an unmatched row alone is only one arbitrary witness of the conflict.
 pub fn over_determined(
-    rows: &[Vec<u32>],
+    rows: &Rows<u32>,
     ncols: usize,
     row_match: &[Option<u32>],
 ) -> (Vec<usize>, Vec<usize>) {
@@ -103,7 +168,7 @@ pub fn over_determined(
 /// path (column → any row containing it → the column matched to that row), and the rows on those
 /// paths. These columns are more unknowns than their rows can fix.
 pub fn under_determined(
-    rows: &[Vec<u32>],
+    rows: &Rows<u32>,
     ncols: usize,
     row_match: &[Option<u32>],
 ) -> (Vec<usize>, Vec<usize>) {
@@ -146,14 +211,14 @@ mod tests {
     #[test]
     fn finds_a_perfect_matching_that_greedy_misses() {
         // Greedy matches row 0 to col 0; row 1 only fits col 0: needs an augmenting path.
-        let rows = vec![vec![0, 1], vec![0], vec![1, 2]];
+        let rows: Rows<u32> = vec![vec![0, 1], vec![0], vec![1, 2]].into();
         let m = maximum_matching(&rows, 3);
         assert_eq!(m, vec![Some(1), Some(0), Some(2)]);
     }
 
     #[test]
     fn reports_deficiency() {
-        let rows = vec![vec![0], vec![0], vec![1]];
+        let rows: Rows<u32> = vec![vec![0], vec![0], vec![1]].into();
         let m = maximum_matching(&rows, 2);
         assert_eq!(m.iter().filter(|x| x.is_some()).count(), 2);
     }
@@ -161,7 +226,7 @@ mod tests {
     #[test]
     fn over_determined_part_contains_every_conflicting_row() {
         // Two sources fix column 0 (rows 0 and 1); row 2 fixes column 2; column 1 is in no row.
-        let rows = vec![vec![0], vec![0], vec![2]];
+        let rows: Rows<u32> = vec![vec![0], vec![0], vec![2]].into();
         let m = maximum_matching(&rows, 3);
         let (r, c) = over_determined(&rows, 3, &m);
         assert_eq!((r, c), (vec![0, 1], vec![0]));
@@ -172,7 +237,7 @@ mod tests {
     #[test]
     fn under_determined_part_follows_alternating_paths() {
         // Row 0 = {0, 1}, row 1 = {1, 2}: three unknowns, two equations, all of them involved.
-        let rows = vec![vec![0, 1], vec![1, 2], vec![3]];
+        let rows: Rows<u32> = vec![vec![0, 1], vec![1, 2], vec![3]].into();
         let m = maximum_matching(&rows, 4);
         let (r, c) = under_determined(&rows, 4, &m);
         assert_eq!((r, c), (vec![0, 1], vec![0, 1, 2]));
@@ -181,7 +246,7 @@ mod tests {
 
     #[test]
     fn a_regular_system_has_no_singular_part() {
-        let rows = vec![vec![0, 1], vec![1], vec![1, 2]];
+        let rows: Rows<u32> = vec![vec![0, 1], vec![1], vec![1, 2]].into();
         let m = maximum_matching(&rows, 3);
         assert_eq!(over_determined(&rows, 3, &m), (vec![], vec![]));
         assert_eq!(under_determined(&rows, 3, &m), (vec![], vec![]));

@@ -13,7 +13,7 @@ use serde::de::{
 };
 
 use crate::diagnostic::{did_you_mean, Diagnostic, SourceFile, Span};
-use crate::tokens::{field_tokens, outline, token_before, tokenize, Outline, Tok, Token};
+use crate::tokens::{field_tokens, outline, token_before, tokenize, Outline, Tok, Token, ValueKind};
 use crate::{ComponentDecl, Connection, LinearSolverChoice, Netlist, OutputDecl, PortRef, Settings};
 
 /// A semantic error raised inside a visitor; ron adds the position.
@@ -60,6 +60,10 @@ struct Ctx {
     pending: RefCell<Option<Pending>>,
     /// For each component in file order: is its type followed by `(`? (`Ground` or `Ground()`.)
     parens: RefCell<std::collections::VecDeque<bool>>,
+    /// For each component parameter in file order: how its value is written, so that a number
+    /// is read as a number directly (`deserialize_any` makes `ron` try an identifier first and
+    /// allocate an error for every number). `None`: no hints, every value read as any.
+    values: RefCell<Option<std::collections::VecDeque<ValueKind>>>,
 }
 
 impl Ctx {
@@ -93,10 +97,47 @@ struct Raw {
 }
 
 pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist, Diagnostic> {
+    parse_with(src, registry, true)
+}
+
+/// [`parse`]; `hints`: read values as the outline saw them written (see `Ctx::values`).
+pub(crate) fn parse_with(
+    src: Arc<SourceFile>,
+    registry: Registry,
+    hints: bool,
+) -> Result<Netlist, Diagnostic> {
     // The tokens are kept only to explain an error; a correct file needs its outline only.
-    let Outline { parens, comp_keys, conn_strs, out_strs } = outline(&src.text);
-    let ctx = Ctx { registry, pending: RefCell::new(None), parens: RefCell::new(parens.into()) };
-    let raw = match ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx)) {
+    let Outline { parens, comp_keys, conn_strs, out_strs, values } = outline(&src.text);
+    let ctx = Ctx {
+        registry,
+        pending: RefCell::new(None),
+        parens: RefCell::new(parens.clone().into()),
+        values: RefCell::new(Some(values.into())),
+    };
+    let first = if hints {
+        ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx))
+    } else {
+        Err(ron::error::SpannedError {
+            code: ron::Error::Eof,
+            position: ron::error::Position { line: 0, col: 0 },
+        })
+    };
+    // A file with an error is parsed again without the outline's hints on how values are
+    // written, so that what is reported never depends on them.
+    let (ctx, result) = match first {
+        Ok(raw) => (ctx, Ok(raw)),
+        Err(_) => {
+            let ctx = Ctx {
+                registry,
+                pending: RefCell::new(None),
+                parens: RefCell::new(parens.into()),
+                values: RefCell::new(None),
+            };
+            let result = ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx));
+            (ctx, result)
+        }
+    };
+    let raw = match result {
         Ok(raw) => raw,
         Err(e) => {
             let tokens = tokenize(&src.text);
@@ -155,7 +196,7 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
             return Err(d.in_file(&src));
         }
     };
-    Ok(locate(raw, Outline { parens: Vec::new(), comp_keys, conn_strs, out_strs }, src))
+    Ok(locate(raw, Outline { comp_keys, conn_strs, out_strs, ..Outline::default() }, src))
 }
 
 /// When a syntax error is found back at the top level of the file right after a field's value
@@ -559,7 +600,17 @@ pub(crate) fn scalar_from_text(s: &str, spec: &ParamSpec) -> Result<f64, String>
 impl<'de> DeserializeSeed<'de> for ValueSeed<'_> {
     type Value = Value;
     fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
-        d.deserialize_any(self)
+        let kind = match self.owner {
+            Owner::Component(..) => {
+                self.ctx.values.borrow_mut().as_mut().and_then(|v| v.pop_front()).unwrap_or(ValueKind::Other)
+            }
+            Owner::Setting(_) => ValueKind::Other,
+        };
+        match kind {
+            ValueKind::Number => d.deserialize_f64(self),
+            ValueKind::String => d.deserialize_str(self),
+            ValueKind::Other => d.deserialize_any(self),
+        }
     }
 }
 
@@ -779,6 +830,42 @@ mod tests {
     fn labels(d: &Diagnostic) -> Vec<((usize, usize), String)> {
         let src = d.source.as_ref().expect("diagnostic has its source");
         d.labels.iter().map(|(s, l)| (src.line_col(s.start), l.clone())).collect()
+    }
+
+    /// Every model of the project, and a component with every way of writing a value, parse to
+    /// the same netlist whether values are read as the outline saw them or as any value.
+    #[test]
+    fn value_hints_do_not_change_the_netlist() {
+        use crate::diagnostic::SourceFile;
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models");
+        let mut texts: Vec<(String, String)> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+            .map(|p| (p.display().to_string(), std::fs::read_to_string(&p).unwrap()))
+            .collect();
+        assert!(texts.len() >= 3);
+        let odd = BASE.replace(
+            r#""r": Resistor(r: "1 kOhm"),"#,
+            r#""r": Resistor(r: 1e3), "r2": Resistor(r: 1000), "r3": Resistor(r: 1.5E+3), "r4": Resistor(r: .5),
+        "r5": Resistor(r: +2.), "t": Table(times: [0, "1 ms", 2e-3], values: [1, 2, 3]), "gain": Gain(k: -0.5),"#,
+        );
+        texts.push(("odd".into(), odd));
+        for (name, text) in &texts {
+            let with =
+                super::parse_with(SourceFile::new(name, text.as_str()), kirchhoff_library::REGISTRY, true);
+            let without =
+                super::parse_with(SourceFile::new(name, text.as_str()), kirchhoff_library::REGISTRY, false);
+            match (with, without) {
+                (Ok(a), Ok(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "{name}"),
+                (Err(a), Err(b)) if name == "odd" => assert_eq!(a.render(), b.render()),
+                (a, b) => panic!("{name}: {:?} / {:?}", a.map_err(|d| d.render()), b.map_err(|d| d.render())),
+            }
+        }
+        let values = crate::tokens::outline(&texts.last().unwrap().1).values;
+        use crate::tokens::ValueKind as K;
+        use K::{Number as N, Other as O};
+        assert_eq!(values, [K::String, N, N, N, N, N, O, O, N, K::String]);
     }
 
     #[test]

@@ -93,10 +93,14 @@ impl<'a> Iterator for Lexer<'a> {
             }
             let c = b[i];
             if c.is_ascii_whitespace() {
-                self.i += 1;
-            } else if b[i..].starts_with(b"//") {
+                let mut j = i + 1;
+                while j < b.len() && b[j].is_ascii_whitespace() {
+                    j += 1;
+                }
+                self.i = j;
+            } else if c == b'/' && b.get(i + 1) == Some(&b'/') {
                 self.i = text[i..].find('\n').map_or(b.len(), |k| i + k);
-            } else if b[i..].starts_with(b"/*") {
+            } else if c == b'/' && b.get(i + 1) == Some(&b'*') {
                 let mut j = i;
                 let mut level = 0;
                 while j < b.len() {
@@ -196,6 +200,51 @@ pub struct Outline {
     pub conn_strs: Vec<Span>,
     /// The span of every string in `outputs`.
     pub out_strs: Vec<Span>,
+    /// For each parameter value of `components` in file order: what it looks like.
+    pub values: Vec<ValueKind>,
+}
+
+/// How a parameter value is written, seen from its first token.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueKind {
+    /// A decimal number (`1e-5`, `-0.5`, `3`).
+    Number,
+    /// A string literal (`"1 kOhm"`).
+    String,
+    /// Anything else (a list, `inf`, a mistake): left to the parser to tell.
+    Other,
+}
+
+/// Is `s` a decimal number in the grammar every parser agrees on: optional sign, digits with at
+/// most one point (at least one digit), optional exponent with digits?
+fn is_decimal(s: &str) -> bool {
+    let b = s.as_bytes();
+    let mut i = usize::from(matches!(b.first(), Some(b'+' | b'-')));
+    let digits = |i: &mut usize| {
+        let start = *i;
+        while *i < b.len() && b[*i].is_ascii_digit() {
+            *i += 1;
+        }
+        *i - start
+    };
+    let mut n = digits(&mut i);
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        n += digits(&mut i);
+    }
+    if n == 0 {
+        return false;
+    }
+    if matches!(b.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        if matches!(b.get(i), Some(b'+' | b'-')) {
+            i += 1;
+        }
+        if digits(&mut i) == 0 {
+            return false;
+        }
+    }
+    i == b.len()
 }
 
 /// The [`Outline`] of `text`: the same as scanning [`field_tokens`] of `tokenize(text)`.
@@ -208,12 +257,14 @@ pub fn outline(text: &str) -> Outline {
         Other,
     }
     let mut out = Outline::default();
-    // The last three tokens, newest last.
-    let mut back: [Option<Token>; 3] = [None, None, None];
+    // The previous token, if it was an identifier at depth 1 (a top-level field name).
+    let mut prev_field: Option<&str> = None;
     // Inside the value of a top-level field: which, and the depth of its first token.
     let mut inside: Option<(Field, Option<usize>)> = None;
     // Component key waiting for `:`, then for its type, then for what follows the type.
     let mut pending_key: Option<(Span, u8)> = None;
+    // Parameter name seen (1), then its `:` (2): the next token is its value.
+    let mut param_stage = 0u8;
     // Only the first of a field given twice counts (the parser rejects the second).
     let mut seen = [false; 3];
     for t in Lexer::new(text) {
@@ -239,6 +290,23 @@ pub fn outline(text: &str) -> Outline {
                         if pending_key.is_none() && t.depth == key_depth && matches!(t.tok, Tok::Str(_)) {
                             pending_key = Some((t.span.clone(), 0));
                         }
+                        // A parameter's value: the token after `name:` inside a component's `(..)`.
+                        if t.depth == key_depth + 1 {
+                            if param_stage == 2 {
+                                out.values.push(match t.tok {
+                                    Tok::Other if is_decimal(&text[t.span.clone()]) => ValueKind::Number,
+                                    Tok::Str(_) => ValueKind::String,
+                                    _ => ValueKind::Other,
+                                });
+                            }
+                            param_stage = match (param_stage, t.tok) {
+                                (_, Tok::Ident(_)) if param_stage != 1 => 1,
+                                (1, Tok::Punct(':')) => 2,
+                                _ => 0,
+                            };
+                        } else {
+                            param_stage = 0;
+                        }
                     }
                     Field::Connections if matches!(t.tok, Tok::Str(_)) => out.conn_strs.push(t.span.clone()),
                     Field::Outputs if matches!(t.tok, Tok::Str(_)) => out.out_strs.push(t.span.clone()),
@@ -246,8 +314,8 @@ pub fn outline(text: &str) -> Outline {
                 }
             }
         } else if t.tok == Tok::Punct(':') {
-            if let Some(Token { tok: Tok::Ident(name), depth: 1, .. }) = &back[2] {
-                let (field, k) = match *name {
+            if let Some(name) = prev_field {
+                let (field, k) = match name {
                     "components" => (Field::Components, 0),
                     "connections" => (Field::Connections, 1),
                     "outputs" => (Field::Outputs, 2),
@@ -257,8 +325,10 @@ pub fn outline(text: &str) -> Outline {
                 inside = Some((if first { field } else { Field::Other }, None));
             }
         }
-        back.rotate_left(1);
-        back[2] = Some(t);
+        prev_field = match t.tok {
+            Tok::Ident(name) if t.depth == 1 => Some(name),
+            _ => None,
+        };
     }
     out
 }
@@ -343,7 +413,13 @@ mod tests {
             comp_keys,
             conn_strs: strings(field_tokens(&tokens, "connections")),
             out_strs: strings(field_tokens(&tokens, "outputs")),
+            values: Vec::new(),
         }
+    }
+
+    /// The outline without the value kinds (which the windows do not compute).
+    fn spans_of(text: &str) -> Outline {
+        Outline { values: Vec::new(), ..outline(text) }
     }
 
     #[test]
@@ -354,7 +430,7 @@ mod tests {
             let path = e.unwrap().path();
             if path.extension().is_some_and(|x| x == "ron") {
                 let text = std::fs::read_to_string(&path).unwrap();
-                let o = outline(&text);
+                let o = spans_of(&text);
                 assert!(!o.comp_keys.is_empty(), "{}", path.display());
                 assert_eq!(o, outline_by_windows(&text), "{}", path.display());
                 n += 1;
@@ -371,7 +447,7 @@ mod tests {
             "( components: { \"a\": R(r: 1), }, connections: [], outputs: {}, components: { \"b\": G } )",
             "( components: {",
         ] {
-            assert_eq!(outline(text), outline_by_windows(text), "{text}");
+            assert_eq!(spans_of(text), outline_by_windows(text), "{text}");
         }
     }
 }

@@ -309,7 +309,7 @@ impl Run<'_> {
         let (n, y0, names, units, differential, nsurf) = {
             let d = self.dae.borrow();
             let names: Vec<String> = d.outputs.iter().map(|o| o.name.clone()).collect();
-            let units: Vec<String> = d.outputs.iter().map(|o| o.unit.clone()).collect();
+            let units: Vec<String> = d.outputs.iter().map(|o| o.unit.to_string()).collect();
             (d.n, d.y0.clone(), names, units, d.differential.clone(), d.surfaces.len())
         };
         self.sink.header(&names, &units).map_err(|e| (e.into(), None))?;
