@@ -445,6 +445,10 @@ fn check(model: &Path) -> ExitCode {
             );
         }
     }
+    // The process ends here: freeing hundreds of thousands of small allocations one by one
+    // would only delay the exit (about 3 % of `check`'s instructions for a 10^5-component model).
+    std::mem::forget(dae);
+    std::mem::forget(nl);
     ExitCode::SUCCESS
 }
 

@@ -1,6 +1,6 @@
 //! Netlist → [`Dae`]: instantiate, connect, eliminate aliases, analyse structure, emit.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 use kirchhoff_model::{Alias, Causality, Domain, Eval, Model, Pattern, Port, Start};
 use kirchhoff_netlist::{did_you_mean, ComponentDecl, Diagnostic, Netlist, PortRef, Span};
@@ -123,7 +123,8 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     decls.sort_by(|a, b| a.name.cmp(&b.name));
     let mut insts = Vec::with_capacity(decls.len());
     let mut offset = 0;
-    let mut by_name: HashMap<&str, usize> = HashMap::with_capacity(decls.len());
+    let mut by_name: HashMap<&str, usize> =
+        HashMap::with_capacity_and_hasher(decls.len(), Default::default());
     for (ci, decl) in decls.iter().enumerate() {
         let model = (decl.ty.build)(&decl.params).map_err(|m| {
             err("kirchhoff::invalid_parameters", format!("{} `{}`: {m}", decl.ty.name, decl.name), netlist)
@@ -264,7 +265,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         }
     }
     // Group ports by node.
-    let mut node_of_root: HashMap<usize, usize> = HashMap::new();
+    let mut node_of_root: HashMap<usize, usize> = HashMap::default();
     let mut nodes: Vec<Vec<(usize, usize)>> = Vec::new();
     for (ci, inst) in insts.iter().enumerate() {
         for pi in 0..inst.ports.len() {
@@ -433,8 +434,8 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
                 island[ra] = rb;
             }
         }
-        let mut grounded: HashMap<usize, bool> = HashMap::new();
-        let mut members: HashMap<usize, Vec<(usize, usize)>> = HashMap::new();
+        let mut grounded: HashMap<usize, bool> = HashMap::default();
+        let mut members: HashMap<usize, Vec<(usize, usize)>> = HashMap::default();
         for (ci, inst) in insts.iter().enumerate() {
             for (pi, p) in inst.ports.iter().enumerate() {
                 if p.domain != Domain::Electrical {
@@ -679,15 +680,20 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         origins
             .push(Origin::Node { ports: nodes[*node].iter().map(|&(c, p)| (c as u32, p as u16)).collect() });
         // Terms merged per unknown, in order of first appearance. A ground node can have as many
-        // ports as the model has components: look terms up in a map, not by scanning.
+        // ports as the model has components: look terms up in a map, not by scanning (a scan
+        // of the few terms of an ordinary node is cheaper than a map).
         let mut t: Vec<(u32, f64)> = Vec::with_capacity(terms.len());
-        let mut at: HashMap<u32, usize> = HashMap::with_capacity(terms.len());
+        let mut at: HashMap<u32, usize> = HashMap::default();
+        let small = terms.len() <= 16;
         for &(s, sg) in terms {
             if let SlotRef::Var { idx, sign } = slot_ref[s] {
-                match at.get(&idx) {
-                    Some(&k) => t[k].1 += sg * sign,
+                let found = if small { t.iter().position(|&(u, _)| u == idx) } else { at.get(&idx).copied() };
+                match found {
+                    Some(k) => t[k].1 += sg * sign,
                     None => {
-                        at.insert(idx, t.len());
+                        if !small {
+                            at.insert(idx, t.len());
+                        }
                         t.push((idx, sg * sign));
                     }
                 }

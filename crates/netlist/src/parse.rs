@@ -2,8 +2,8 @@
 //! types, unknown parameters, wrong units and non-physical values fail *inside* the RON parser and
 //! inherit its position.
 
+use rustc_hash::FxHashSet as HashSet;
 use std::cell::RefCell;
-use std::collections::HashSet;
 use std::fmt;
 use std::sync::Arc;
 
@@ -303,7 +303,7 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
         let mut connections = None;
         let mut outputs = None;
         let mut simulation = None;
-        let mut seen = HashSet::new();
+        let mut seen = HashSet::default();
         while let Some(Key(key)) = map.next_key::<Key>()? {
             if !seen.insert(key.clone()) {
                 return Err(ctx.fail("kirchhoff::duplicate_field", format!("`{key}` is given twice"), None));
@@ -371,7 +371,7 @@ impl<'de> Visitor<'de> for ComponentsSeed<'_> {
         let ctx = self.0;
         let mut out: Vec<(String, &'static ComponentType, Params)> = Vec::new();
         // A set, not a scan of `out`: a scan made parsing quadratic (27 s for 100,000 components).
-        let mut seen: HashSet<String> = HashSet::new();
+        let mut seen: HashSet<String> = HashSet::default();
         while let Some(name) = map.next_key::<String>()? {
             if !seen.insert(name.clone()) {
                 return Err(ctx.fail_at(
@@ -675,7 +675,7 @@ impl<'de> Visitor<'de> for OutputsSeed<'_> {
     }
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         let mut out: Vec<(String, String)> = Vec::new();
-        let mut seen: HashSet<String> = HashSet::new();
+        let mut seen: HashSet<String> = HashSet::default();
         while let Some((k, v)) = map.next_entry::<String, String>()? {
             if !seen.insert(k.clone()) {
                 return Err(self.0.fail(

@@ -85,43 +85,56 @@ impl<'a> Iterator for Lexer<'a> {
     fn next(&mut self) -> Option<Token<'a>> {
         let text = self.text;
         let b = text.as_bytes();
-        let depth = self.depth;
+        let n = b.len();
+        let mut i = self.i;
         loop {
-            let i = self.i;
-            if i >= b.len() {
+            while i < n && b[i].is_ascii_whitespace() {
+                i += 1;
+            }
+            if i >= n {
+                self.i = n;
                 return None;
             }
             let c = b[i];
-            if c.is_ascii_whitespace() {
-                let mut j = i + 1;
-                while j < b.len() && b[j].is_ascii_whitespace() {
-                    j += 1;
+            let depth = self.depth;
+            let (tok, end) = match c {
+                b'/' if b.get(i + 1) == Some(&b'/') => {
+                    i = b[i..].iter().position(|&x| x == b'\n').map_or(n, |k| i + k);
+                    continue;
                 }
-                self.i = j;
-            } else if c == b'/' && b.get(i + 1) == Some(&b'/') {
-                self.i = text[i..].find('\n').map_or(b.len(), |k| i + k);
-            } else if c == b'/' && b.get(i + 1) == Some(&b'*') {
-                let mut j = i;
-                let mut level = 0;
-                while j < b.len() {
-                    if b[j..].starts_with(b"/*") {
-                        level += 1;
-                        j += 2;
-                    } else if b[j..].starts_with(b"*/") {
-                        level -= 1;
-                        j += 2;
-                        if level == 0 {
-                            break;
+                b'/' if b.get(i + 1) == Some(&b'*') => {
+                    let mut level = 0;
+                    while i < n {
+                        if b[i..].starts_with(b"/*") {
+                            level += 1;
+                            i += 2;
+                        } else if b[i..].starts_with(b"*/") {
+                            level -= 1;
+                            i += 2;
+                            if level == 0 {
+                                break;
+                            }
+                        } else {
+                            i += 1;
                         }
+                    }
+                    continue;
+                }
+                b'"' => {
+                    let mut j = i + 1;
+                    while j < n && b[j] != b'"' {
+                        j += if b[j] == b'\\' { 2 } else { 1 };
+                    }
+                    if j < n {
+                        (Tok::Str(&text[i + 1..j]), j + 1)
                     } else {
-                        j += 1;
+                        // Not closed (an escape at the very end may step past the text).
+                        (Tok::Str(text.get(i + 1..).unwrap_or("")), n)
                     }
                 }
-                self.i = j;
-            } else if c == b'"' || (c == b'r' && matches!(b.get(i + 1), Some(b'"' | b'#'))) {
-                let (content, end) = if c == b'r' {
+                b'r' if matches!(b.get(i + 1), Some(b'"' | b'#')) => {
                     let hashes = b[i + 1..].iter().take_while(|&&h| h == b'#').count();
-                    let mut open = (i + 1 + hashes + 1).min(b.len());
+                    let mut open = (i + 1 + hashes + 1).min(n);
                     while !text.is_char_boundary(open) {
                         open += 1;
                     }
@@ -129,61 +142,42 @@ impl<'a> Iterator for Lexer<'a> {
                         .windows(hashes + 1)
                         .position(|w| w[0] == b'"' && w[1..].iter().all(|&h| h == b'#'));
                     match close_at {
-                        Some(k) => (&text[open..open + k], open + k + 1 + hashes),
-                        None => (&text[open..], b.len()),
+                        Some(k) => (Tok::Str(&text[open..open + k]), open + k + 1 + hashes),
+                        None => (Tok::Str(&text[open..]), n),
                     }
-                } else {
+                }
+                b'a'..=b'z' | b'A'..=b'Z' | b'_' => {
                     let mut j = i + 1;
-                    let mut end = None;
-                    while j < b.len() {
-                        match b[j] {
-                            b'"' => {
-                                end = Some(j);
-                                break;
-                            }
-                            b'\\' => j += 2,
-                            _ => j += 1,
-                        }
+                    while j < n && (b[j].is_ascii_alphanumeric() || b[j] == b'_') {
+                        j += 1;
                     }
-                    match end {
-                        Some(e) => (&text[i + 1..e], e + 1),
-                        // An escape at the very end may step past the text.
-                        None => (text.get(i + 1..).unwrap_or(""), b.len()),
+                    (Tok::Ident(&text[i..j]), j)
+                }
+                b'0'..=b'9' | b'-' | b'+' | b'.' => {
+                    let mut j = i + 1;
+                    while j < n && (b[j].is_ascii_alphanumeric() || matches!(b[j], b'.' | b'_' | b'-' | b'+'))
+                    {
+                        j += 1;
                     }
-                };
-                self.i = end;
-                return Some(Token { tok: Tok::Str(content), span: i..end, depth });
-            } else if c.is_ascii_alphabetic() || c == b'_' {
-                let mut j = i;
-                while j < b.len() && (b[j].is_ascii_alphanumeric() || b[j] == b'_') {
-                    j += 1;
+                    (Tok::Other, j)
                 }
-                self.i = j;
-                return Some(Token { tok: Tok::Ident(&text[i..j]), span: i..j, depth });
-            } else if c.is_ascii_digit() || c == b'-' || c == b'+' || c == b'.' {
-                let mut j = i + 1;
-                while j < b.len()
-                    && (b[j].is_ascii_alphanumeric() || matches!(b[j], b'.' | b'_' | b'-' | b'+'))
-                {
-                    j += 1;
+                b'(' | b'[' | b'{' => {
+                    self.depth += 1;
+                    (Tok::Punct(c as char), i + 1)
                 }
-                self.i = j;
-                return Some(Token { tok: Tok::Other, span: i..j, depth });
-            } else {
-                let ch = text[i..].chars().next().unwrap_or(' ');
-                let len = ch.len_utf8();
-                self.i = i + len;
-                let tok = Token { tok: Tok::Punct(ch), span: i..i + len, depth };
-                match ch {
-                    '(' | '[' | '{' => self.depth += 1,
-                    ')' | ']' | '}' => {
-                        self.depth = depth.saturating_sub(1);
-                        return Some(Token { depth: self.depth, ..tok });
-                    }
-                    _ => {}
+                b')' | b']' | b'}' => {
+                    self.depth = depth.saturating_sub(1);
+                    self.i = i + 1;
+                    return Some(Token { tok: Tok::Punct(c as char), span: i..i + 1, depth: self.depth });
                 }
-                return Some(tok);
-            }
+                0..=0x7f => (Tok::Punct(c as char), i + 1),
+                _ => {
+                    let ch = text[i..].chars().next().unwrap_or(' ');
+                    (Tok::Punct(ch), i + ch.len_utf8())
+                }
+            };
+            self.i = end;
+            return Some(Token { tok, span: i..end, depth });
         }
     }
 }
