@@ -13,7 +13,9 @@ use serde::de::{
 };
 
 use crate::diagnostic::{did_you_mean, Diagnostic, SourceFile, Span};
-use crate::tokens::{field_tokens, outline, token_before, tokenize, Outline, Tok, Token, ValueKind};
+use crate::tokens::{
+    field_tokens, outline, outline_feeding, token_before, tokenize, Outline, Tok, Token, ValueKind,
+};
 use crate::{ComponentDecl, Connection, LinearSolverChoice, Netlist, OutputDecl, PortRef, Settings};
 
 /// A semantic error raised inside a visitor; ron adds the position.
@@ -59,14 +61,52 @@ struct Ctx {
     registry: Registry,
     pending: RefCell<Option<Pending>>,
     /// For each component in file order: is its type followed by `(`? (`Ground` or `Ground()`.)
-    parens: RefCell<std::collections::VecDeque<bool>>,
+    parens: RefCell<Option<Feed<bool>>>,
     /// For each component parameter in file order: how its value is written, so that a number
     /// is read as a number directly (`deserialize_any` makes `ron` try an identifier first and
     /// allocate an error for every number). `None`: no hints, every value read as any.
-    values: RefCell<Option<std::collections::VecDeque<ValueKind>>>,
+    values: RefCell<Option<Feed<ValueKind>>>,
+}
+
+/// Files from this size on are outlined on a second thread while they are parsed.
+const PARALLEL_OUTLINE: usize = 1 << 20;
+/// Hints handed from the outline to the parser at a time.
+const BATCH: usize = 4096;
+
+/// Hints in file order: all known, or handed over in batches by the outline's thread.
+struct Feed<T> {
+    items: std::vec::IntoIter<T>,
+    more: Option<std::sync::mpsc::Receiver<Vec<T>>>,
+}
+
+impl<T> Feed<T> {
+    fn of(items: Vec<T>) -> Self {
+        Feed { items: items.into_iter(), more: None }
+    }
+    fn from_channel(rx: std::sync::mpsc::Receiver<Vec<T>>) -> Self {
+        Feed { items: Vec::new().into_iter(), more: Some(rx) }
+    }
+    /// The next hint, waiting for the outline if it has not got there yet; `None` past the end.
+    fn next(&mut self) -> Option<T> {
+        loop {
+            if let Some(x) = self.items.next() {
+                return Some(x);
+            }
+            let batch = self.more.as_ref()?.recv().ok()?;
+            self.items = batch.into_iter();
+        }
+    }
 }
 
 impl Ctx {
+    fn new(registry: Registry, parens: Feed<bool>, values: Option<Feed<ValueKind>>) -> Self {
+        Ctx {
+            registry,
+            pending: RefCell::new(None),
+            parens: RefCell::new(Some(parens)),
+            values: RefCell::new(values),
+        }
+    }
     fn fail<E: de::Error>(&self, code: &'static str, message: String, help: Option<String>) -> E {
         let e = E::custom(&message);
         *self.pending.borrow_mut() = Some(Pending { code, message, help, anchor: Anchor::None });
@@ -106,36 +146,59 @@ pub(crate) fn parse_with(
     registry: Registry,
     hints: bool,
 ) -> Result<Netlist, Diagnostic> {
-    // The tokens are kept only to explain an error; a correct file needs its outline only.
-    let Outline { parens, comp_keys, conn_strs, out_strs, values } = outline(&src.text);
-    let ctx = Ctx {
-        registry,
-        pending: RefCell::new(None),
-        parens: RefCell::new(parens.clone().into()),
-        values: RefCell::new(Some(values.into())),
-    };
-    let first = if hints {
-        ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx))
+    // The tokens are kept only to explain an error; a correct file needs its outline only. A
+    // large file is outlined on a second thread while `ron` parses it: the parser takes each
+    // component's hints as the outline hands them over, in batches.
+    let text: &str = &src.text;
+    let (outline, first) = if text.len() < PARALLEL_OUTLINE {
+        let o = outline(text);
+        let ctx = Ctx::new(registry, Feed::of(o.parens.clone()), hints.then(|| Feed::of(o.values.clone())));
+        let first =
+            hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten();
+        (o, first)
     } else {
-        Err(ron::error::SpannedError {
-            code: ron::Error::Eof,
-            position: ron::error::Position { line: 0, col: 0 },
+        std::thread::scope(|scope| {
+            let (ptx, prx) = std::sync::mpsc::channel::<Vec<bool>>();
+            let (vtx, vrx) = std::sync::mpsc::channel::<Vec<ValueKind>>();
+            let outliner = scope.spawn(move || {
+                let (mut pb, mut vb) = (Vec::with_capacity(BATCH), Vec::with_capacity(BATCH));
+                // A send fails only when the parser has stopped (an error): the outline goes on.
+                let o = outline_feeding(
+                    text,
+                    |p| {
+                        pb.push(p);
+                        if pb.len() == BATCH {
+                            let _ = ptx.send(std::mem::replace(&mut pb, Vec::with_capacity(BATCH)));
+                        }
+                    },
+                    |v| {
+                        vb.push(v);
+                        if vb.len() == BATCH {
+                            let _ = vtx.send(std::mem::replace(&mut vb, Vec::with_capacity(BATCH)));
+                        }
+                    },
+                );
+                let _ = ptx.send(pb);
+                let _ = vtx.send(vb);
+                o
+            });
+            let ctx = Ctx::new(registry, Feed::from_channel(prx), hints.then(|| Feed::from_channel(vrx)));
+            let first =
+                hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten();
+            // Nothing more is taken from the outline: dropping the feeds lets it finish freely.
+            drop(ctx.parens.take());
+            drop(ctx.values.take());
+            let o = outliner.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+            (o, first)
         })
     };
+    let Outline { parens, comp_keys, conn_strs, out_strs, .. } = outline;
     // A file with an error is parsed again without the outline's hints on how values are
     // written, so that what is reported never depends on them.
-    let (ctx, result) = match first {
-        Ok(raw) => (ctx, Ok(raw)),
-        Err(_) => {
-            let ctx = Ctx {
-                registry,
-                pending: RefCell::new(None),
-                parens: RefCell::new(parens.into()),
-                values: RefCell::new(None),
-            };
-            let result = ron::Options::default().from_str_seed(&src.text, NetlistSeed(&ctx));
-            (ctx, result)
-        }
+    let ctx = Ctx::new(registry, Feed::of(parens), None);
+    let result = match first {
+        Some(raw) => Ok(raw),
+        None => ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)),
     };
     let raw = match result {
         Ok(raw) => raw,
@@ -426,7 +489,7 @@ impl<'de> Visitor<'de> for ComponentSeed<'_> {
                 Some(help),
             ));
         };
-        let has_parens = ctx.parens.borrow_mut().pop_front().unwrap_or(true);
+        let has_parens = ctx.parens.borrow_mut().as_mut().and_then(Feed::next).unwrap_or(true);
         let params = if has_parens {
             variant.struct_variant(&[], ParamsSeed { ctx, ty, name: self.name })?
         } else {
@@ -602,7 +665,7 @@ impl<'de> DeserializeSeed<'de> for ValueSeed<'_> {
     fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Value, D::Error> {
         let kind = match self.owner {
             Owner::Component(..) => {
-                self.ctx.values.borrow_mut().as_mut().and_then(|v| v.pop_front()).unwrap_or(ValueKind::Other)
+                self.ctx.values.borrow_mut().as_mut().and_then(Feed::next).unwrap_or(ValueKind::Other)
             }
             Owner::Setting(_) => ValueKind::Other,
         };
@@ -866,6 +929,52 @@ mod tests {
         use crate::tokens::ValueKind as K;
         use K::{Number as N, Other as O};
         assert_eq!(values, [K::String, N, N, N, N, N, O, O, N, K::String]);
+    }
+
+    /// A file large enough to be outlined on a second thread, with components with and without
+    /// parentheses and values of every kind: it parses, to the same netlist as without hints,
+    /// and an error in it is reported as in a small file.
+    #[test]
+    fn a_large_file_outlined_on_a_second_thread_parses_the_same() {
+        use crate::diagnostic::SourceFile;
+        let file = |ks: std::ops::Range<usize>| {
+            let mut text = String::from("(\n    version: 1,\n    components: {\n");
+            for k in ks.clone() {
+                text.push_str(&format!(
+                    "        \"r{k}\": Resistor(r: {}),\n        \"c{k}\": Capacitor(c: \"{} uF\", v0: 0),\n        \"g{k}\": Ground,\n",
+                    1.0 + k as f64 * 1e-3,
+                    k + 1
+                ));
+            }
+            text.push_str("    },\n    connections: [\n");
+            for k in ks {
+                text.push_str(&format!(
+                    "        [\"r{k}.p\", \"c{k}.p\"], [\"r{k}.n\", \"c{k}.n\", \"g{k}.p\"],\n"
+                ));
+            }
+            text.push_str("    ],\n    simulation: (stop: 1),\n)\n");
+            text
+        };
+        let n = 12_000;
+        let text = file(0..n);
+        assert!(text.len() > super::PARALLEL_OUTLINE);
+        let parse = |t: &str, hints| {
+            super::parse_with(SourceFile::new("big.ron", t), kirchhoff_library::REGISTRY, hints)
+        };
+        let a = parse(&text, true).map_err(|d| d.render()).unwrap();
+        assert_eq!(a.components.len(), 3 * n);
+        assert_eq!(a.components[3 * 7].params.get("r"), 1.007);
+        let b = parse(&text, false).map_err(|d| d.render()).unwrap();
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        // The same mistake near the end of the large file and in a small one.
+        let bad = |t: &str| t.replacen("Capacitor(c: \"11999 uF\"", "Capacitor(c: \"11999 uV\"", 1);
+        assert_ne!(bad(&text), text);
+        let big_err = parse(&bad(&text), true).unwrap_err();
+        assert_eq!(big_err.code, "kirchhoff::bad_unit");
+        let small = file(n - 3..n);
+        assert!(small.len() < super::PARALLEL_OUTLINE);
+        let small_err = parse(&bad(&small), true).unwrap_err();
+        assert_eq!(big_err.message, small_err.message);
     }
 
     #[test]

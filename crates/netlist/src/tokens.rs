@@ -243,6 +243,12 @@ fn is_decimal(s: &str) -> bool {
 
 /// The [`Outline`] of `text`: the same as scanning [`field_tokens`] of `tokenize(text)`.
 pub fn outline(text: &str) -> Outline {
+    outline_feeding(text, |_| {}, |_| {})
+}
+
+/// [`outline`], handing each component's parenthesis flag and each parameter's value kind to
+/// `paren` and `value` as soon as they are seen (so that a parser can start on them at once).
+pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl FnMut(ValueKind)) -> Outline {
     #[derive(PartialEq)]
     enum Field {
         Components,
@@ -277,7 +283,10 @@ pub fn outline(text: &str) -> Outline {
                                     pending_key = Some((span, 1));
                                 }
                                 (1, Tok::Ident(_)) => pending_key = Some((span, 2)),
-                                (2, tok) => out.parens.push(tok == Tok::Punct('(')),
+                                (2, tok) => {
+                                    out.parens.push(tok == Tok::Punct('('));
+                                    paren(tok == Tok::Punct('('));
+                                }
                                 _ => {}
                             }
                         }
@@ -287,11 +296,13 @@ pub fn outline(text: &str) -> Outline {
                         // A parameter's value: the token after `name:` inside a component's `(..)`.
                         if t.depth == key_depth + 1 {
                             if param_stage == 2 {
-                                out.values.push(match t.tok {
+                                let kind = match t.tok {
                                     Tok::Other if is_decimal(&text[t.span.clone()]) => ValueKind::Number,
                                     Tok::Str(_) => ValueKind::String,
                                     _ => ValueKind::Other,
-                                });
+                                };
+                                out.values.push(kind);
+                                value(kind);
                             }
                             param_stage = match (param_stage, t.tok) {
                                 (_, Tok::Ident(_)) if param_stage != 1 => 1,
