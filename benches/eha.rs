@@ -1,5 +1,6 @@
 //! EHA benchmarks: parse, compile and solve of `models/eha.ron` beside the hand-written model, and
-//! the solve's scaling with the number of independent EHAs (dense and KLU).
+//! the solve's scaling with the number of independent EHAs (dense and KLU; N = 1000 only with
+//! `KIRCHHOFF_BENCH_FLEET_1000=1`, it takes about 14 minutes).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
@@ -46,6 +47,17 @@ fn scaling(c: &mut Criterion) {
         }
     }
     g.finish();
+    // N = 1000 takes about 80 s per solve (14 minutes for criterion's ten samples): opt-in.
+    if std::env::var_os("KIRCHHOFF_BENCH_FLEET_1000").is_some() {
+        let mut g = c.benchmark_group("eha_fleet_0.15s");
+        g.sample_size(10);
+        let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet(1000, 0.15, "klu")).unwrap();
+        let opts = kirchhoff::options(&nl.simulation);
+        g.bench_with_input(BenchmarkId::new("klu", 1000), &1000, |b, _| {
+            b.iter(|| kirchhoff::run_netlist(&nl, &opts).unwrap());
+        });
+        g.finish();
+    }
 }
 
 criterion_group!(benches, nominal, scaling);
