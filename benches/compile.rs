@@ -82,7 +82,10 @@ fn main() {
         );
         return;
     }
-    peak_memory_table();
+    // Only when benchmarking (`cargo bench`), not when `cargo test --benches` runs the bench once.
+    if std::env::args().any(|a| a == "--bench") {
+        peak_memory_table();
+    }
     let mut c = Criterion::default().configure_from_args();
     timings(&mut c);
     c.final_summary();

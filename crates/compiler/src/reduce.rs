@@ -773,14 +773,17 @@ impl Dae {
         let mut merged_dep: Vec<(u32, u32)> = Vec::new();
         let mut merged_rows: Vec<(u32, u32)> = Vec::new();
         {
-            // ((rate, factor), state, its start, its row)
-            let mut groups: Vec<((u32, u64), u32, f64, usize)> = Vec::new();
+            // (rate, factor) → the group's first state, its start, its row. A map, not a scan:
+            // a hydraulic line has one integrator per volume (the scan made this quadratic).
+            let mut groups: rustc_hash::FxHashMap<(u32, u64), (u32, f64, usize)> = Default::default();
             for (j, x, v, f) in self.integrators(rows, &src) {
                 let key = (v, f.to_bits());
                 let x0 = self.y0[x as usize];
-                match groups.iter().find(|g| g.0 == key) {
-                    None => groups.push((key, x, x0, j)),
-                    Some(&(_, r, r0, jr)) => {
+                match groups.get(&key) {
+                    None => {
+                        groups.insert(key, (x, x0, j));
+                    }
+                    Some(&(r, r0, jr)) => {
                         merged_rows.push((j as u32, jr as u32));
                         used[j] = true;
                         is_kept[x as usize] = false;

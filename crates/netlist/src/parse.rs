@@ -150,38 +150,42 @@ pub(crate) fn parse_with(
     // large file is outlined on a second thread while `ron` parses it: the parser takes each
     // component's hints as the outline hands them over, in batches.
     let text: &str = &src.text;
-    let (outline, first) = if text.len() < PARALLEL_OUTLINE {
+    let sequential = || {
         let o = outline(text);
         let ctx = Ctx::new(registry, Feed::of(o.parens.clone()), hints.then(|| Feed::of(o.values.clone())));
         let first =
             hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten();
         (o, first)
-    } else {
+    };
+    let threaded = || {
         std::thread::scope(|scope| {
             let (ptx, prx) = std::sync::mpsc::channel::<Vec<bool>>();
             let (vtx, vrx) = std::sync::mpsc::channel::<Vec<ValueKind>>();
-            let outliner = scope.spawn(move || {
-                let (mut pb, mut vb) = (Vec::with_capacity(BATCH), Vec::with_capacity(BATCH));
-                // A send fails only when the parser has stopped (an error): the outline goes on.
-                let o = outline_feeding(
-                    text,
-                    |p| {
-                        pb.push(p);
-                        if pb.len() == BATCH {
-                            let _ = ptx.send(std::mem::replace(&mut pb, Vec::with_capacity(BATCH)));
-                        }
-                    },
-                    |v| {
-                        vb.push(v);
-                        if vb.len() == BATCH {
-                            let _ = vtx.send(std::mem::replace(&mut vb, Vec::with_capacity(BATCH)));
-                        }
-                    },
-                );
-                let _ = ptx.send(pb);
-                let _ = vtx.send(vb);
-                o
-            });
+            let outliner =
+                std::thread::Builder::new().name("outline".into()).spawn_scoped(scope, move || {
+                    let (mut pb, mut vb) = (Vec::with_capacity(BATCH), Vec::with_capacity(BATCH));
+                    // A send fails only when the parser has stopped (an error): the outline goes on.
+                    let o = outline_feeding(
+                        text,
+                        |p| {
+                            pb.push(p);
+                            if pb.len() == BATCH {
+                                let _ = ptx.send(std::mem::replace(&mut pb, Vec::with_capacity(BATCH)));
+                            }
+                        },
+                        |v| {
+                            vb.push(v);
+                            if vb.len() == BATCH {
+                                let _ = vtx.send(std::mem::replace(&mut vb, Vec::with_capacity(BATCH)));
+                            }
+                        },
+                    );
+                    let _ = ptx.send(pb);
+                    let _ = vtx.send(vb);
+                    o
+                });
+            // No thread to be had (a process limit): the caller outlines first, then parses.
+            let outliner = outliner.ok()?;
             let ctx = Ctx::new(registry, Feed::from_channel(prx), hints.then(|| Feed::from_channel(vrx)));
             let first =
                 hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten();
@@ -189,9 +193,11 @@ pub(crate) fn parse_with(
             drop(ctx.parens.take());
             drop(ctx.values.take());
             let o = outliner.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
-            (o, first)
+            Some((o, first))
         })
     };
+    let (outline, first) =
+        if text.len() < PARALLEL_OUTLINE { sequential() } else { threaded().unwrap_or_else(sequential) };
     let Outline { parens, comp_keys, conn_strs, out_strs, .. } = outline;
     // A file with an error is parsed again without the outline's hints on how values are
     // written, so that what is reported never depends on them.
@@ -911,7 +917,8 @@ mod tests {
         let odd = BASE.replace(
             r#""r": Resistor(r: "1 kOhm"),"#,
             r#""r": Resistor(r: 1e3), "r2": Resistor(r: 1000), "r3": Resistor(r: 1.5E+3), "r4": Resistor(r: .5),
-        "r5": Resistor(r: +2.), "t": Table(times: [0, "1 ms", 2e-3], values: [1, 2, 3]), "gain": Gain(k: -0.5),"#,
+        "r5": Resistor(r: +2.), "t": Table(times: [0, "1 ms", 2e-3], values: [1, 2, 3]), "gain": Gain(k: -0.5),
+        "g0": Gain(k: -0), "g00": Gain(k: -00), "g1": Gain(k: +0), "g2": Gain(k: -0.0),"#,
         );
         texts.push(("odd".into(), odd));
         for (name, text) in &texts {
@@ -928,7 +935,7 @@ mod tests {
         let values = crate::tokens::outline(&texts.last().unwrap().1).values;
         use crate::tokens::ValueKind as K;
         use K::{Number as N, Other as O};
-        assert_eq!(values, [K::String, N, N, N, N, N, O, O, N, K::String]);
+        assert_eq!(values, [K::String, N, N, N, N, N, O, O, N, O, O, N, N, K::String]);
     }
 
     /// A file large enough to be outlined on a second thread, with components with and without
@@ -1011,6 +1018,32 @@ mod tests {
                 (at(&text, "\"r\": Resistor"), "first defined here".into())
             ]
         );
+    }
+
+    /// A raw-string key's backslash is not an escape: a duplicate of it is found at its first
+    /// definition too.
+    #[test]
+    fn duplicate_raw_string_key_points_at_both_definitions() {
+        let text = BASE.replace(
+            "        \"gnd\": Ground,\n",
+            "        \"gnd\": Ground,\n        r\"x\\y\": Resistor(r: 5),\n        r\"x\\y\": Resistor(r: 6),\n",
+        );
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::duplicate_component");
+        let labels = labels(&d);
+        assert_eq!(labels.len(), 2, "{labels:?}");
+        assert_eq!(labels[1], (at(&text, "r\"x\\y\": Resistor(r: 5)"), "first defined here".into()));
+    }
+
+    /// Non-ASCII text inside a block comment (the tokenizer used to panic on it).
+    #[test]
+    fn non_ascii_text_in_comments_parses() {
+        let text =
+            BASE.replace("    version: 1,", "    version: 1, /* Ω µF ° */ // ü\n    /* nested /* ∂ */ é */");
+        let nl = parse("m.ron", &text, kirchhoff_library::REGISTRY).map_err(|d| d.render()).unwrap();
+        assert_eq!(nl.components.len(), 4);
+        let bad = text.replace("\"1 kOhm\"", "\"1 kV\"");
+        assert_eq!(error(&bad).code, "kirchhoff::bad_unit");
     }
 
     #[test]

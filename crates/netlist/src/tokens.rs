@@ -8,8 +8,8 @@ use crate::diagnostic::Span;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Tok<'a> {
     /// A string literal: the text between its quotes, escapes not yet processed (see
-    /// [`Tok::string`]).
-    Str(&'a str),
+    /// [`Tok::string`]); `true` for a raw string (`r"…"`, `r#"…"#`), whose text has no escapes.
+    Str(&'a str, bool),
     /// An identifier.
     Ident(&'a str),
     /// A number or other bare word.
@@ -21,8 +21,8 @@ pub enum Tok<'a> {
 impl Tok<'_> {
     /// The value of a string literal, escapes processed (`\n`, `\t`, and `\x` for any other x).
     pub fn string(&self) -> Option<std::borrow::Cow<'_, str>> {
-        let Tok::Str(raw) = *self else { return None };
-        if !raw.contains('\\') {
+        let Tok::Str(raw, is_raw) = *self else { return None };
+        if is_raw || !raw.contains('\\') {
             return Some(raw.into());
         }
         let mut s = String::with_capacity(raw.len());
@@ -126,10 +126,10 @@ impl<'a> Iterator for Lexer<'a> {
                         j += if b[j] == b'\\' { 2 } else { 1 };
                     }
                     if j < n {
-                        (Tok::Str(&text[i + 1..j]), j + 1)
+                        (Tok::Str(&text[i + 1..j], false), j + 1)
                     } else {
                         // Not closed (an escape at the very end may step past the text).
-                        (Tok::Str(text.get(i + 1..).unwrap_or("")), n)
+                        (Tok::Str(text.get(i + 1..).unwrap_or(""), false), n)
                     }
                 }
                 b'r' if matches!(b.get(i + 1), Some(b'"' | b'#')) => {
@@ -142,8 +142,8 @@ impl<'a> Iterator for Lexer<'a> {
                         .windows(hashes + 1)
                         .position(|w| w[0] == b'"' && w[1..].iter().all(|&h| h == b'#'));
                     match close_at {
-                        Some(k) => (Tok::Str(&text[open..open + k]), open + k + 1 + hashes),
-                        None => (Tok::Str(&text[open..]), n),
+                        Some(k) => (Tok::Str(&text[open..open + k], true), open + k + 1 + hashes),
+                        None => (Tok::Str(&text[open..], true), n),
                     }
                 }
                 b'a'..=b'z' | b'A'..=b'Z' | b'_' => {
@@ -229,6 +229,7 @@ fn is_decimal(s: &str) -> bool {
     if n == 0 {
         return false;
     }
+    let integer = !s.contains(['.', 'e', 'E']);
     if matches!(b.get(i), Some(b'e' | b'E')) {
         i += 1;
         if matches!(b.get(i), Some(b'+' | b'-')) {
@@ -238,7 +239,10 @@ fn is_decimal(s: &str) -> bool {
             return false;
         }
     }
-    i == b.len()
+    // `-0` written as an integer is +0 to `ron` (an integer) but -0 to a float parser: left to
+    // the parser.
+    let negative_zero = integer && b.first() == Some(&b'-') && b[1..].iter().all(|&c| c == b'0');
+    i == b.len() && !negative_zero
 }
 
 /// The [`Outline`] of `text`: the same as scanning [`field_tokens`] of `tokenize(text)`.
@@ -290,7 +294,7 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
                                 _ => {}
                             }
                         }
-                        if pending_key.is_none() && t.depth == key_depth && matches!(t.tok, Tok::Str(_)) {
+                        if pending_key.is_none() && t.depth == key_depth && matches!(t.tok, Tok::Str(..)) {
                             pending_key = Some((t.span.clone(), 0));
                         }
                         // A parameter's value: the token after `name:` inside a component's `(..)`.
@@ -298,7 +302,7 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
                             if param_stage == 2 {
                                 let kind = match t.tok {
                                     Tok::Other if is_decimal(&text[t.span.clone()]) => ValueKind::Number,
-                                    Tok::Str(_) => ValueKind::String,
+                                    Tok::Str(..) => ValueKind::String,
                                     _ => ValueKind::Other,
                                 };
                                 out.values.push(kind);
@@ -313,8 +317,8 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
                             param_stage = 0;
                         }
                     }
-                    Field::Connections if matches!(t.tok, Tok::Str(_)) => out.conn_strs.push(t.span.clone()),
-                    Field::Outputs if matches!(t.tok, Tok::Str(_)) => out.out_strs.push(t.span.clone()),
+                    Field::Connections if matches!(t.tok, Tok::Str(..)) => out.conn_strs.push(t.span.clone()),
+                    Field::Outputs if matches!(t.tok, Tok::Str(..)) => out.out_strs.push(t.span.clone()),
                     _ => {}
                 }
             }
@@ -392,7 +396,7 @@ mod tests {
     fn outline_by_windows(text: &str) -> Outline {
         let tokens = tokenize(text);
         let strings = |toks: &[Token]| -> Vec<Span> {
-            toks.iter().filter(|t| matches!(t.tok, Tok::Str(_))).map(|t| t.span.clone()).collect()
+            toks.iter().filter(|t| matches!(t.tok, Tok::Str(..))).map(|t| t.span.clone()).collect()
         };
         let comp_toks = field_tokens(&tokens, "components");
         let key_depth = comp_toks.first().map_or(0, |t| t.depth + 1);
@@ -400,7 +404,7 @@ mod tests {
             .windows(4)
             .filter(|w| {
                 w[0].depth == key_depth
-                    && matches!(w[0].tok, Tok::Str(_))
+                    && matches!(w[0].tok, Tok::Str(..))
                     && w[1].tok == Tok::Punct(':')
                     && matches!(w[2].tok, Tok::Ident(_))
             })
@@ -409,7 +413,7 @@ mod tests {
         let comp_keys = comp_toks
             .windows(2)
             .filter(|w| {
-                w[0].depth == key_depth && matches!(w[0].tok, Tok::Str(_)) && w[1].tok == Tok::Punct(':')
+                w[0].depth == key_depth && matches!(w[0].tok, Tok::Str(..)) && w[1].tok == Tok::Punct(':')
             })
             .map(|w| w[0].span.clone())
             .collect();
