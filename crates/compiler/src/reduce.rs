@@ -250,6 +250,93 @@ fn schedule(
     Chain { init, ops }
 }
 
+/// The independent subsystems of a model (a fleet of separate machines in one file): a label per
+/// unknown, equal for unknowns joined by a row, a component or a merged state.
+fn subsystems(
+    rows: &Rows<(u32, bool, bool)>,
+    comps: &[CompiledComponent],
+    steps: &[Step],
+    n: usize,
+) -> Vec<u32> {
+    fn root(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            p[i as usize] = p[p[i as usize] as usize];
+            i = p[i as usize];
+        }
+        i
+    }
+    let mut p: Vec<u32> = (0..n as u32).collect();
+    let join = |p: &mut Vec<u32>, a: u32, b: u32| {
+        let (ra, rb) = (root(p, a), root(p, b));
+        p[ra as usize] = rb;
+    };
+    for row in rows.iter() {
+        for w in row.windows(2) {
+            join(&mut p, w[0].0, w[1].0);
+        }
+    }
+    for c in comps {
+        let mut vars = c.slots.iter().filter_map(|s| match *s {
+            SlotRef::Var { idx, .. } => Some(idx),
+            SlotRef::Const(_) => None,
+        });
+        if let Some(first) = vars.next() {
+            for v in vars {
+                join(&mut p, first, v);
+            }
+        }
+    }
+    for st in steps {
+        if let Src::Offset { from, .. } = st.src {
+            join(&mut p, st.u, from);
+        }
+    }
+    (0..n as u32).map(|i| root(&mut p, i)).collect()
+}
+
+/// Groups a chain's operations by independent subsystem, in the order the subsystems first
+/// appear, keeping the order within each. Operations of different subsystems share no unknown
+/// and no row, so the results are the same to the last bit; what changes is that one pass
+/// through the chain works on one subsystem's memory at a time instead of sweeping the whole
+/// model several times (a fleet of 1000 EHAs).
+fn localize(
+    ch: &mut Chain,
+    sub: &[u32],
+    comps: &[CompiledComponent],
+    sums: &[NodeSum],
+    rows: &Rows<(u32, bool, bool)>,
+) {
+    let unknown_of = |op: &Op| -> Option<u32> {
+        match *op {
+            Op::Eval(c) => comps[c as usize].slots.iter().find_map(|s| match *s {
+                SlotRef::Var { idx, .. } => Some(idx),
+                SlotRef::Const(_) => None,
+            }),
+            Op::FromRow { u, .. }
+            | Op::FromNode { u, .. }
+            | Op::FromOffset { u, .. }
+            | Op::FromLin { u, .. } => Some(u),
+            Op::NodeRow(ns) => rows[sums[ns as usize].row].first().map(|t| t.0),
+            Op::LinRow { row, .. } => rows[row as usize].first().map(|t| t.0),
+        }
+    };
+    let mut rank: rustc_hash::FxHashMap<u32, u32> = Default::default();
+    let mut last = 0u32;
+    let mut keyed: Vec<(u32, Op)> = Vec::with_capacity(ch.ops.len());
+    for op in ch.ops.drain(..) {
+        // An operation that touches no unknown stays with the one before it.
+        if let Some(u) = unknown_of(&op) {
+            let next = rank.len() as u32;
+            last = *rank.entry(sub[u as usize]).or_insert(next);
+        }
+        keyed.push((last, op));
+    }
+    if rank.len() > 1 {
+        keyed.sort_by_key(|&(k, _)| k); // stable
+    }
+    ch.ops = keyed.into_iter().map(|(_, op)| op).collect();
+}
+
 /// Reorders the substitution `steps` (a valid causal order) into another causal order that lets
 /// one evaluation of a component serve several of its rows: among the steps whose inputs are all
 /// computed, it takes first the rows that the last evaluated component still gives, then node
@@ -1028,11 +1115,17 @@ impl Dae {
         });
         let ncomps = self.comps.len();
         let (gathers, slot_init) = gathers(&self.comps, rows);
+        let sub = subsystems(rows, &self.comps, &steps, n);
+        let chain = |steps: &[Step], kept: Option<(&[u32], &[Src])>| {
+            let mut ch = schedule(steps, &lins, rows, n, ncomps, kept);
+            localize(&mut ch, &sub, &self.comps, &self.node_sums, rows);
+            ch
+        };
         let el = Elimination {
             nsub: steps.len(),
-            all: schedule(&steps, &lins, rows, n, ncomps, Some((&kept_rows, &src))),
-            surfaces: schedule(&surface_steps, &lins, rows, n, ncomps, None),
-            outputs: schedule(&output_steps, &lins, rows, n, ncomps, None),
+            all: chain(&steps, Some((&kept_rows, &src))),
+            surfaces: chain(&surface_steps, None),
+            outputs: chain(&output_steps, None),
             outputs_read_yp,
             merged_rows,
             lins: LinTable::new(&lins),
@@ -1336,9 +1429,17 @@ impl Dae {
 mod tests {
     use crate::{compile_with, CompileOptions, Dae};
 
+    fn parse(text: &str) -> kirchhoff_netlist::Netlist {
+        kirchhoff_netlist::parse("m.ron", text, kirchhoff_library::REGISTRY)
+            .unwrap_or_else(|d| panic!("{}", d.render()))
+    }
+
     fn both(text: &str) -> (Dae, Dae) {
-        let nl = kirchhoff_netlist::parse("m.ron", text, kirchhoff_library::REGISTRY)
-            .unwrap_or_else(|d| panic!("{}", d.render()));
+        both_of(&parse(text))
+    }
+
+    fn both_of(nl: &kirchhoff_netlist::Netlist) -> (Dae, Dae) {
+        let nl = nl.clone();
         let red = compile_with(&nl, CompileOptions { substitute: true }).unwrap();
         let full = compile_with(&nl, CompileOptions { substitute: false }).unwrap();
         assert!(red.elim.is_some(), "nothing substituted");
@@ -1349,7 +1450,11 @@ mod tests {
     /// every mode the chain's full vector zeroes the substituted rows of the full residual, the
     /// kept rows equal the reduced residual, and surfaces and outputs equal the full system's.
     fn check(text: &str) {
-        let (mut red, mut full) = both(text);
+        check_of(&parse(text));
+    }
+
+    fn check_of(nl: &kirchhoff_netlist::Netlist) {
+        let (mut red, mut full) = both_of(nl);
         let el = red.elim.as_ref().unwrap();
         let (keep, kept_rows, merged) = (el.keep.clone(), el.kept_rows.clone(), el.merged_rows.clone());
         let mut rng = 0x9E37_79B9_7F4A_7C15u64;
@@ -1436,6 +1541,75 @@ mod tests {
     fn chains_agree_with_the_full_system_blocks() {
         check(include_str!("../../../models/eha_blocks.ron"));
         check(include_str!("../../../models/eha_duty_blocks.ron"));
+    }
+
+    /// Two copies of a model in one netlist, named `a_…` and `b_…`.
+    fn twice(text: &str) -> kirchhoff_netlist::Netlist {
+        let nl = parse(text);
+        let mut out = nl.clone();
+        out.components.clear();
+        out.connections.clear();
+        out.outputs.clear();
+        for p in ["a_", "b_"] {
+            for c in &nl.components {
+                let mut c = c.clone();
+                c.name = format!("{p}{}", c.name);
+                out.components.push(c);
+            }
+            for k in &nl.connections {
+                let mut k = k.clone();
+                for r in &mut k.ports {
+                    r.component = format!("{p}{}", r.component);
+                }
+                out.connections.push(k);
+            }
+            for o in &nl.outputs {
+                let mut o = o.clone();
+                o.name = format!("{p}{}", o.name);
+                o.path = format!("{p}{}", o.path);
+                out.outputs.push(o);
+            }
+        }
+        out
+    }
+
+    /// A netlist of two independent machines: the chains still agree with the full system, and
+    /// each chain works on one machine, then on the other (its operations grouped by subsystem).
+    #[test]
+    fn independent_subsystems_are_evaluated_one_after_the_other() {
+        for text in
+            [include_str!("../../../models/eha.ron"), include_str!("../../../models/eha_duty_blocks.ron")]
+        {
+            let nl = twice(text);
+            check_of(&nl);
+            let (red, _) = both_of(&nl);
+            let el = red.elim.as_ref().unwrap();
+            for ch in [&el.all, &el.surfaces, &el.outputs] {
+                let copy_of = |op: &super::Op| -> Option<bool> {
+                    let name = match *op {
+                        super::Op::Eval(c) => red.comps[c as usize].name.as_str(),
+                        super::Op::FromRow { u, .. }
+                        | super::Op::FromNode { u, .. }
+                        | super::Op::FromOffset { u, .. }
+                        | super::Op::FromLin { u, .. } => red_full_name(&red, u),
+                        super::Op::NodeRow(_) | super::Op::LinRow { .. } => return None,
+                    };
+                    Some(name.starts_with("b_"))
+                };
+                let seq: Vec<bool> = ch.ops.iter().filter_map(copy_of).collect();
+                assert!(seq.contains(&false) && seq.contains(&true));
+                let switches = seq.windows(2).filter(|w| w[0] != w[1]).count();
+                assert_eq!(switches, 1, "the chain alternates between the copies {switches} times");
+            }
+        }
+    }
+
+    /// The name of full unknown `u` of a reduced system (its component's name is a prefix).
+    fn red_full_name(red: &Dae, u: u32) -> &str {
+        red.comps
+            .iter()
+            .find(|c| c.slots.iter().any(|s| matches!(*s, crate::dae::SlotRef::Var { idx, .. } if idx == u)))
+            .map_or("", |c| c.name.as_str())
     }
 
     #[test]
