@@ -980,28 +980,17 @@ fn describe_origin(origins: &[Origin], comps: &[CompiledComponent], r: usize) ->
 
 /// The name of local slot `k` of component `cname`: `r1.p.v`, `r1.i`, `gain.y`.
 fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
-    // Built by hand, not with `format!`: a large model names hundreds of thousands of these.
-    let join = |parts: &[&str]| {
-        let mut s = String::with_capacity(parts.iter().map(|p| p.len() + 1).sum());
-        for (i, p) in parts.iter().enumerate() {
-            if i > 0 {
-                s.push('.');
-            }
-            s.push_str(p);
-        }
-        s
-    };
     if k >= inst.var_base {
-        return join(&[cname, inst.var_names[k - inst.var_base].0]);
+        return dotted(&[cname, inst.var_names[k - inst.var_base].0]);
     }
     let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
     let p = &inst.ports[pi];
     if p.domain == Domain::Signal {
-        join(&[cname, p.name])
+        dotted(&[cname, p.name])
     } else if k == inst.port_slot[pi] as usize {
-        join(&[cname, p.name, p.domain.across().0])
+        dotted(&[cname, p.name, p.domain.across().0])
     } else {
-        join(&[cname, p.name, p.domain.through().map_or("", |t| t.0)])
+        dotted(&[cname, p.name, p.domain.through().map_or("", |t| t.0)])
     }
 }
 
@@ -1024,40 +1013,44 @@ fn slot_unit(inst: &Inst, k: usize) -> &'static str {
 /// Every variable path of a component: own variables, signal ports, `port.across`, `port.through`.
 pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, &'static str)> {
     let mut out = Vec::new();
-    for_each_variable(c, |prefix, a, b, k, unit| {
-        let mut s = String::with_capacity(prefix.len() + a.len() + b.len() + 1);
-        s.push_str(a);
-        if !b.is_empty() {
-            s.push('.');
-            s.push_str(b);
-        }
-        out.push((s, k, unit));
-    });
+    for_each_variable(c, |a, b, k, unit| out.push((dotted(&[a, b]), k, unit)));
     out
 }
 
-/// Calls `f(prefix, a, b, slot, unit)` for every variable path `a` or `a.b` of `c`, in the order
-/// of [`variable_paths`]; `prefix` is passed through (the component name, for full names).
+/// Calls `f(a, b, slot, unit)` for every variable path `a` or `a.b` (`b` empty) of `c`, in the
+/// order of [`variable_paths`].
 fn for_each_variable(
     c: &CompiledComponent,
-    mut f: impl FnMut(&str, &'static str, &'static str, usize, &'static str),
+    mut f: impl FnMut(&'static str, &'static str, usize, &'static str),
 ) {
-    let prefix = c.name.as_str();
     for (pi, p) in c.model.ports().iter().enumerate() {
         let k = c.port_slot[pi] as usize;
         if p.domain == Domain::Signal {
-            f(prefix, p.name, "", k, "1");
+            f(p.name, "", k, "1");
         } else {
             let (a, au) = p.domain.across();
-            f(prefix, p.name, a, k, au);
+            f(p.name, a, k, au);
             if let Some((t, tu)) = p.domain.through() {
-                f(prefix, p.name, t, k + 1, tu);
+                f(p.name, t, k + 1, tu);
             }
         }
     }
     for (vi, v) in c.model.variables().iter().enumerate() {
-        f(prefix, v.name, "", c.var_base + vi, v.unit);
+        f(v.name, "", c.var_base + vi, v.unit);
     }
+}
+
+/// The non-empty `parts` joined by dots (`r1.p.v`), built by hand rather than with `format!`: a
+/// large model names hundreds of thousands of these.
+fn dotted(parts: &[&str]) -> String {
+    let mut s = String::with_capacity(parts.iter().map(|p| p.len() + 1).sum());
+    for p in parts.iter().filter(|p| !p.is_empty()) {
+        if !s.is_empty() {
+            s.push('.');
+        }
+        s.push_str(p);
+    }
+    s
 }
 
 /// The outputs the model names, or every variable of every component in file order.
@@ -1071,16 +1064,8 @@ fn resolve_outputs(
     if netlist.outputs.is_empty() {
         for &ci in file_order {
             let c = &comps[ci];
-            for_each_variable(c, |prefix, a, b, k, unit| {
-                let mut name = String::with_capacity(prefix.len() + a.len() + b.len() + 2);
-                name.push_str(prefix);
-                name.push('.');
-                name.push_str(a);
-                if !b.is_empty() {
-                    name.push('.');
-                    name.push_str(b);
-                }
-                outputs.push(Output { name, slot: c.slots[k], unit });
+            for_each_variable(c, |a, b, k, unit| {
+                outputs.push(Output { name: dotted(&[&c.name, a, b]), slot: c.slots[k], unit });
             });
         }
         return Ok(outputs);
@@ -1101,7 +1086,7 @@ fn resolve_outputs(
         };
         // Matched piece by piece: no string is built for the variables not asked for.
         let mut found = None;
-        for_each_variable(&comps[ci], |_, a, b, k, unit| {
+        for_each_variable(&comps[ci], |a, b, k, unit| {
             let is = if b.is_empty() {
                 rest == a
             } else {

@@ -250,6 +250,18 @@ fn schedule(
     Chain { init, ops }
 }
 
+/// A deterministic generator of uniform samples in [−0.5, 0.5) (xorshift64) for the sample
+/// points of the analyses; `seed` must not be zero.
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut rng = seed;
+    move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
 /// The independent subsystems of a model (a fleet of separate machines in one file): a label per
 /// unknown, equal for unknowns joined by a row, a component or a merged state.
 fn subsystems(
@@ -1108,8 +1120,7 @@ impl Dae {
             }
         }
         let output_steps = closure(&mut wanted);
-        let max_slots = self.max_slots();
-        let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
+        let (max_slots, max_eq) = (self.max_slots(), self.max_eq());
         let outputs_read_yp = output_steps.iter().any(|st| {
             !matches!(st.src, Src::Offset { .. }) && rows[st.row as usize].iter().any(|&(_, _, d)| d)
         });
@@ -1156,21 +1167,23 @@ impl Dae {
         self.elim = Some(Box::new(el));
     }
 
+    /// Scratch for evaluating every component with dual numbers at sample points.
+    fn sample_work(&self, nrows: usize) -> Work<Dual> {
+        Work::new(self.n, nrows, self.max_slots(), self.max_eq())
+    }
+
+    /// Most equations of one component.
+    fn max_eq(&self) -> usize {
+        self.comps.iter().map(|c| c.neq).max().unwrap_or(0)
+    }
+
     /// The component rows that are affine with constant coefficients: their values and dual
     /// derivatives at four random points (and random times) in every mode combination must be
     /// `c0 + Σ c_i·z_i + Σ d_i·ż_i` with the same `c_i`, `d_i` and, to rounding, the same `c0`.
     fn linear_rows(&mut self, rows: &Rows<(u32, bool, bool)>, src: &[Src]) -> Vec<(usize, Lin)> {
         let mut out = Vec::new();
-        let max_slots = self.max_slots();
-        let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
-        let mut w: Work<Dual> = Work::new(self.n, rows.len(), max_slots, max_eq);
-        let mut rng = 0xA076_1D64_78BD_642Fu64;
-        let mut rand = move || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut w: Work<Dual> = self.sample_work(rows.len());
+        let mut rand = uniform(0xA076_1D64_78BD_642Fu64);
         let saved_modes = self.modes.clone();
         // Per row of the current component: its affine form so far, or `None` once disproved.
         let mut cand: Vec<Option<Lin>> = Vec::new();
@@ -1276,16 +1289,8 @@ impl Dae {
     /// `(row, x, v, −b/a)`, so that `ẋ = (−b/a)·v`.
     fn integrators(&mut self, rows: &Rows<(u32, bool, bool)>, src: &[Src]) -> Vec<(usize, u32, u32, f64)> {
         let mut out = Vec::new();
-        let max_slots = self.max_slots();
-        let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
-        let mut w: Work<Dual> = Work::new(self.n, rows.len(), max_slots, max_eq);
-        let mut rng = 0x3C6E_F372_FE94_F82Bu64;
-        let mut rand = move || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut w: Work<Dual> = self.sample_work(rows.len());
+        let mut rand = uniform(0x3C6E_F372_FE94_F82Bu64);
         let saved_modes = self.modes.clone();
         for (j, row) in rows.iter().enumerate() {
             let Src::Comp { comp } = src[j] else { continue };
@@ -1337,7 +1342,6 @@ impl Dae {
     /// unknown with slope ±1 (checked with dual numbers at three points in every mode combination),
     /// and the unknown is algebraic.
     fn explicit_slopes(&mut self, rows: &Rows<(u32, bool, bool)>, src: &[Src]) -> Vec<Vec<Option<f64>>> {
-        let n = self.n;
         let mut out: Vec<Vec<Option<f64>>> = rows
             .iter()
             .map(|r| {
@@ -1360,16 +1364,8 @@ impl Dae {
                 }
             }
         }
-        let max_slots = self.max_slots();
-        let max_eq = self.comps.iter().map(|c| c.neq).max().unwrap_or(0);
-        let mut w: Work<Dual> = Work::new(n, rows.len(), max_slots, max_eq);
-        let mut rng = 0x2545_F491_4F6C_DD1Du64;
-        let mut rand = move || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut w: Work<Dual> = self.sample_work(rows.len());
+        let mut rand = uniform(0x2545_F491_4F6C_DD1Du64);
         let saved_modes = self.modes.clone();
         for (ci, c) in self.comps.iter().enumerate() {
             if c.neq == 0 {
@@ -1457,13 +1453,7 @@ mod tests {
         let (mut red, mut full) = both_of(nl);
         let el = red.elim.as_ref().unwrap();
         let (keep, kept_rows, merged) = (el.keep.clone(), el.kept_rows.clone(), el.merged_rows.clone());
-        let mut rng = 0x9E37_79B9_7F4A_7C15u64;
-        let mut rand = move || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rand = super::uniform(0x9E37_79B9_7F4A_7C15u64);
         let mut finite = 0;
         for trial in 0..24 {
             // A random valid value for every mode (the modes' structure is the union over them).

@@ -73,6 +73,31 @@ const PARALLEL_OUTLINE: usize = 1 << 20;
 /// Hints handed from the outline to the parser at a time.
 const BATCH: usize = 4096;
 
+/// Hints sent to the parser [`BATCH`] at a time, the rest when dropped. A send fails only when
+/// the parser has stopped (an error): the outline goes on regardless.
+struct Batches<T> {
+    buf: Vec<T>,
+    tx: std::sync::mpsc::Sender<Vec<T>>,
+}
+
+impl<T> Batches<T> {
+    fn new(tx: std::sync::mpsc::Sender<Vec<T>>) -> Self {
+        Batches { buf: Vec::with_capacity(BATCH), tx }
+    }
+    fn push(&mut self, x: T) {
+        self.buf.push(x);
+        if self.buf.len() == BATCH {
+            let _ = self.tx.send(std::mem::replace(&mut self.buf, Vec::with_capacity(BATCH)));
+        }
+    }
+}
+
+impl<T> Drop for Batches<T> {
+    fn drop(&mut self) {
+        let _ = self.tx.send(std::mem::take(&mut self.buf));
+    }
+}
+
 /// Hints in file order: all known, or handed over in batches by the outline's thread.
 struct Feed<T> {
     items: std::vec::IntoIter<T>,
@@ -150,48 +175,30 @@ pub(crate) fn parse_with(
     // large file is outlined on a second thread while `ron` parses it: the parser takes each
     // component's hints as the outline hands them over, in batches.
     let text: &str = &src.text;
+    // The first parse, with the outline's hints (none when `hints` is off).
+    let parse_hinted = |parens: Feed<bool>, values: Feed<ValueKind>| {
+        let ctx = Ctx::new(registry, parens, Some(values));
+        hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten()
+    };
     let sequential = || {
-        let o = outline(text);
-        let ctx = Ctx::new(registry, Feed::of(o.parens.clone()), hints.then(|| Feed::of(o.values.clone())));
-        let first =
-            hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten();
+        let mut o = outline(text);
+        let first = parse_hinted(Feed::of(o.parens.clone()), Feed::of(std::mem::take(&mut o.values)));
         (o, first)
     };
     let threaded = || {
         std::thread::scope(|scope| {
-            let (ptx, prx) = std::sync::mpsc::channel::<Vec<bool>>();
-            let (vtx, vrx) = std::sync::mpsc::channel::<Vec<ValueKind>>();
+            let (ptx, prx) = std::sync::mpsc::channel();
+            let (vtx, vrx) = std::sync::mpsc::channel();
             let outliner =
                 std::thread::Builder::new().name("outline".into()).spawn_scoped(scope, move || {
-                    let (mut pb, mut vb) = (Vec::with_capacity(BATCH), Vec::with_capacity(BATCH));
-                    // A send fails only when the parser has stopped (an error): the outline goes on.
-                    let o = outline_feeding(
-                        text,
-                        |p| {
-                            pb.push(p);
-                            if pb.len() == BATCH {
-                                let _ = ptx.send(std::mem::replace(&mut pb, Vec::with_capacity(BATCH)));
-                            }
-                        },
-                        |v| {
-                            vb.push(v);
-                            if vb.len() == BATCH {
-                                let _ = vtx.send(std::mem::replace(&mut vb, Vec::with_capacity(BATCH)));
-                            }
-                        },
-                    );
-                    let _ = ptx.send(pb);
-                    let _ = vtx.send(vb);
-                    o
+                    let (mut pb, mut vb) = (Batches::new(ptx), Batches::new(vtx));
+                    outline_feeding(text, |p| pb.push(p), |v| vb.push(v))
+                    // Dropping the batches hands over what is left.
                 });
             // No thread to be had (a process limit): the caller outlines first, then parses.
             let outliner = outliner.ok()?;
-            let ctx = Ctx::new(registry, Feed::from_channel(prx), hints.then(|| Feed::from_channel(vrx)));
-            let first =
-                hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten();
-            // Nothing more is taken from the outline: dropping the feeds lets it finish freely.
-            drop(ctx.parens.take());
-            drop(ctx.values.take());
+            // The feeds are dropped with the parse: the outline then finishes freely.
+            let first = parse_hinted(Feed::from_channel(prx), Feed::from_channel(vrx));
             let o = outliner.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
             Some((o, first))
         })
