@@ -436,3 +436,27 @@ fn bad_parameter_override_suggests_the_closest() {
     let stderr = assert_failed_cleanly(&out, "--set with a wrong unit");
     assert!(stderr.contains("length") && stderr.contains("resistance"), "{stderr}");
 }
+
+#[test]
+fn signals_of_different_units_summed() {
+    // The position error formed against a command given in volts: m − V.
+    let text = r#"(
+    version: 1,
+    components: {
+        "cmd": Table(times: [0.1], values: ["10 V"]),
+        "pos": PositionSensor,
+        "err": Sum(signs: [1, -1]),
+        "m": Mass(m: 1),
+    },
+    connections: [["cmd.y", "err.u1"], ["pos.y", "err.u2"], ["pos.flange", "m.flange"]],
+    outputs: { "e": "err.y" },
+    simulation: (stop: 1),
+)
+"#;
+    expect_error(
+        "unit_mismatch",
+        text,
+        Loc::First("\"err\"", 0),
+        &["Sum `err`", "do not agree", "`u1` is V", "`u2` is m", "must have the same unit"],
+    );
+}

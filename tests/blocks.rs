@@ -403,3 +403,87 @@ fn saturation_of_a_capacitor_current_switches_at_the_closed_form_time() {
     check(&mem, "i", |t| 1e-3 * (1.0 - (-t).exp()), 1e-9);
     check(&mem, "y", |t| (1e-3 * (1.0 - (-t).exp())).min(5e-4), 1e-9);
 }
+
+/// The units of every output of a compiled model, by name.
+fn output_units(name: &str, text: &str) -> Vec<(String, &'static str)> {
+    let nl = kirchhoff::parse(name, text).unwrap_or_else(|d| panic!("{}", d.render()));
+    let dae = kirchhoff::compiler::compile(&nl).unwrap_or_else(|d| panic!("{}", d.render()));
+    dae.outputs.iter().map(|o| (o.name.clone(), o.unit)).collect()
+}
+
+#[test]
+fn the_block_diagram_eha_gets_the_units_of_the_physical_one() {
+    // eha.ron's outputs take their units from the components' own variables (load.x, motor.i,
+    // cylinder.a.p …), U from the controller's blocks; eha_blocks.ron is blocks only, so each of
+    // its units is inferred, through gains written with units, sums and integrators whose bare
+    // gains (1/L, 1/J, 1/M) are of unknown unit.
+    let units = |rel: &str| {
+        let path = common::repo_path(rel);
+        output_units(rel, &std::fs::read_to_string(path).expect("model file"))
+    };
+    let want: Vec<(String, &str)> = [
+        ("x", "m"),
+        ("v", "m/s"),
+        ("i", "A"),
+        ("omega", "rad/s"),
+        ("P1", "Pa"),
+        ("P2", "Pa"),
+        ("Pac", "Pa"),
+        ("U", "V"),
+    ]
+    .iter()
+    .map(|&(n, u)| (n.to_string(), u))
+    .collect();
+    for m in ["models/eha.ron", "models/eha_blocks.ron", "models/eha_duty.ron", "models/eha_duty_blocks.ron"]
+    {
+        assert_eq!(units(m), want, "{m}");
+    }
+}
+
+#[test]
+fn signal_units_follow_each_block_law() {
+    // v = 2 m/s integrated: m; its square: m^2; divided by a step from 1 s to 4 s: m^2/s; a gain
+    // of 3 N/m on it: N·m/s = W; through a saturation and the max with a bare constant: W, and
+    // the constant then is W too. A bare gain leaves its output unknown ("1") unless a later block
+    // fixes it: here nothing does. A non-whole power needs a dimensionless base.
+    let got = output_units(
+        "units.ron",
+        r#"(
+            version: 1,
+            components: {
+                "v": Constant(k: "2 m/s"),
+                "x": Integrator(k: 1),
+                "sq": Product,
+                "t": Step(before: "1 s", after: "4 s", time: 0.5),
+                "q": Division,
+                "g": Gain(k: "3 N/m"),
+                "sat": Saturation(max: 10, min: -10),
+                "floor": Constant(k: 0.25),
+                "mx": Max,
+                "bare": Gain(k: 2.5),
+                "pw": Power(exponent: 0.5),
+                "one": Constant(k: 4),
+            },
+            connections: [
+                ["v.y", "x.u"], ["x.y", "sq.u1", "sq.u2"], ["sq.y", "q.u1"], ["t.y", "q.u2"],
+                ["q.y", "g.u"], ["g.y", "sat.u"], ["sat.y", "mx.u1"], ["floor.y", "mx.u2"],
+                ["x.y", "bare.u"], ["one.y", "pw.u"],
+            ],
+            outputs: { "x": "x.y", "sq": "sq.y", "q": "q.y", "g": "g.y", "mx": "mx.y", "floor": "floor.y",
+                       "bare": "bare.y", "pw": "pw.y" },
+            simulation: (stop: 1),
+        )"#,
+    );
+    let want = [
+        ("x", "m"),
+        ("sq", "m^2"),
+        ("q", "m^2/s"),
+        ("g", "W"),
+        ("mx", "W"),
+        ("floor", "W"),
+        ("bare", "1"),
+        ("pw", "1"),
+    ];
+    let want: Vec<(String, &str)> = want.iter().map(|&(n, u)| (n.to_string(), u)).collect();
+    assert_eq!(got, want);
+}

@@ -17,6 +17,9 @@ struct Inst {
     port_slot: Vec<u16>,
     var_base: usize,
     var_names: Vec<(&'static str, &'static str)>,
+    /// Unit of each signal port as inferred, by port index (`"1"` when unknown; empty when no
+    /// unit is known, so that physical components allocate nothing).
+    signal_units: Vec<&'static str>,
     nslots: usize,
     offset: usize,
     span: Span,
@@ -153,8 +156,10 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             ));
         }
         by_name.insert(decl.name.as_str(), ci);
+        let signal_units = Vec::new();
         insts.push(Inst {
             model,
+            signal_units,
             ports,
             port_slot,
             var_base,
@@ -412,6 +417,59 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         }
     }
 
+    // Units of the signals (for headers and plots), and signals whose units contradict each other.
+    {
+        let mut unknown = vec![usize::MAX; np];
+        let mut n_sig = 0;
+        for ports in &nodes {
+            if insts[ports[0].0].ports[ports[0].1].domain == Domain::Signal {
+                for &(ci, pi) in ports {
+                    unknown[port_base[ci] + pi] = n_sig;
+                }
+                n_sig += 1;
+            }
+        }
+        for (ci, inst) in insts.iter().enumerate() {
+            for (pi, p) in inst.ports.iter().enumerate() {
+                if p.domain == Domain::Signal && unknown[port_base[ci] + pi] == usize::MAX {
+                    unknown[port_base[ci] + pi] = n_sig;
+                    n_sig += 1;
+                }
+            }
+        }
+        let rules: Vec<_> = insts
+            .iter()
+            .enumerate()
+            .map(|(ci, inst)| (ci, inst.model.unit_rules(&decls[ci].params)))
+            .filter(|(_, r)| !r.is_empty())
+            .collect();
+        let of = |ci: usize, pi: usize| {
+            let inst = &insts[ci];
+            (pi < inst.ports.len() && inst.ports[pi].domain == Domain::Signal)
+                .then(|| unknown[port_base[ci] + pi])
+        };
+        match crate::units::infer(n_sig, rules, of) {
+            Ok(dims) => {
+                for (ci, inst) in insts.iter_mut().enumerate() {
+                    for (pi, p) in inst.ports.iter().enumerate() {
+                        if p.domain == Domain::Signal {
+                            if let Some(d) = dims[unknown[port_base[ci] + pi]] {
+                                inst.signal_units.resize(inst.ports.len(), "1");
+                                inst.signal_units[pi] = d.symbol();
+                            }
+                        }
+                    }
+                }
+            }
+            Err(c) => {
+                let ci = c.component;
+                let dims: Vec<_> =
+                    (0..insts[ci].ports.len()).map(|pi| of(ci, pi).and_then(|u| c.dims[u])).collect();
+                return Err(unit_conflict(netlist, decls[ci], &insts[ci], &c, &dims));
+            }
+        }
+    }
+
     // 4. Floating electrical circuits: every island of electrical ports needs a fixed potential.
     {
         let mut island: Vec<usize> = (0..np).collect();
@@ -660,6 +718,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             model: Box::new(NoModel),
             slots,
             port_slot: Vec::new(), // moved in below, with the model
+            signal_units: Vec::new(),
             var_base: inst.var_base,
             row0,
             neq,
@@ -707,6 +766,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     for (c, inst) in comps.iter_mut().zip(insts) {
         c.model = inst.model;
         c.port_slot = inst.port_slot;
+        c.signal_units = inst.signal_units;
     }
     let neq = rows.len();
 
@@ -994,6 +1054,50 @@ fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
     }
 }
 
+/// The error for signals whose units contradict each other at component `decl`; `dims` is the
+/// inferred dimension of each of its ports (`None` for physical ports and unknown units).
+fn unit_conflict(
+    netlist: &Netlist,
+    decl: &ComponentDecl,
+    inst: &Inst,
+    c: &crate::units::Conflict,
+    dims: &[Option<kirchhoff_model::units::Dimension>],
+) -> Diagnostic {
+    let found: Vec<String> = inst
+        .ports
+        .iter()
+        .zip(dims)
+        .filter(|(p, _)| p.domain == Domain::Signal)
+        .map(|(p, d)| format!("`{}` is {}", p.name, d.map_or("of unknown unit", |d| d.symbol())))
+        .collect();
+    let relation = match c.rule.terms.as_slice() {
+        [(y, 1), (u, -1)] if c.rule.dim.is_dimensionless() => {
+            format!("`{}` and `{}` must have the same unit", inst.ports[*y].name, inst.ports[*u].name)
+        }
+        [(y, 1), (u, -1)] => format!(
+            "unit of `{}` = {} × unit of `{}`",
+            inst.ports[*y].name,
+            c.rule.dim.symbol(),
+            inst.ports[*u].name
+        ),
+        [(p, 1)] => format!("`{}` must be {}", inst.ports[*p].name, c.rule.dim.symbol()),
+        terms => {
+            let lhs: Vec<String> =
+                terms.iter().map(|&(pi, e)| format!("`{}`^{e}", inst.ports[pi].name)).collect();
+            format!("{} must be {}", lhs.join(" · "), c.rule.dim.symbol())
+        }
+    };
+    err(
+        "kirchhoff::unit_mismatch",
+        format!("{} `{}`: the units of its signals do not agree: {}", decl.ty.name, decl.name, found.join(", ")),
+        netlist,
+    )
+    .label(decl.span.clone(), "this component")
+    .help(format!(
+        "{relation}; the units come from sensors, from the inputs of physical components and from parameters written with a unit (a bare number's unit is unknown)"
+    ))
+}
+
 /// The SI unit of local slot `k` of a component.
 fn slot_unit(inst: &Inst, k: usize) -> &'static str {
     if k >= inst.var_base {
@@ -1002,7 +1106,7 @@ fn slot_unit(inst: &Inst, k: usize) -> &'static str {
     let pi = inst.port_slot.partition_point(|&s| s as usize <= k) - 1;
     let p = &inst.ports[pi];
     if p.domain == Domain::Signal {
-        "1"
+        inst.signal_units.get(pi).copied().unwrap_or("1")
     } else if k == inst.port_slot[pi] as usize {
         p.domain.across().1
     } else {
@@ -1026,7 +1130,7 @@ fn for_each_variable(
     for (pi, p) in c.model.ports().iter().enumerate() {
         let k = c.port_slot[pi] as usize;
         if p.domain == Domain::Signal {
-            f(p.name, "", k, "1");
+            f(p.name, "", k, c.signal_units.get(pi).copied().unwrap_or("1"));
         } else {
             let (a, au) = p.domain.across();
             f(p.name, a, k, au);

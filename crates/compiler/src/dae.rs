@@ -88,6 +88,9 @@ pub struct CompiledComponent {
     pub slots: Vec<SlotRef>,
     /// First slot of each port.
     pub port_slot: Vec<u16>,
+    /// Unit of each signal port by port index, inferred from the blocks' unit rules (`"1"` when
+    /// unknown or beyond the end: empty when no unit is known).
+    pub signal_units: Vec<&'static str>,
     /// First slot of the own variables.
     pub var_base: usize,
     /// First residual row and count.

@@ -7,6 +7,7 @@ mod compile;
 pub mod dae;
 mod reduce;
 pub mod structure;
+mod units;
 
 pub use compile::{compile, compile_with, variable_paths, CompileOptions};
 pub use dae::{Dae, Origin, SlotRef, StructureStats};

@@ -3,7 +3,8 @@
 //! Each component here is written once and registered for both domains.
 
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start, Var,
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
+    UnitRule, Var,
 };
 
 /// Unit and variable names of one mechanical domain.
@@ -153,6 +154,10 @@ impl Component for Source {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.through(0) + e.signal(1);
+    }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        let through = self.m.domain.through().map_or("1", |t| t.1);
+        vec![UnitRule::is(1, UnitRule::dim_of(through))]
     }
 }
 

@@ -1,7 +1,8 @@
 //! Sensors: ideal, powerless measurements that turn physical variables into signals.
 
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
+    UnitRule,
 };
 
 /// Position of a translational flange: `dy/dt = flange.v`, `y(0) = x0`; draws no force.
@@ -28,6 +29,9 @@ impl Component for PositionSensor {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.dsignal(1) - e.across(0);
     }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        vec![UnitRule::is(1, UnitRule::dim_of("m"))]
+    }
 }
 
 /// A sensor that reads its port's across variable and draws no through variable.
@@ -49,6 +53,9 @@ impl Component for AcrossSensor {
         vec![Alias::Const { a: 1, value: 0.0 }, Alias::Slots { a: 2, b: 0, sign: 1.0 }]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        vec![UnitRule::is(1, UnitRule::dim_of(self.domain.across().1))]
+    }
 }
 
 /// Current through the sensor, p → n; zero voltage drop.
@@ -73,6 +80,9 @@ impl Component for CurrentSensor {
         ]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        vec![UnitRule::is(2, UnitRule::dim_of("A"))]
+    }
 }
 
 /// Position sensor.

@@ -5,7 +5,9 @@
 //! the component's own variables. Its residual equations read slots through an [`Eval`], which maps
 //! port and variable indices to slots once, so the hot path does no name lookup.
 
+use crate::param::Params;
 use crate::scalar::{Dual, DualV, Pattern, Scalar};
+use crate::units::{Dimension, Unit};
 
 /// A physical domain, or causal signals.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -231,6 +233,42 @@ impl<'a, S: Scalar> Eval<'a, S> {
     }
 }
 
+/// A relation between the dimensions of a component's signal ports, from which the compiler
+/// infers the unit of every signal (for output headers and plots) and finds signals whose units
+/// contradict each other: `Σ power·dim(port) = dim`, dimensions multiplied as exponent vectors.
+/// Ports are indices into [`Component::ports`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnitRule {
+    /// `(port, power)` terms.
+    pub terms: Vec<(usize, i8)>,
+    /// Their product's dimension.
+    pub dim: Dimension,
+}
+
+impl UnitRule {
+    /// `port` has dimension `dim`.
+    pub fn is(port: usize, dim: Dimension) -> Self {
+        UnitRule { terms: vec![(port, 1)], dim }
+    }
+    /// `dim(y) = factor · dim(u)`; no rule when the factor's dimension is unknown.
+    pub fn scaled(y: usize, u: usize, factor: Option<Dimension>) -> Option<Self> {
+        factor.map(|dim| UnitRule { terms: vec![(y, 1), (u, -1)], dim })
+    }
+    /// `dim(y) = dim(u)`.
+    pub fn same(y: usize, u: usize) -> Self {
+        UnitRule { terms: vec![(y, 1), (u, -1)], dim: Dimension::NONE }
+    }
+    /// `port` has the unit of the values of parameters `names` written with one (a source's
+    /// levels, a table's values).
+    pub fn values_of(port: usize, params: &Params, names: &[&str]) -> Vec<Self> {
+        names.iter().flat_map(|n| params.dims(n)).flatten().map(|d| UnitRule::is(port, d)).collect()
+    }
+    /// The dimension of an SI unit string known to the library (`"V"`, `"m^3/s"`).
+    pub fn dim_of(unit: &str) -> Dimension {
+        Unit::parse(unit).map_or(Dimension::NONE, |u| u.dim)
+    }
+}
+
 /// Which way a surface crossed zero.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Direction {
@@ -274,6 +312,11 @@ pub trait Component: Send + Sync {
     }
     /// Initial values and guesses.
     fn starts(&self) -> Vec<Start> {
+        Vec::new()
+    }
+    /// How the units of the signal ports relate (given the instance's parameters, which carry
+    /// the units they were written with). Default: nothing is known.
+    fn unit_rules(&self, _params: &Params) -> Vec<UnitRule> {
         Vec::new()
     }
     /// Residuals `r[k] = 0`, one per entry of [`Component::equations`].

@@ -2,6 +2,7 @@
 //! in a model file as SI numbers or strings with units.
 
 use crate::component::Model;
+use crate::units::{Dimension, Unit};
 
 /// What values a parameter accepts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -125,13 +126,52 @@ pub enum Value {
 pub struct Params {
     specs: &'static [ParamSpec],
     values: Vec<Value>,
+    /// For parameters of unit `"any"` written with a unit somewhere: the parameter's index and
+    /// the dimension of each of its values (`None` for a bare number, whose unit is not known).
+    /// Empty (no allocation) for most components.
+    dims: Vec<(usize, Box<[Option<Dimension>]>)>,
 }
 
 impl Params {
-    /// Parameters from values in spec order.
+    /// Parameters from values in spec order (values of unit `"any"` of unknown dimension).
     pub fn new(specs: &'static [ParamSpec], values: Vec<Value>) -> Self {
         assert_eq!(specs.len(), values.len(), "one value per parameter spec");
-        Params { specs, values }
+        Params { specs, values, dims: Vec::new() }
+    }
+    /// Records the dimensions a parameter of unit `"any"` was written with, one per value.
+    pub fn set_dims(&mut self, name: &str, dims: Vec<Option<Dimension>>) {
+        let i = self.index(name);
+        self.dims.retain(|d| d.0 != i);
+        if dims.iter().any(Option::is_some) {
+            self.dims.push((i, dims.into_boxed_slice()));
+        }
+    }
+    /// Dimensions of every value of parameter `name` (see [`Params::dim`]).
+    pub fn dims(&self, name: &str) -> Vec<Option<Dimension>> {
+        let n = match &self.values[self.index(name)] {
+            Value::Scalar(_) => 1,
+            Value::List(l) => l.len(),
+        };
+        (0..n).map(|k| self.dim(name, k)).collect()
+    }
+    /// Dimension of value `k` of parameter `name` as a multiplying factor (a gain, a weight): as
+    /// [`Params::dim`], except that a bare `1` or `-1` is a pure sign and dimensionless.
+    pub fn factor_dim(&self, name: &str, k: usize) -> Option<Dimension> {
+        let i = self.index(name);
+        let v = match &self.values[i] {
+            Value::Scalar(v) => Some(*v),
+            Value::List(l) => l.get(k).copied(),
+        };
+        self.dim(name, k).or_else(|| (v.map(f64::abs) == Some(1.0)).then_some(Dimension::NONE))
+    }
+    /// Dimension of value `k` of parameter `name`: the declared unit's, or for a parameter of
+    /// unit `"any"` the one it was written with (`None`: a bare number, dimension unknown).
+    pub fn dim(&self, name: &str, k: usize) -> Option<Dimension> {
+        let i = self.index(name);
+        match self.specs[i].unit {
+            "any" => self.dims.iter().find(|d| d.0 == i).and_then(|d| d.1.get(k).copied().flatten()),
+            u => Unit::parse(u).ok().map(|u| u.dim),
+        }
     }
     /// All defaults; required scalars take a representative admissible value (used for docs).
     pub fn defaults_or_examples(specs: &'static [ParamSpec]) -> Self {
@@ -144,7 +184,7 @@ impl Params {
                 (Default::Required, Kind::List) => Value::List(vec![0.0, 1.0]),
             })
             .collect();
-        Params { specs, values }
+        Params { specs, values, dims: Vec::new() }
     }
     fn index(&self, name: &str) -> usize {
         self.specs
@@ -177,6 +217,14 @@ impl Params {
         }
         self.specs[i].check.check(v).map_err(|e| format!("`{name}` {e}"))?;
         self.values[i] = Value::Scalar(v);
+        Ok(())
+    }
+    /// [`Params::set`] for a value written with dimension `dim` (`None`: a bare number).
+    pub fn set_with_dim(&mut self, name: &str, v: f64, dim: Option<Dimension>) -> Result<(), String> {
+        self.set(name, v)?;
+        if self.specs[self.index(name)].unit == "any" {
+            self.set_dims(name, vec![dim]);
+        }
         Ok(())
     }
     /// The specs.

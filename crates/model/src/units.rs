@@ -218,6 +218,85 @@ pub fn parse_quantity_any(text: &str) -> Result<(f64, Dimension), UnitError> {
     Ok((value, dim.unwrap_or(Dimension::NONE)))
 }
 
+/// Same as [`parse_quantity_any`], with `None` as the dimension of a bare number (whose unit is
+/// not known: it is SI in whatever unit the value has).
+pub fn parse_quantity_dim(text: &str) -> Result<(f64, Option<Dimension>), UnitError> {
+    quantity(text)
+}
+
+/// Symbols preferred when a dimension is shown (signal units inferred by the compiler): the first
+/// whose dimension matches is used; a dimension not listed is shown in SI base units.
+const SYMBOLS: &[&str] = &[
+    "1",
+    "m",
+    "m/s",
+    "m/s^2",
+    "s",
+    "kg",
+    "A",
+    "V",
+    "Ohm",
+    "S",
+    "H",
+    "F",
+    "C",
+    "W",
+    "Pa",
+    "m^2",
+    "m^3",
+    "m^3/s",
+    "N",
+    "N*m",
+    "rad",
+    "rad/s",
+    "rad/s^2",
+    "1/s",
+    "K",
+    "V/m",
+    "V*s/rad",
+    "N*m/A",
+    "N*m/rad",
+    "m^3/rad",
+    "m^3/(s*Pa)",
+    "Pa*s/m^3",
+    "N*s/m",
+    "N/m",
+    "N*m*s/rad",
+    "kg*m^2",
+    "A/V",
+    "Pa/s",
+    "Pa/m^3",
+    "m^3/Pa",
+    "N/A",
+];
+
+impl Dimension {
+    /// A unit symbol for this dimension: `"Pa"`, `"m^3/s"`, `"N*m"` (torque rather than `J`) for
+    /// the common ones, otherwise SI base units (`"kg*m^2/(s^3*A)"`).
+    pub fn symbol(&self) -> &'static str {
+        use std::collections::HashMap;
+        use std::sync::{Mutex, OnceLock};
+        static KNOWN: OnceLock<Vec<(Dimension, &'static str)>> = OnceLock::new();
+        static OTHER: Mutex<Option<HashMap<Dimension, &'static str>>> = Mutex::new(None);
+        let known = KNOWN.get_or_init(|| {
+            let mut v: Vec<(Dimension, &'static str)> = Vec::new();
+            for &sym in SYMBOLS {
+                let d = Unit::parse(sym).expect("a listed symbol parses").dim;
+                if !v.iter().any(|(e, _)| *e == d) {
+                    v.push((d, sym));
+                }
+            }
+            v
+        });
+        if let Some((_, s)) = known.iter().find(|(d, _)| d == self) {
+            return s;
+        }
+        // Any other dimension is formatted once and kept: there are few in one program.
+        let mut other = OTHER.lock().unwrap_or_else(|e| e.into_inner());
+        other.get_or_insert_with(HashMap::new).entry(*self).or_insert_with(|| self.to_string().leak())
+    }
+}
+
 /// Why a unit or quantity was rejected.
 #[derive(Clone, Debug, PartialEq)]
 pub enum UnitError {

@@ -187,8 +187,13 @@ impl Netlist {
             }
             return Err(d);
         };
-        let v = parse::scalar_from_text(value.trim(), spec)
+        let (v, dim) = parse::scalar_from_text(value.trim(), spec)
             .map_err(|m| bad(format!("`--set {assignment}`: {m}")))?;
-        decl.params.set(param, v).map_err(|m| bad(format!("`--set {assignment}`: {m}")))
+        // A bare number keeps the unit the file gave the value; one with a unit replaces it.
+        let set = match dim {
+            Some(_) => decl.params.set_with_dim(param, v, dim),
+            None => decl.params.set(param, v),
+        };
+        set.map_err(|m| bad(format!("`--set {assignment}`: {m}")))
     }
 }

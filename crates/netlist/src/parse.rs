@@ -7,7 +7,8 @@ use std::cell::RefCell;
 use std::fmt;
 use std::sync::Arc;
 
-use kirchhoff_model::{units, ComponentType, Kind, ParamSpec, Params, Registry, Value};
+use kirchhoff_model::units::{self, Dimension};
+use kirchhoff_model::{ComponentType, Kind, ParamSpec, Params, Registry, Value};
 use serde::de::{
     self, DeserializeSeed, Deserializer, EnumAccess, MapAccess, SeqAccess, VariantAccess, Visitor,
 };
@@ -66,6 +67,9 @@ struct Ctx {
     /// is read as a number directly (`deserialize_any` makes `ron` try an identifier first and
     /// allocate an error for every number). `None`: no hints, every value read as any.
     values: RefCell<Option<Feed<ValueKind>>>,
+    /// Dimensions of the values of the parameter being read, when its unit is `"any"` (`None`:
+    /// a bare number); taken by the component's parameter map after each value.
+    dims: RefCell<Vec<Option<Dimension>>>,
 }
 
 /// Files from this size on are outlined on a second thread while they are parsed.
@@ -130,6 +134,7 @@ impl Ctx {
             pending: RefCell::new(None),
             parens: RefCell::new(Some(parens)),
             values: RefCell::new(values),
+            dims: RefCell::new(Vec::new()),
         }
     }
     fn fail<E: de::Error>(&self, code: &'static str, message: String, help: Option<String>) -> E {
@@ -535,6 +540,7 @@ impl<'de> Visitor<'de> for ParamsSeed<'_> {
         let ctx = self.ctx;
         let specs = self.ty.params;
         let mut values: Vec<Option<Value>> = vec![None; specs.len()];
+        let mut dims: Vec<(usize, Vec<Option<Dimension>>)> = Vec::new();
         while let Some(Key(key)) = map.next_key::<Key>()? {
             let Some(i) = specs.iter().position(|s| s.name == key) else {
                 let names: Vec<&str> = specs.iter().map(|s| s.name).collect();
@@ -556,9 +562,17 @@ impl<'de> Visitor<'de> for ParamsSeed<'_> {
                 ));
             }
             let owner = Owner::Component(self.ty.name, self.name);
+            ctx.dims.borrow_mut().clear();
             values[i] = Some(map.next_value_seed(ValueSeed { ctx, spec: &specs[i], owner })?);
+            if specs[i].unit == "any" && ctx.dims.borrow().iter().any(Option::is_some) {
+                dims.push((i, std::mem::take(&mut *ctx.dims.borrow_mut())));
+            }
         }
-        self.finish(values)
+        let mut params = self.finish(values)?;
+        for (i, d) in dims {
+            params.set_dims(specs[i].name, d);
+        }
+        Ok(params)
     }
 }
 
@@ -637,16 +651,29 @@ impl ValueSeed<'_> {
                 Some("is its closing `\"` missing?".into()),
             ));
         }
-        let v = quantity(s, self.spec).map_err(|m| {
+        let (v, dim) = quantity(s, self.spec).map_err(|m| {
             self.ctx.fail(
                 "kirchhoff::bad_unit",
                 format!("{}: {m}", self.what()),
                 Some(format!("`{}` [{}]: {}", self.spec.name, self.spec.unit, self.spec.doc)),
             )
         })?;
-        self.checked(v)
+        let v = self.checked(v)?;
+        if self.spec.unit == "any" {
+            self.ctx.dims.borrow_mut().push(dim);
+        }
+        Ok(v)
     }
-    fn scalar<E: de::Error>(&self, v: f64) -> Result<Value, E> {
+    /// A bare number: SI, of unknown dimension for a parameter of unit `"any"`.
+    fn number<E: de::Error>(&self, v: f64) -> Result<f64, E> {
+        let v = self.checked(v)?;
+        if self.spec.unit == "any" {
+            self.ctx.dims.borrow_mut().push(None);
+        }
+        Ok(v)
+    }
+    /// `Err` when the parameter is a list.
+    fn scalar_kind<E: de::Error>(&self) -> Result<(), E> {
         if self.spec.kind == Kind::List {
             return Err(self.ctx.fail(
                 "kirchhoff::expected_list",
@@ -654,23 +681,28 @@ impl ValueSeed<'_> {
                 Some(format!("write it as `[..]`: {}", self.spec.doc)),
             ));
         }
-        Ok(Value::Scalar(self.checked(v)?))
+        Ok(())
+    }
+    fn scalar<E: de::Error>(&self, v: f64) -> Result<Value, E> {
+        Ok(Value::Scalar(v))
     }
 }
 
-fn quantity(s: &str, spec: &ParamSpec) -> Result<f64, String> {
+/// The SI value of `s`, and for a parameter of unit `"any"` the dimension it was written with.
+fn quantity(s: &str, spec: &ParamSpec) -> Result<(f64, Option<Dimension>), String> {
     if spec.unit == "any" {
-        units::parse_quantity_any(s).map(|(v, _)| v).map_err(|e| e.to_string())
+        units::parse_quantity_dim(s).map_err(|e| e.to_string())
     } else {
-        units::parse_quantity(s, spec.unit).map_err(|e| e.to_string())
+        units::parse_quantity(s, spec.unit).map(|v| (v, None)).map_err(|e| e.to_string())
     }
 }
 
-/// A scalar given on the command line (`--set`), checked like one in the file.
-pub(crate) fn scalar_from_text(s: &str, spec: &ParamSpec) -> Result<f64, String> {
-    let v = quantity(s, spec)?;
+/// A scalar given on the command line (`--set`), checked like one in the file, with the
+/// dimension it was written with (for a parameter of unit `"any"`).
+pub(crate) fn scalar_from_text(s: &str, spec: &ParamSpec) -> Result<(f64, Option<Dimension>), String> {
+    let (v, dim) = quantity(s, spec)?;
     spec.check.check(v).map_err(|m| format!("`{}` {m}", spec.name))?;
-    Ok(v)
+    Ok((v, dim))
 }
 
 impl<'de> DeserializeSeed<'de> for ValueSeed<'_> {
@@ -696,16 +728,20 @@ impl<'de> Visitor<'de> for ValueSeed<'_> {
         write!(f, "a number (SI) or a string with a unit for `{}` [{}]", self.spec.name, self.spec.unit)
     }
     fn visit_f64<E: de::Error>(self, v: f64) -> Result<Value, E> {
-        self.scalar(v)
+        self.scalar_kind()?;
+        self.scalar(self.number(v)?)
     }
     fn visit_i64<E: de::Error>(self, v: i64) -> Result<Value, E> {
-        self.scalar(v as f64)
+        self.scalar_kind()?;
+        self.scalar(self.number(v as f64)?)
     }
     fn visit_u64<E: de::Error>(self, v: u64) -> Result<Value, E> {
-        self.scalar(v as f64)
+        self.scalar_kind()?;
+        self.scalar(self.number(v as f64)?)
     }
     fn visit_str<E: de::Error>(self, s: &str) -> Result<Value, E> {
         let v = self.parse_text(s)?;
+        self.scalar_kind()?;
         self.scalar(v)
     }
     fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Value, A::Error> {
@@ -719,7 +755,7 @@ impl<'de> Visitor<'de> for ValueSeed<'_> {
         let mut out = Vec::new();
         while let Some(item) = seq.next_element::<NumOrStr>()? {
             let v = match item {
-                NumOrStr::Num(v) => self.checked(v)?,
+                NumOrStr::Num(v) => self.number(v)?,
                 NumOrStr::Str(s) => self.parse_text(&s)?,
             };
             out.push(v);

@@ -1,6 +1,6 @@
 //! Voltage source driven by a signal (a power amplifier, an ideal drive).
 
-use kirchhoff_model::{Alias, Component, ComponentType, Domain, Eval, Model, Port, Scalar};
+use kirchhoff_model::{Alias, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, UnitRule};
 
 /// `p.v − n.v = v` for the input signal `v`.
 pub struct SignalVoltageSource;
@@ -21,6 +21,9 @@ impl Component for SignalVoltageSource {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.across(0) - e.across(1) - e.signal(2);
+    }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        vec![UnitRule::is(2, UnitRule::dim_of("V"))]
     }
 }
 

@@ -1,7 +1,7 @@
 //! The band `[lo, hi]` shared by blocks that are piecewise linear in their input with kinks at both
 //! edges (saturation, dead zone): the mode says where the input is, each edge is a surface.
 
-use kirchhoff_model::{Direction, Params, Scalar};
+use kirchhoff_model::{Direction, Params, Scalar, UnitRule};
 
 /// Input inside `[lo, hi]`.
 pub(crate) const INSIDE: i32 = 0;
@@ -25,6 +25,13 @@ impl Band {
             return Err(format!("min ({lo}) must be below max ({hi})"));
         }
         Ok(Band { lo, hi })
+    }
+    /// Units of a band block (input port 0, output port 1): the output has the input's unit, and
+    /// so do the edges where they are written with a unit.
+    pub fn unit_rules(p: &Params) -> Vec<UnitRule> {
+        let mut r = vec![UnitRule::same(1, 0)];
+        r.extend(["max", "min"].iter().filter_map(|n| p.dim(n, 0)).map(|d| UnitRule::is(0, d)));
+        r
     }
     /// Every mode, for the union sparsity pattern.
     pub fn mode_values() -> Vec<i32> {

@@ -1,7 +1,9 @@
 //! Blocks with memory: the integrator and the transfer function. Their states are differential
 //! unknowns of the same DAE as the physical components, integrated by IDA like any other.
 
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar, Start, Var};
+use kirchhoff_model::{
+    Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule, Var,
+};
 
 /// `dy/dt = k·u`, `y(0) = y0`. The output slot itself is the state (its derivative is
 /// [`Eval::dsignal`]), so an integrator adds one differential unknown and one equation.
@@ -22,6 +24,13 @@ impl Component for Integrator {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.dsignal(1) - e.signal(0) * self.k;
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        // dim(y) = dim(k)·dim(u)·s; y0 has y's unit.
+        let per_time = p.factor_dim("k", 0).map(|k| k.mul(UnitRule::dim_of("s")));
+        let mut r: Vec<UnitRule> = UnitRule::scaled(1, 0, per_time).into_iter().collect();
+        r.extend(p.dim("y0", 0).map(|d| UnitRule::is(1, d)));
+        r
     }
 }
 

@@ -1,8 +1,9 @@
 //! Static blocks: gain, sum, product, division, power and saturation.
 
 use super::band::{Band, ABOVE, BELOW};
+use kirchhoff_model::units::Dimension;
 use kirchhoff_model::{
-    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar, Start,
+    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule,
 };
 
 /// `y = k·u`.
@@ -19,6 +20,9 @@ impl Component for Gain {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(1) - e.signal(0) * self.k;
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        UnitRule::scaled(1, 0, p.factor_dim("k", 0)).into_iter().collect()
     }
 }
 
@@ -57,6 +61,10 @@ impl Component for Sum {
             s -= e.signal(k) * g;
         }
         r[0] = s;
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        let n = self.signs.len();
+        (0..n).filter_map(|k| UnitRule::scaled(n, k, p.factor_dim("signs", k))).collect()
     }
 }
 
@@ -116,6 +124,9 @@ impl Component for Saturation {
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         self.band.surfaces(e.signal(0), g);
     }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        Band::unit_rules(p)
+    }
     fn on_surface(
         &self,
         s: usize,
@@ -162,6 +173,11 @@ impl Component for Product {
             y *= e.signal(k);
         }
         r[0] = e.signal(self.n) - y;
+    }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        let mut terms: Vec<(usize, i8)> = (0..self.n).map(|k| (k, -1)).collect();
+        terms.push((self.n, 1));
+        vec![UnitRule { terms, dim: Dimension::NONE }]
     }
 }
 
@@ -214,6 +230,10 @@ impl Component for Division {
     }
     fn starts(&self) -> Vec<Start> {
         vec![Start { slot: 1, value: 1.0, fixed: false }]
+    }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        // dim(y) = dim(u1)/dim(u2)
+        vec![UnitRule { terms: vec![(2, 1), (0, -1), (1, 1)], dim: Dimension::NONE }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = if e.mode(0) == ZERO_DENOMINATOR {
@@ -280,6 +300,15 @@ impl Component for Power {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(1) - e.signal(0).powf(self.p);
+    }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        // A whole exponent n: dim(y) = dim(u)^n; any other needs a dimensionless base.
+        match i8::try_from(self.p as i64) {
+            Ok(n) if self.p.fract() == 0.0 => {
+                vec![UnitRule { terms: vec![(1, 1), (0, -n)], dim: Dimension::NONE }]
+            }
+            _ => vec![UnitRule::is(0, Dimension::NONE), UnitRule::is(1, Dimension::NONE)],
+        }
     }
 }
 

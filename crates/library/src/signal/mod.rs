@@ -16,7 +16,9 @@
 //! There is no separate scope block: the netlist's `outputs` map names any signal as a result
 //! column (`"x": "integrator.y"`).
 
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Port, Scalar, Start};
+use kirchhoff_model::{
+    Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule,
+};
 
 use crate::electrical::{step_modes, StepValue};
 
@@ -45,6 +47,9 @@ impl Component for Constant {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.k;
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        UnitRule::values_of(0, p, &["k"])
     }
 }
 
@@ -76,6 +81,9 @@ impl Component for Step {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.step.value::<S>(e.mode(0));
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        UnitRule::values_of(0, p, &["before", "after"])
     }
     step_modes!();
 }

@@ -6,7 +6,9 @@
 //! initialisation: the initial values of states, and the guesses of algebraic signals (a
 //! [`super::Constant`] guesses its value, other blocks 0).
 
-use kirchhoff_model::{Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Port, Scalar};
+use kirchhoff_model::{
+    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Params, Port, Scalar, UnitRule,
+};
 
 use super::band::{Band, ABOVE, BELOW};
 
@@ -30,6 +32,9 @@ impl Component for DeadZone {
             BELOW => y - (u - self.band.lo),
             _ => y,
         };
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        Band::unit_rules(p)
     }
     fn n_modes(&self) -> usize {
         1
@@ -110,6 +115,9 @@ impl Component for Extremum {
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let pick = if e.mode(0) == SECOND { e.signal(1) } else { e.signal(0) };
         r[0] = e.signal(2) - pick;
+    }
+    fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
+        vec![UnitRule::same(2, 0), UnitRule::same(2, 1)]
     }
     fn n_modes(&self) -> usize {
         1

@@ -1,7 +1,9 @@
 //! Time tables for command and load profiles: piecewise constant (`Table`) and piecewise linear
 //! (`LinearTable`).
 
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start};
+use kirchhoff_model::{
+    Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule,
+};
 
 /// The mode plumbing of a table over `self.times`: the mode is the number of breakpoints passed,
 /// and every breakpoint is a time event.
@@ -64,6 +66,9 @@ impl Component for Table {
         let m = e.mode(0) as usize;
         let v = if m == 0 { self.before } else { self.values[m - 1] };
         r[0] = e.signal(0) - v;
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        UnitRule::values_of(0, p, &["values", "before"])
     }
     breakpoint_modes!();
 }
@@ -133,6 +138,9 @@ impl Component for LinearTable {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(0) - self.value(e.mode(0) as usize, e.t);
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        UnitRule::values_of(0, p, &["values"])
     }
     breakpoint_modes!();
 }
