@@ -302,12 +302,14 @@ impl Component for Power {
         r[0] = e.signal(1) - e.signal(0).powf(self.p);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        // A whole exponent n: dim(y) = dim(u)^n; any other needs a dimensionless base.
-        match i8::try_from(self.p as i64) {
-            Ok(n) if self.p.fract() == 0.0 => {
-                vec![UnitRule { terms: vec![(1, 1), (0, -n)], dim: Dimension::NONE }]
-            }
-            _ => vec![UnitRule::is(0, Dimension::NONE), UnitRule::is(1, Dimension::NONE)],
+        // A whole exponent n: dim(y) = dim(u)^n; any other needs a dimensionless base. (A whole
+        // exponent beyond ±127 says nothing: no unit has such powers.)
+        if self.p.fract() != 0.0 {
+            return vec![UnitRule::is(0, Dimension::NONE), UnitRule::is(1, Dimension::NONE)];
+        }
+        match i8::try_from(self.p as i64).ok().and_then(i8::checked_neg) {
+            Some(minus_n) => vec![UnitRule { terms: vec![(1, 1), (0, minus_n)], dim: Dimension::NONE }],
+            None => Vec::new(),
         }
     }
 }
