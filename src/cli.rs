@@ -159,6 +159,13 @@ fn generate(kind: GenerateKind, n: usize, output: Option<&Path>) -> ExitCode {
     }
 }
 
+/// The compiler's warnings, on standard error.
+fn print_warnings(dae: &crate::compiler::Dae) {
+    for w in &dae.warnings {
+        eprint!("{}", w.render());
+    }
+}
+
 fn model_error(d: &Diagnostic) -> ExitCode {
     eprint!("{}", d.render());
     ExitCode::from(EXIT_MODEL)
@@ -268,6 +275,9 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         Ok(d) => d,
         Err(d) => return model_error(&d),
     };
+    if !a.quiet {
+        print_warnings(&dae);
+    }
     let t_compile = t0.elapsed() - t_parse;
     let mut opts = crate::options(&nl.simulation);
     match a.linear_solver {
@@ -391,6 +401,7 @@ fn check(model: &Path) -> ExitCode {
         Ok(d) => d,
         Err(d) => return model_error(&d),
     };
+    print_warnings(&dae);
     let s = &dae.stats;
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{}: ok ({:.1} ms)", model.display(), t0.elapsed().as_secs_f64() * 1e3);
@@ -641,7 +652,11 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>) -> Result<Side, 
         nl.simulation.atol = a;
     }
     let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
-    match crate::run_netlist(&nl, &crate::options(&nl.simulation)) {
+    let dae = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
+    print_warnings(&dae);
+    let mut mem = solver::Memory::default();
+    let run = solver::simulate(dae, &crate::options(&nl.simulation), &mut mem).map(|s| (mem, s));
+    match run.map_err(crate::RunError::Solve) {
         Ok((mem, summary)) => {
             let results = crate::results(&mem).map_err(|e| {
                 eprintln!("error: {}: {e}", path.display());

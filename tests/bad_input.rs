@@ -460,3 +460,47 @@ fn signals_of_different_units_summed() {
         &["Sum `err`", "do not agree", "`u1` is V", "`u2` is m", "must have the same unit"],
     );
 }
+
+#[test]
+fn an_initial_value_on_a_variable_held_by_a_source_is_a_warning() {
+    // The volume's pressure is the source's 3 MPa: its p0 = 2 MPa cannot be met. The run goes on
+    // from 3 MPa (and stays there), and both commands say that p0 was not used.
+    let text = r#"(
+    version: 1,
+    components: {
+        "src": PressureSource(p: "3 MPa"),
+        "vol": Volume(volume: "1 l", p0: "2 MPa"),
+        "orifice": LaminarOrifice(g: "1e-10 m^3/(s*Pa)"),
+        "tank": PressureSource(p: "0.1 MPa"),
+    },
+    connections: [["src.port", "vol.port", "orifice.a"], ["orifice.b", "tank.port"]],
+    outputs: { "p": "vol.port.p", "q": "orifice.a.q" },
+    simulation: (stop: 1, output_step: 0.5),
+)
+"#;
+    let d = dir("unused_start");
+    let file = d.join("unused_start.ron");
+    std::fs::write(&file, text).expect("write model");
+    let path = file.display().to_string();
+    let (line, col) = line_col(text, text.find("\"vol\"").expect("vol"));
+    for args in [vec!["check", &path], vec!["simulate", &path, "-o", "out.csv"]] {
+        let out = run(&args, &d);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{}: {stderr}", args[0]);
+        let want = format!("warning: {path}:{line}:{col}: Volume `vol`: `vol.port.p` cannot start at 2e6 Pa");
+        assert!(stderr.starts_with(&want), "{}: expected `{want}` in:\n{stderr}", args[0]);
+        assert!(stderr.contains("`src.port.p` holds it at 3e6 Pa"), "{stderr}");
+    }
+    // The results: p = 3 MPa throughout; q = 1e-10·(3 − 0.1) MPa = 2.9e-4 m^3/s into the orifice.
+    let csv = std::fs::read_to_string(d.join("out.csv")).expect("results");
+    let rows: Vec<Vec<f64>> =
+        csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().expect("number")).collect()).collect();
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert_eq!(r[1], 3e6);
+        assert!((r[2] - 2.9e-4).abs() < 1e-12, "q = {}", r[2]);
+    }
+    // `-q` prints nothing but errors.
+    let out = run(&["simulate", &path, "-q", "-o", "out.csv"], &d);
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}

@@ -445,7 +445,7 @@ fn signal_units_follow_each_block_law() {
     // v = 2 m/s integrated: m; its square: m^2; divided by a step from 1 s to 4 s: m^2/s; a gain
     // of 3 N/m on it: N·m/s = W; through a saturation and the max with a bare constant: W, and
     // the constant then is W too. A bare gain leaves its output unknown ("1") unless a later block
-    // fixes it: here nothing does. A non-whole power needs a dimensionless base.
+    // fixes it: here nothing does; nor does the square root of a bare number.
     let got = output_units(
         "units.ron",
         r#"(
@@ -484,6 +484,35 @@ fn signal_units_follow_each_block_law() {
         ("bare", "1"),
         ("pw", "1"),
     ];
+    let want: Vec<(String, &str)> = want.iter().map(|&(n, u)| (n.to_string(), u)).collect();
+    assert_eq!(got, want);
+}
+
+#[test]
+fn a_square_root_orifice_law_is_no_unit_conflict() {
+    // Q = k·√(P1 − P2) written with blocks: √Pa is no unit, so the root's output is left
+    // unknown; 1.4 = 7/5 and 0.5 = 1/2 applied to a dimensionless ratio stay dimensionless; a cube
+    // of a length is a volume, and a length from the cube root of a volume.
+    let got = output_units(
+        "sqrt.ron",
+        r#"(
+            version: 1,
+            components: {
+                "p1": Constant(k: "3 bar"), "p2": Constant(k: "1 bar"),
+                "dp": Sum(signs: [1, -1]), "root": Power(exponent: 0.5), "q": Gain(k: 3e-7),
+                "ratio": Division, "rk": Power(exponent: -1.4),
+                "l": Constant(k: "2 m"), "vol": Power(exponent: 3),
+                "v": Constant(k: "8 l"), "side": Power(exponent: 0.3333333333333333),
+            },
+            connections: [
+                ["p1.y", "dp.u1", "ratio.u1"], ["p2.y", "dp.u2", "ratio.u2"], ["dp.y", "root.u"],
+                ["root.y", "q.u"], ["ratio.y", "rk.u"], ["l.y", "vol.u"], ["v.y", "side.u"],
+            ],
+            outputs: { "dp": "dp.y", "root": "root.y", "q": "q.y", "rk": "rk.y", "vol": "vol.y", "side": "side.y" },
+            simulation: (stop: 1),
+        )"#,
+    );
+    let want = [("dp", "Pa"), ("root", "1"), ("q", "1"), ("rk", "1"), ("vol", "m^3"), ("side", "m")];
     let want: Vec<(String, &str)> = want.iter().map(|&(n, u)| (n.to_string(), u)).collect();
     assert_eq!(got, want);
 }

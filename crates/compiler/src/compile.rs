@@ -575,6 +575,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     let mut y0 = vec![0.0; n];
     let mut fixed = vec![false; n];
     let mut start_owner: Vec<Option<usize>> = vec![None; n];
+    let mut warnings = Vec::new();
     /// Per-component work buffers of the structural analysis.
     #[derive(Default)]
     struct Buffers {
@@ -589,6 +590,35 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     for (ci, inst) in insts.iter().enumerate() {
         let slots = slot_ref[inst.offset..inst.offset + inst.nslots].to_vec();
         for Start { slot, value, fixed: fx } in inst.model.starts() {
+            if let (SlotRef::Const(c), true) = (slots[slot], fx) {
+                // An initial condition on a variable that a source (or ground) holds constant.
+                if (c - value).abs() > 1e-12 * c.abs().max(value.abs()).max(1.0) {
+                    let (r, _) = cls.find(inst.offset + slot);
+                    let named = |slot: usize| {
+                        let ci = insts.partition_point(|i| i.offset <= slot) - 1;
+                        slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
+                    };
+                    let by = cls.constant[r].map(|(_, w)| named(w)).unwrap_or_default();
+                    let (name, unit) = (named(inst.offset + slot), slot_unit(inst, slot));
+                    let (value, c) = (short(value), short(c));
+                    warnings.push(
+                        err(
+                            "kirchhoff::unused_start",
+                            format!(
+                                "{} `{}`: `{name}` cannot start at {value} {unit}: `{by}` holds it at {c} {unit}",
+                                decls[ci].ty.name, decls[ci].name
+                            ),
+                            netlist,
+                        )
+                        .label(inst.span.clone(), "this initial value is not used")
+                        .help(format!(
+                            "the run starts from {c} {unit}; give the component's initial value as {c} (or leave the \
+                             parameter out if it is a default you did not write), or fix the variable elsewhere"
+                        ))
+                        .as_warning(),
+                    );
+                }
+            }
             if let SlotRef::Var { idx, sign } = slots[slot] {
                 let i = idx as usize;
                 let v = sign * value;
@@ -1021,6 +1051,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         outputs,
         stats,
     );
+    dae.warnings = warnings;
     if options.substitute {
         dae.reduce(&rows);
     }
@@ -1051,6 +1082,15 @@ fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
         dotted(&[cname, p.name, p.domain.across().0])
     } else {
         dotted(&[cname, p.name, p.domain.through().map_or("", |t| t.0)])
+    }
+}
+
+/// A number for a message: `2e6` rather than `2000000`, `0.25` as it is.
+fn short(v: f64) -> String {
+    if v != 0.0 && !(1e-3..1e5).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 

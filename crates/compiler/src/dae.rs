@@ -234,6 +234,9 @@ pub struct Dae {
     pub outputs: Vec<Output>,
     /// Counts for `check`.
     pub stats: StructureStats,
+    /// What the compiler used differently from what the file says (an initial value that cannot
+    /// be met), for the command line to print; the DAE is valid as it is.
+    pub warnings: Vec<kirchhoff_netlist::Diagnostic>,
     /// Substitution of explicit equations, when the compiler applied it.
     pub(crate) elim: Option<Box<crate::reduce::Elimination>>,
     max_slots: usize,
@@ -314,6 +317,7 @@ impl Dae {
             time_events,
             outputs,
             stats,
+            warnings: Vec::new(),
             elim: None,
             max_slots,
             x: vec![0.0; max_slots],

@@ -17,10 +17,12 @@
 use kirchhoff_model::units::Dimension;
 use kirchhoff_model::UnitRule;
 
-/// A rule over signal unknowns: `(unknown, power)` terms, combined per unknown.
+/// A rule over signal unknowns: `(unknown, power)` terms, combined per unknown. Arithmetic is in
+/// `i32` and a known dimension stays within `i8` exponents, so nothing can overflow: a dimension
+/// that would leave that range is left unknown.
 struct Rule {
-    terms: Vec<(usize, i16)>,
-    dim: [i16; 8],
+    terms: Vec<(usize, i32)>,
+    dim: [i32; 8],
     /// Component index and its local rule, for messages.
     owner: (usize, UnitRule),
 }
@@ -35,11 +37,11 @@ pub(crate) struct Conflict {
     pub dims: Vec<Option<Dimension>>,
 }
 
-fn exps(d: Dimension) -> [i16; 8] {
-    d.exponents().map(i16::from)
+fn exps(d: Dimension) -> [i32; 8] {
+    d.exponents().map(i32::from)
 }
 
-fn dim_of(e: [i16; 8]) -> Option<Dimension> {
+fn dim_of(e: [i32; 8]) -> Option<Dimension> {
     let mut out = [0i8; 8];
     for (o, x) in out.iter_mut().zip(e) {
         *o = i8::try_from(x).ok()?;
@@ -58,12 +60,12 @@ pub(crate) fn infer(
     let mut all: Vec<Rule> = Vec::new();
     for (ci, rs) in rules {
         'rule: for r in rs {
-            let mut terms: Vec<(usize, i16)> = Vec::with_capacity(r.terms.len());
+            let mut terms: Vec<(usize, i32)> = Vec::with_capacity(r.terms.len());
             for &(port, power) in &r.terms {
                 let Some(u) = unknown_of(ci, port) else { continue 'rule };
                 match terms.iter_mut().find(|t| t.0 == u) {
-                    Some(t) => t.1 += i16::from(power),
-                    None => terms.push((u, i16::from(power))),
+                    Some(t) => t.1 += i32::from(power),
+                    None => terms.push((u, i32::from(power))),
                 }
             }
             terms.retain(|t| t.1 != 0);
@@ -76,7 +78,8 @@ pub(crate) fn infer(
             rules_of[u].push(k as u32);
         }
     }
-    let mut known: Vec<Option<[i16; 8]>> = vec![None; n];
+    let mut known: Vec<Option<[i32; 8]>> = vec![None; n];
+    let in_range = |e: &[i32; 8]| e.iter().all(|x| i8::try_from(*x).is_ok());
     // Phase 0: rules whose constant has no angle; phase 1: all of them.
     for phase in 0..2 {
         let active = |r: &Rule| phase == 1 || r.dim[7] == 0;
@@ -84,7 +87,7 @@ pub(crate) fn infer(
         // where two chains of inference meet, not at one of their sources.
         for r in all.iter().filter(|r| active(r)) {
             if let [(u, p)] = r.terms[..] {
-                if known[u].is_none() && r.dim.iter().all(|x| x % p == 0) {
+                if known[u].is_none() && r.dim.iter().all(|x| x % p == 0) && in_range(&r.dim.map(|x| x / p)) {
                     known[u] = Some(r.dim.map(|x| x / p));
                 }
             }
@@ -105,10 +108,11 @@ pub(crate) fn infer(
                 }
             }
             let (1, Some((u, p))) = (n_unknown, unknown) else { continue };
-            if rest.iter().any(|x| x % p != 0) {
-                continue; // not a whole power: left unknown (and checked at the end if ever known)
+            let d = rest.map(|x| x / p);
+            if rest.iter().any(|x| x % p != 0) || !in_range(&d) {
+                continue; // no unit (a fractional or huge power): left unknown, checked if ever known
             }
-            known[u] = Some(rest.map(|x| x / p));
+            known[u] = Some(d);
             for &j in rules_of[u].iter().rev() {
                 if active(&all[j as usize]) {
                     work.push(j);
@@ -194,14 +198,23 @@ mod tests {
     fn powers_divide_the_exponents() {
         // s1 = s0^2 with s1 in m^2: s0 in m; s2 = s3^2 with s2 in m^3: s3 stays unknown.
         let sq = |y, u| UnitRule { terms: vec![(y, 1), (u, -2)], dim: Dimension::NONE };
+        let cube = |y, u| UnitRule { terms: vec![(y, 1), (u, -3)], dim: Dimension::NONE };
+        // s4 in m^100, s5 = s4^3 and s6 = s5^3 have no unit within the exponents' range: unknown,
+        // without overflow.
         let rules = vec![
             (0, vec![UnitRule::is(0, d("m^2"))]),
             (1, vec![sq(0, 1)]),
             (2, vec![UnitRule::is(0, d("m^3"))]),
             (3, vec![sq(0, 1)]),
+            (4, vec![UnitRule::is(0, d("m^100"))]),
+            (5, vec![cube(0, 1)]),
+            (6, vec![cube(0, 1)]),
         ];
-        let map = |c: usize, p: usize| Some([vec![1], vec![1, 0], vec![2], vec![2, 3]][c][p]);
-        let got = infer(4, rules, map).ok().expect("no conflict");
+        let map = |c: usize, p: usize| {
+            Some([vec![1], vec![1, 0], vec![2], vec![2, 3], vec![4], vec![5, 4], vec![6, 5]][c][p])
+        };
+        let got = infer(7, rules, map).ok().expect("no conflict");
         assert_eq!((got[0], got[3]), (Some(d("m")), None));
+        assert_eq!((got[4], got[5], got[6]), (Some(d("m^100")), None, None));
     }
 }

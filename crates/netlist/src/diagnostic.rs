@@ -72,12 +72,26 @@ pub struct Diagnostic {
     pub help: Option<String>,
     /// The file the spans point into.
     pub source: Option<Arc<SourceFile>>,
+    /// A warning (the model is used as it is) rather than an error.
+    pub warning: bool,
 }
 
 impl Diagnostic {
     /// A diagnostic without location.
     pub fn new(code: &'static str, message: impl Into<String>) -> Self {
-        Diagnostic { code, message: message.into(), labels: Vec::new(), help: None, source: None }
+        Diagnostic {
+            code,
+            message: message.into(),
+            labels: Vec::new(),
+            help: None,
+            source: None,
+            warning: false,
+        }
+    }
+    /// Makes it a warning: rendered as `warning: …`, and the model is used as it is.
+    pub fn as_warning(mut self) -> Self {
+        self.warning = true;
+        self
     }
     /// Adds a labelled span.
     pub fn label(mut self, span: Span, text: impl Into<String>) -> Self {
@@ -111,7 +125,8 @@ impl Diagnostic {
         }
         if let Some(loc) = self.location() {
             // miette prints `[file:line:col]`; keep a plain first line for grep-friendly logs too.
-            out = format!("error: {loc}: {}\n{out}", self.message);
+            let kind = if self.warning { "warning" } else { "error" };
+            out = format!("{kind}: {loc}: {}\n{out}", self.message);
         }
         out
     }
@@ -126,6 +141,9 @@ impl fmt::Display for Diagnostic {
 impl std::error::Error for Diagnostic {}
 
 impl miette::Diagnostic for Diagnostic {
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(if self.warning { miette::Severity::Warning } else { miette::Severity::Error })
+    }
     fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
         Some(Box::new(self.code))
     }

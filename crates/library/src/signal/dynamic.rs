@@ -27,7 +27,7 @@ impl Component for Integrator {
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
         // dim(y) = dim(k)·dim(u)·s; y0 has y's unit.
-        let per_time = p.factor_dim("k", 0).map(|k| k.mul(UnitRule::dim_of("s")));
+        let per_time = p.factor_dim("k", 0).and_then(|k| k.checked_mul(UnitRule::dim_of("s")));
         let mut r: Vec<UnitRule> = UnitRule::scaled(1, 0, per_time).into_iter().collect();
         r.extend(p.dim("y0", 0).map(|d| UnitRule::is(1, d)));
         r

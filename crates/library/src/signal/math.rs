@@ -302,13 +302,15 @@ impl Component for Power {
         r[0] = e.signal(1) - e.signal(0).powf(self.p);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        // A whole exponent n: dim(y) = dim(u)^n; any other needs a dimensionless base. (A whole
-        // exponent beyond ±127 says nothing: no unit has such powers.)
-        if self.p.fract() != 0.0 {
-            return vec![UnitRule::is(0, Dimension::NONE), UnitRule::is(1, Dimension::NONE)];
-        }
-        match i8::try_from(self.p as i64).ok().and_then(i8::checked_neg) {
-            Some(minus_n) => vec![UnitRule { terms: vec![(1, 1), (0, minus_n)], dim: Dimension::NONE }],
+        // exponent = a/b (b ≤ 16): dim(y)^b = dim(u)^a. A whole exponent gives dim(y) = dim(u)^n;
+        // √ of a pressure difference leaves y unknown (Pa^½ is no unit) but does not conflict.
+        // An exponent that is no such fraction, or too large, says nothing.
+        let fraction = (1..=16i64).find_map(|b| {
+            let a = self.p * b as f64;
+            ((a - a.round()).abs() <= 1e-12 * a.abs().max(1.0)).then_some((a.round() as i64, b))
+        });
+        match fraction.and_then(|(a, b)| Some((i8::try_from(-a).ok()?, i8::try_from(b).ok()?))) {
+            Some((minus_a, b)) => vec![UnitRule { terms: vec![(1, b), (0, minus_a)], dim: Dimension::NONE }],
             None => Vec::new(),
         }
     }
