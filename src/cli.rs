@@ -566,6 +566,11 @@ pub struct CompareArgs {
     /// Absolute tolerance for simulating model files, overriding theirs.
     #[arg(long)]
     pub atol: Option<f64>,
+    /// Also simulate each model file at tolerances 100× tighter and report how far each run is
+    /// from that run (an estimate of its own numerical error), to tell a difference between the
+    /// models from one the solver's tolerance explains.
+    #[arg(long)]
+    pub solver_error: bool,
     /// Plot each signal of both runs overlaid, with the difference underneath (`.png` or `.svg`).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
@@ -623,16 +628,18 @@ fn plot_outputs(path: &Path, model: &Path, mem: &solver::Memory, quiet: bool) ->
 struct Side {
     results: crate::analysis::Results,
     what: String,
+    /// For a model file with `--solver-error`: the run at tolerances 100× tighter.
+    fine: Option<crate::analysis::Results>,
 }
 
 /// Simulates a model file or reads a CSV; `Err` is the exit code after the error was printed.
-fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>) -> Result<Side, ExitCode> {
+fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> Result<Side, ExitCode> {
     let is_model = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ron"));
     if !is_model {
         return match crate::analysis::Results::read_csv(path) {
             Ok(results) => {
                 let what = format!("results file, {} rows", results.t.len());
-                Ok(Side { results, what })
+                Ok(Side { results, what, fine: None })
             }
             Err(e @ crate::analysis::Error::Io { .. }) => {
                 eprintln!("error: {e}");
@@ -654,28 +661,41 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>) -> Result<Side, 
     let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
     let dae = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
     print_warnings(&dae);
+    let fine_run = if fine {
+        let mut tight = nl.simulation.clone();
+        (tight.rtol, tight.atol) = (rt / 100.0, at / 100.0);
+        let again = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
+        let (results, _) = simulate_side(path, again, &tight)?;
+        Some(results)
+    } else {
+        None
+    };
+    let (results, summary) = simulate_side(path, dae, &nl.simulation)?;
+    let what = format!(
+        "simulated at rtol {rt:e}, atol {at:e}: {} rows, {} steps, {} events",
+        results.t.len(),
+        summary.stats.steps,
+        summary.events.len()
+    );
+    Ok(Side { results, what, fine: fine_run })
+}
+
+/// Simulates a compiled model for `compare`; `Err` is the exit code after the error was printed.
+fn simulate_side(
+    path: &Path,
+    dae: crate::compiler::Dae,
+    settings: &crate::netlist::Settings,
+) -> Result<(crate::analysis::Results, solver::Summary), ExitCode> {
     let mut mem = solver::Memory::default();
-    let run = solver::simulate(dae, &crate::options(&nl.simulation), &mut mem).map(|s| (mem, s));
-    match run.map_err(crate::RunError::Solve) {
-        Ok((mem, summary)) => {
-            let results = crate::results(&mem).map_err(|e| {
-                eprintln!("error: {}: {e}", path.display());
-                ExitCode::from(EXIT_MODEL)
-            })?;
-            let what = format!(
-                "simulated at rtol {rt:e}, atol {at:e}: {} rows, {} steps, {} events",
-                results.t.len(),
-                summary.stats.steps,
-                summary.events.len()
-            );
-            Ok(Side { results, what })
-        }
-        Err(crate::RunError::Model(d)) => Err(model_error(&d)),
-        Err(crate::RunError::Solve(f)) => {
-            eprintln!("error: {}: {}", path.display(), f.error);
-            Err(ExitCode::from(EXIT_SOLVER))
-        }
-    }
+    let summary = solver::simulate(dae, &crate::options(settings), &mut mem).map_err(|f| {
+        eprintln!("error: {}: {}", path.display(), f.error);
+        ExitCode::from(EXIT_SOLVER)
+    })?;
+    let results = crate::results(&mem).map_err(|e| {
+        eprintln!("error: {}: {e}", path.display());
+        ExitCode::from(EXIT_MODEL)
+    })?;
+    Ok((results, summary))
 }
 
 fn usage_error(message: String) -> ExitCode {
@@ -726,11 +746,11 @@ fn compare(args: &CompareArgs) -> ExitCode {
         Ok(o) => o,
         Err(m) => return usage_error(m),
     };
-    let a = match load_side(&args.a, args.rtol, args.atol) {
+    let a = match load_side(&args.a, args.rtol, args.atol, args.solver_error) {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let b = match load_side(&args.b, args.rtol, args.atol) {
+    let b = match load_side(&args.b, args.rtol, args.atol, args.solver_error) {
         Ok(s) => s,
         Err(code) => return code,
     };
@@ -744,6 +764,11 @@ fn compare(args: &CompareArgs) -> ExitCode {
     let (t0, t1) = (c.t[0], c.t[c.t.len() - 1]);
     let _ = writeln!(out, "{} common times from {t0} s to {t1} s (A's times within B's range)\n", c.t.len());
     print_comparison(&mut out, &c);
+    if args.solver_error {
+        if let Err(m) = print_solver_error(&mut out, &c, &a, &b) {
+            return usage_error(m);
+        }
+    }
     if let Some(path) = &args.plot {
         let name = |p: &Path| p.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
         let (la, lb) = (format!("A: {}", name(&args.a)), format!("B: {}", name(&args.b)));
@@ -769,6 +794,54 @@ fn compare(args: &CompareArgs) -> ExitCode {
         );
     }
     ExitCode::from(EXIT_TOLERANCE)
+}
+
+/// With `--solver-error`: each model run's distance from its run at tolerances 100× tighter, per
+/// signal, and whether the difference between A and B is within the sum of the two (as it must be
+/// if both solve the same equations: |A − B| ≤ |A − exact| + |B − exact|).
+fn print_solver_error(
+    out: &mut impl Write,
+    c: &crate::analysis::Comparison,
+    a: &Side,
+    b: &Side,
+) -> Result<(), String> {
+    let own = |side: &Side, pick: fn(&crate::analysis::SignalComparison) -> &String| {
+        let Some(fine) = &side.fine else { return Ok(None) };
+        let e = crate::analysis::compare(&side.results, fine, &crate::analysis::Options::default())
+            .map_err(|e| e.to_string())?;
+        Ok::<_, String>(Some(
+            c.signals
+                .iter()
+                .map(|s| e.signals.iter().find(|x| x.name_a == *pick(s)).map(|x| x.max_abs))
+                .collect::<Vec<_>>(),
+        ))
+    };
+    let (ea, eb) = (own(a, |s| &s.name_a)?, own(b, |s| &s.name_b)?);
+    if ea.is_none() && eb.is_none() {
+        let _ = writeln!(out, "\n--solver-error: neither side is a model file; nothing to estimate");
+        return Ok(());
+    }
+    let _ = writeln!(
+        out,
+        "\nsolver error: each model run against its run at tolerances 100× tighter (a results file: -):"
+    );
+    let mut rows =
+        vec![["signal", "max |A−B|", "own error A", "own error B", "A−B is"].map(String::from).to_vec()];
+    for (k, s) in c.signals.iter().enumerate() {
+        let get = |e: &Option<Vec<Option<f64>>>| e.as_ref().and_then(|v| v[k]);
+        let (x, y) = (get(&ea), get(&eb));
+        let cell = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
+        let verdict =
+            match (ea.is_some().then_some(x.unwrap_or(0.0)), eb.is_some().then_some(y.unwrap_or(0.0))) {
+                (Some(x), Some(y)) if s.max_abs <= x + y => "within the solver's error",
+                (Some(_), Some(_)) => "LARGER than the solver's error",
+                _ => "(one side only)",
+            };
+        let name = if s.name_a == s.name_b { s.name_a.clone() } else { format!("{}={}", s.name_a, s.name_b) };
+        rows.push(vec![name, format!("{:.3e}", s.max_abs), cell(x), cell(y), verdict.to_string()]);
+    }
+    print_table(out, &rows);
+    Ok(())
 }
 
 /// Prints rows as columns: the first left-aligned, the others right-aligned, each as wide as its

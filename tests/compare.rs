@@ -285,3 +285,51 @@ fn eha_duty_blocks_agrees_to_a_tenth_of_a_pascal_at_rtol_1e11() {
     assert!(dp1 < 0.1, "max |ΔP1| = {dp1:e} Pa");
     assert_eq!((sa.events.len(), sb.events.len()), (247, 247));
 }
+
+/// `kirchhoff compare A B --solver-error` at rtol 1e-9: the table row of `signal` in the solver-error
+/// section, as (max |A−B|, own error A, own error B, verdict).
+fn solver_error_row(a: &str, b: &str, signal: &str) -> (f64, f64, f64, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
+        .args(["compare", a, b, "--rtol", "1e-9", "--atol", "1e-12", "--solver-error"])
+        .output()
+        .expect("run kirchhoff");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert_eq!(out.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    let section =
+        text.split("solver error:").nth(1).unwrap_or_else(|| panic!("no solver-error table:\n{text}"));
+    let line = section
+        .lines()
+        .find(|l| l.split_whitespace().next() == Some(signal))
+        .unwrap_or_else(|| panic!("no row `{signal}`:\n{section}"));
+    let f: Vec<&str> = line.split_whitespace().collect();
+    let num = |k: usize| f[k].parse::<f64>().unwrap_or_else(|_| panic!("`{}` in `{line}`", f[k]));
+    (num(1), num(2), num(3), f[4..].join(" "))
+}
+
+#[test]
+fn solver_error_tells_the_solver_s_error_from_a_modelling_difference() {
+    // The duty cycle at rtol 1e-9: the two models differ by ≈ 2.6 Pa in P1, but each run is
+    // ≈ 9 Pa from its own run at rtol 1e-11, so the difference is the solver's, not the models'.
+    let (a, b) = (repo_path("models/eha_duty.ron"), repo_path("models/eha_duty_blocks.ron"));
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let (d, ea, eb, verdict) = solver_error_row(a, b, "P1");
+    eprintln!("P1: |A−B| = {d:.3e} Pa, own errors {ea:.3e} and {eb:.3e} Pa: {verdict}");
+    assert!(d > 0.1 && d < ea + eb, "|A−B| = {d}, own errors {ea} and {eb}");
+    assert!(ea > 1.0 && eb > 1.0, "own errors {ea} and {eb} Pa");
+    assert_eq!(verdict, "within the solver's error");
+    // The block diagram with its internal leakage 1 % too large (1.01e-13 instead of 1e-13
+    // m^3/(s·Pa)): a real modelling difference, and it is told apart on P1 and x.
+    let text = std::fs::read_to_string(b).expect("model");
+    let from = r#""Qil":      Sum(signs: ["1e-13 m^3/(s*Pa)", "-1e-13 m^3/(s*Pa)"])"#;
+    assert!(text.contains(from), "eha_duty_blocks.ron's Qil line changed");
+    let wrong =
+        text.replace(from, r#""Qil":      Sum(signs: ["1.01e-13 m^3/(s*Pa)", "-1.01e-13 m^3/(s*Pa)"])"#);
+    let bad = scratch("solver_error").join("leak_1_percent.ron");
+    std::fs::write(&bad, wrong).expect("write model");
+    for signal in ["P1", "x"] {
+        let (d, ea, eb, verdict) = solver_error_row(a, bad.to_str().unwrap(), signal);
+        eprintln!("1 % leakage, {signal}: |A−B| = {d:.3e}, own errors {ea:.3e} and {eb:.3e}: {verdict}");
+        assert!(d > 10.0 * (ea + eb), "{signal}: |A−B| = {d}, own errors {ea} and {eb}");
+        assert_eq!(verdict, "LARGER than the solver's error");
+    }
+}
