@@ -82,9 +82,10 @@ fn eha_duty_blocks_agrees_with_the_acausal_duty_cycle() {
     let (dx, dp1) = (max_abs(&c, "x"), max_abs(&c, "P1"));
     eprintln!("eha_duty vs eha_duty_blocks at rtol 1e-9: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
     assert!(dx < 1e-9, "max |Δx| = {dx:e} m");
-    // The barely damped ringing after the load step carries each model ≈ 9 Pa from the rtol
-    // 1e-12 solution by 2.5 s; the two stay within a few pascals of each other (next test: the
-    // 0.1 Pa agreement needs rtol 1e-11).
+    // Each model is ≈ 9 Pa from the rtol 1e-12 solution by 2.5 s: P1 + P2 is a nearly neutral
+    // mode, so the steps' local errors in it add up, and the two runs, whose steps part after
+    // 0.2 s, stay within a few pascals of each other (the 0.1 Pa agreement needs rtol 1e-11, see
+    // below; `solver_error_tells_…` shows the difference is within both runs' own error).
     assert!(dp1 < 5.0, "max |ΔP1| = {dp1:e} Pa");
     // The same events in the same order at the same times: CheckValve `cvK` open/close is the
     // Max block `maxK` selecting u1/u2, `limit` is `U`, `fex` is `Fex`.
