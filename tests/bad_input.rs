@@ -504,3 +504,32 @@ fn an_initial_value_on_a_variable_held_by_a_source_is_a_warning() {
     let out = run(&["simulate", &path, "-q", "-o", "out.csv"], &d);
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+#[test]
+fn a_pressure_signal_driving_a_voltage_input() {
+    // A pressure sensor wired straight to a voltage source's command: Pa into V. The error is at
+    // the sensor and points at the source the other unit comes from.
+    let text = r#"(
+    version: 1,
+    components: {
+        "src": PressureSource(p: "3 MPa"),
+        "ps": PressureSensor,
+        "drive": SignalVoltageSource,
+        "r": Resistor(r: "1 kOhm"),
+        "gnd": Ground,
+    },
+    connections: [["src.port", "ps.port"], ["ps.y", "drive.v"], ["drive.p", "r.p"], ["drive.n", "r.n", "gnd.p"]],
+    simulation: (stop: 1),
+)
+"#;
+    let report = expect_error(
+        "unit_mismatch_at_a_sensor",
+        text,
+        Loc::First("\"ps\":", 0),
+        &[
+            "PressureSensor `ps`: `y` is in Pa, but the signal it is connected to is in V",
+            "`y` is V from here",
+        ],
+    );
+    assert!(report.contains("\"drive\": SignalVoltageSource"), "the source is not shown:\n{report}");
+}

@@ -465,7 +465,24 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
                 let ci = c.component;
                 let dims: Vec<_> =
                     (0..insts[ci].ports.len()).map(|pi| of(ci, pi).and_then(|u| c.dims[u])).collect();
-                return Err(unit_conflict(netlist, decls[ci], &insts[ci], &c, &dims));
+                // Where the units this component disagrees with were fixed: another component.
+                let mut from: Vec<(Span, String)> = Vec::new();
+                for (pi, p) in insts[ci].ports.iter().enumerate() {
+                    let Some(u) = of(ci, pi) else { continue };
+                    if let (Some(o), Some(d)) = (c.set_by[u].filter(|&o| o != ci), c.dims[u]) {
+                        if !from.iter().any(|(s, _)| *s == decls[o].span) {
+                            from.push((
+                                decls[o].span.clone(),
+                                format!("`{}` is {} from here", p.name, d.symbol()),
+                            ));
+                        }
+                    }
+                }
+                let mut d = unit_conflict(netlist, decls[ci], &insts[ci], &c, &dims);
+                for (span, text) in from {
+                    d = d.label(span, text);
+                }
+                return Err(d);
             }
         }
     }
@@ -1120,7 +1137,7 @@ fn unit_conflict(
             c.rule.dim.symbol(),
             inst.ports[*u].name
         ),
-        [(p, 1)] => format!("`{}` must be {}", inst.ports[*p].name, c.rule.dim.symbol()),
+        [(p, 1)] => format!("`{}` must be {} here", inst.ports[*p].name, c.rule.dim.symbol()),
         terms => {
             let lhs: Vec<String> =
                 terms.iter().map(|&(pi, e)| format!("`{}`^{e}", inst.ports[pi].name)).collect();
@@ -1129,7 +1146,23 @@ fn unit_conflict(
     };
     err(
         "kirchhoff::unit_mismatch",
-        format!("{} `{}`: the units of its signals do not agree: {}", decl.ty.name, decl.name, found.join(", ")),
+        match (c.rule.terms.as_slice(), &dims) {
+            // A port whose unit the component itself fixes (a sensor's output, a source's input).
+            ([(p, _)], _) if dims.get(*p).copied().flatten().is_some() => format!(
+                "{} `{}`: `{}` is in {}, but the signal it is connected to is in {}",
+                decl.ty.name,
+                decl.name,
+                inst.ports[*p].name,
+                c.rule.dim.symbol(),
+                dims[*p].map_or("?", |d| d.symbol())
+            ),
+            _ => format!(
+                "{} `{}`: the units of its signals do not agree: {}",
+                decl.ty.name,
+                decl.name,
+                found.join(", ")
+            ),
+        },
         netlist,
     )
     .label(decl.span.clone(), "this component")

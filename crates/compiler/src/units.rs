@@ -35,6 +35,8 @@ pub(crate) struct Conflict {
     pub rule: UnitRule,
     /// The inferred dimension of every signal unknown when the conflict was found.
     pub dims: Vec<Option<Dimension>>,
+    /// The component whose rule fixed each unknown's dimension (`None`: unknown).
+    pub set_by: Vec<Option<usize>>,
 }
 
 fn exps(d: Dimension) -> [i32; 8] {
@@ -79,6 +81,7 @@ pub(crate) fn infer(
         }
     }
     let mut known: Vec<Option<[i32; 8]>> = vec![None; n];
+    let mut set_by: Vec<Option<usize>> = vec![None; n];
     let in_range = |e: &[i32; 8]| e.iter().all(|x| i8::try_from(*x).is_ok());
     // Phase 0: rules whose constant has no angle; phase 1: all of them.
     for phase in 0..2 {
@@ -89,6 +92,7 @@ pub(crate) fn infer(
             if let [(u, p)] = r.terms[..] {
                 if known[u].is_none() && r.dim.iter().all(|x| x % p == 0) && in_range(&r.dim.map(|x| x / p)) {
                     known[u] = Some(r.dim.map(|x| x / p));
+                    set_by[u] = Some(r.owner.0);
                 }
             }
         }
@@ -113,6 +117,7 @@ pub(crate) fn infer(
                 continue; // no unit (a fractional or huge power): left unknown, checked if ever known
             }
             known[u] = Some(d);
+            set_by[u] = Some(r.owner.0);
             for &j in rules_of[u].iter().rev() {
                 if active(&all[j as usize]) {
                     work.push(j);
@@ -132,7 +137,7 @@ pub(crate) fn infer(
         }
         if complete && rest[..7].iter().any(|&x| x != 0) {
             let dims = known.iter().map(|d| d.and_then(dim_of)).collect();
-            return Err(Conflict { component: r.owner.0, rule: r.owner.1.clone(), dims });
+            return Err(Conflict { component: r.owner.0, rule: r.owner.1.clone(), dims, set_by });
         }
     }
     Ok(known.into_iter().map(|d| d.and_then(dim_of)).collect())
