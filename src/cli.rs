@@ -456,6 +456,14 @@ fn check(model: &Path) -> ExitCode {
             );
         }
     }
+    if !nl.outputs.is_empty() && dae.outputs.len() <= 50 {
+        let cols: Vec<String> = dae
+            .outputs
+            .iter()
+            .map(|o| if o.unit == "1" { o.name.clone() } else { format!("{} [{}]", o.name, o.unit) })
+            .collect();
+        let _ = writeln!(out, "  outputs: {}", cols.join(", "));
+    }
     // The process ends here: freeing hundreds of thousands of small allocations one by one
     // would only delay the exit (about 3 % of `check`'s instructions for a 10^5-component model).
     std::mem::forget(dae);

@@ -334,3 +334,13 @@ fn solver_error_tells_the_solver_s_error_from_a_modelling_difference() {
         assert_eq!(verdict, "LARGER than the solver's error");
     }
 }
+
+#[test]
+fn check_lists_the_outputs_with_their_inferred_units() {
+    let model = repo_path("models/eha_blocks.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_kirchhoff")).arg("check").arg(&model).output().expect("run");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let want = "  outputs: x [m], v [m/s], i [A], omega [rad/s], P1 [Pa], P2 [Pa], Pac [Pa], U [V]";
+    assert!(text.lines().any(|l| l == want), "no `{want}` in:\n{text}");
+}
