@@ -88,6 +88,26 @@ fn tick(v: f64, span: f64) -> String {
     }
 }
 
+/// A round offset to subtract from an axis whose values vary by less than 1e-4 of their magnitude
+/// (an accumulator's 2.50000006e6 Pa), so that its ticks show the variation; `0` otherwise.
+fn axis_offset(lo: f64, hi: f64) -> f64 {
+    let (span, mag) = (hi - lo, lo.abs().max(hi.abs()));
+    if span.is_nan() || span <= 0.0 || !span.is_finite() || span > 1e-4 * mag {
+        return 0.0;
+    }
+    let unit = 10f64.powf(span.log10().ceil());
+    ((lo + hi) / 2.0 / unit).round() * unit
+}
+
+/// `name [unit]` with ` − offset` after the name.
+fn offset_label(label: &str, offset: f64) -> String {
+    let off = format!("{offset:e}");
+    match label.find(" [") {
+        Some(k) => format!("{} − {off}{}", &label[..k], &label[k..]),
+        None => format!("{label} − {off}"),
+    }
+}
+
 /// Range of `ys` with a margin; a constant signal gets a band around its value.
 fn y_range<'a>(series: impl IntoIterator<Item = &'a [f64]>) -> Range<f64> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -153,6 +173,15 @@ fn chart<DB: DrawingBackend>(
     let (t0, t1) = (t.first().copied().unwrap_or(0.0), t.last().copied().unwrap_or(1.0));
     let x_range = if t1 > t0 { t0..t1 } else { t0 - 0.5..t0 + 0.5 };
     let y = y_range(curves.iter().map(|c| c.0));
+    // A large value varying in its last digits is drawn relative to a round offset.
+    let offset = axis_offset(y.start, y.end);
+    let shifted: Vec<Vec<f64>> = if offset != 0.0 {
+        curves.iter().map(|c| c.0.iter().map(|v| v - offset).collect()).collect()
+    } else {
+        Vec::new()
+    };
+    let y = y.start - offset..y.end - offset;
+    let y_label = if offset != 0.0 { offset_label(y_label, offset) } else { y_label.to_string() };
     // Tick spacing is chosen by plotters; label digits are sized for a spacing of at most this.
     let (xs, ys) = ((x_range.end - x_range.start) / 16.0, (y.end - y.start) / 12.0);
     let x_fmt = |v: &f64| if x_label { tick(*v, xs) } else { String::new() };
@@ -164,7 +193,7 @@ fn chart<DB: DrawingBackend>(
     }
     let mut ch = builder.build_cartesian_2d(x_range, y).map_err(|e| err(&e))?;
     let mut mesh = ch.configure_mesh();
-    mesh.y_desc(y_label)
+    mesh.y_desc(y_label.as_str())
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .x_labels(8)
@@ -178,6 +207,7 @@ fn chart<DB: DrawingBackend>(
     mesh.draw().map_err(|e| err(&e))?;
     let with_legend = curves.iter().any(|c| !c.2.is_empty());
     for (k, &(values, color, name)) in curves.iter().enumerate() {
+        let values = shifted.get(k).map_or(values, Vec::as_slice);
         // Wider strokes grow spikes at the sharp joins of a ringing signal: 2 px at most.
         let width = if k == 0 { 2 } else { 1 };
         let s = ch
@@ -337,6 +367,17 @@ mod tests {
         assert!(d.contains(&(54_321.0, 7.0)) && d.contains(&(11.0, -3.0)));
         assert_eq!(d.last(), Some(&(99_999.0, 0.0)));
         assert!(d.windows(2).all(|w| w[1].0 >= w[0].0));
+    }
+
+    #[test]
+    fn a_tiny_variation_on_a_large_value_is_drawn_from_an_offset() {
+        // The accumulator: 2.5 MPa varying by 0.06 Pa.
+        assert_eq!(axis_offset(2.499_999_995e6, 2.500_000_07e6), 2.5e6);
+        assert_eq!(offset_label("Pac [Pa]", 2.5e6), "Pac − 2.5e6 [Pa]");
+        // P1: 2.498 to 2.5054 MPa, five digits tell the ticks apart; a signal around zero.
+        assert_eq!(axis_offset(2.498e6, 2.5054e6), 0.0);
+        assert_eq!(axis_offset(-1.0, 1.0), 0.0);
+        assert_eq!(axis_offset(3.0, 3.0), 0.0);
     }
 
     #[test]
