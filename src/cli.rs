@@ -843,7 +843,9 @@ fn print_solver_error(
             match (ea.is_some().then_some(x.unwrap_or(0.0)), eb.is_some().then_some(y.unwrap_or(0.0))) {
                 (Some(x), Some(y)) if s.max_abs <= x + y => "within the solver's error",
                 (Some(_), Some(_)) => "LARGER than the solver's error",
-                _ => "(one side only)",
+                // One side a results file: only the model run's own error is known.
+                (Some(x), None) | (None, Some(x)) if s.max_abs <= x => "within the model run's error",
+                _ => "larger than the model run's error",
             };
         let name = if s.name_a == s.name_b { s.name_a.clone() } else { format!("{}={}", s.name_a, s.name_b) };
         rows.push(vec![name, format!("{:.3e}", s.max_abs), cell(x), cell(y), verdict.to_string()]);
