@@ -545,6 +545,14 @@ fn components(name: Option<&str>) -> ExitCode {
                 p.doc
             );
         }
+        if t.params.iter().any(|p| p.unit == "any") {
+            let _ = writeln!(
+                out,
+                "  [any]: a number (SI) or a quantity with a unit (\"7400 V/m\", \"30 mm\"); a unit given here \
+                 sets the units the compiler infers for the signals (a bare number's unit is unknown; \
+                 a factor of exactly ±1 is a sign)"
+            );
+        }
     }
     ExitCode::SUCCESS
 }
