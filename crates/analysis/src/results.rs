@@ -102,8 +102,8 @@ impl Results {
     /// Parses CSV text: a header row, then one row per time. The time column is the one called
     /// `t` or `time` (any case, a unit in brackets allowed: `time [s]`), wherever it stands; every
     /// other column is a signal, its unit taken from brackets after its name (`x [m]`). Fields are
-    /// separated by commas, or by semicolons or tabs when the header has no comma. `path` names the
-    /// text in errors.
+    /// separated by commas, or by semicolons or tabs when the header has no comma; then a decimal
+    /// comma is read as a decimal point (`2,5e6`). `path` names the text in errors.
     pub fn parse_csv(path: &str, text: &str) -> Result<Self, Error> {
         let bad = |message: String| Error::Format { path: path.to_string(), message };
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -151,7 +151,13 @@ impl Results {
                 return Err(bad(format!("line {line}: {} fields, the header has {}", rec.len(), cols.len())));
             }
             for (j, field) in rec.iter().enumerate() {
-                let v: f64 = field.parse().map_err(|_| {
+                // With `;` or tab between fields, a decimal comma (`2,5e6`, a European export) is
+                // a decimal point.
+                let parsed = field.parse::<f64>().or_else(|e| match delimiter {
+                    b';' | b'\t' if field.matches(',').count() == 1 => field.replace(',', ".").parse(),
+                    _ => Err(e),
+                });
+                let v: f64 = parsed.map_err(|_| {
                     bad(format!("line {line}, column `{}`: `{field}` is not a number", cols[j].0))
                 })?;
                 if !v.is_finite() {
@@ -217,6 +223,16 @@ pub fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decimal_commas_with_semicolons() {
+        let r = Results::parse_csv("eu.csv", "Zeit;time [s];p [bar]\n1,5;0,25;-2,5e6\n2;1;3,0\n").unwrap();
+        assert_eq!(r.t, vec![0.25, 1.0]);
+        assert_eq!(r.get("Zeit").unwrap().values, vec![1.5, 2.0]);
+        assert_eq!(r.get("p").unwrap().values, vec![-2.5e6, 3.0]);
+        // With commas between fields there is no decimal comma; a doubled comma is no number.
+        assert!(Results::parse_csv("x.csv", "t;x\n0;1,2,3\n").is_err());
+    }
 
     #[test]
     fn units_in_brackets_are_split_off() {
