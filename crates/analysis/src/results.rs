@@ -38,6 +38,25 @@ pub fn split_unit(header: &str) -> (String, Option<String>) {
     (h.to_string(), None)
 }
 
+/// A results file's column header: as [`split_unit`], and also `"Time (s)"` → `("Time", "s")`, a
+/// unit in parentheses after a space, without spaces and with balanced parentheses of its own
+/// (`"q (m^3/(s*Pa))"`), as some tools export it.
+fn split_column(header: &str) -> (String, Option<String>) {
+    let (name, unit) = split_unit(header);
+    if unit.is_some() {
+        return (name, unit);
+    }
+    let h = name.as_str();
+    if let (Some(open), true) = (h.find(" ("), h.ends_with(')')) {
+        let (n, u) = (h[..open].trim(), &h[open + 2..h.len() - 1]);
+        let balanced = u.matches('(').count() == u.matches(')').count();
+        if !n.is_empty() && !u.is_empty() && !u.contains(char::is_whitespace) && balanced {
+            return (n.to_string(), Some(u.to_string()));
+        }
+    }
+    (name, None)
+}
+
 /// The unit shown for a solver unit: signals and dimensionless quantities have unit `1`, which says
 /// nothing on an axis, so it becomes "unknown" (empty).
 fn known_unit(u: &str) -> String {
@@ -101,7 +120,8 @@ impl Results {
 
     /// Parses CSV text: a header row, then one row per time. The time column is the one called
     /// `t` or `time` (any case, a unit in brackets allowed: `time [s]`), wherever it stands; every
-    /// other column is a signal, its unit taken from brackets after its name (`x [m]`). Fields are
+    /// other column is a signal, its unit taken from brackets after its name (`x [m]`) or from
+    /// parentheses after a space (`x (m)`). Fields are
     /// separated by commas, or by semicolons or tabs when the header has no comma; then a decimal
     /// comma is read as a decimal point (`2,5e6`). `path` names the text in errors.
     pub fn parse_csv(path: &str, text: &str) -> Result<Self, Error> {
@@ -126,7 +146,7 @@ impl Results {
         if header.is_empty() || header.iter().all(str::is_empty) {
             return Err(bad("the file is empty: expected a header row naming the columns".into()));
         }
-        let cols: Vec<(String, Option<String>)> = header.iter().map(split_unit).collect();
+        let cols: Vec<(String, Option<String>)> = header.iter().map(split_column).collect();
         let is_time = |n: &str| n.eq_ignore_ascii_case("t") || n.eq_ignore_ascii_case("time");
         let times: Vec<usize> = (0..cols.len()).filter(|&j| is_time(&cols[j].0)).collect();
         let tcol = match times.as_slice() {
@@ -223,6 +243,21 @@ pub fn interpolate(ts: &[f64], ys: &[f64], t: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn units_in_parentheses_after_a_space() {
+        assert_eq!(split_column("Time (s)"), ("Time".into(), Some("s".into())));
+        assert_eq!(split_column("flow (l/min)"), ("flow".into(), Some("l/min".into())));
+        assert_eq!(split_column("q (m^3/(s*Pa))"), ("q".into(), Some("m^3/(s*Pa)".into())));
+        assert_eq!(split_column("x [m]"), ("x".into(), Some("m".into())));
+        // Not a unit: no space before the parenthesis, a space inside.
+        assert_eq!(split_column("f(x)"), ("f(x)".into(), None));
+        assert_eq!(split_column("load (left side)"), ("load (left side)".into(), None));
+        // Output names of a model keep their parentheses.
+        assert_eq!(split_unit("P (gauge)"), ("P (gauge)".into(), None));
+        let r = Results::parse_csv("s.csv", "Time (s),x (m)\n0,1\n1,2\n").unwrap();
+        assert_eq!((r.t.clone(), r.get("x").map(|s| s.unit.as_str())), (vec![0.0, 1.0], Some("m")));
+    }
 
     #[test]
     fn decimal_commas_with_semicolons() {
