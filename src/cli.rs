@@ -677,16 +677,30 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> R
     let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
     let dae = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
     print_warnings(&dae);
+    let (results, summary) = simulate_side(path, dae, &nl.simulation)?;
+    // The run at tolerances 100× tighter; if it fails, the comparison goes on without it.
     let fine_run = if fine {
         let mut tight = nl.simulation.clone();
         (tight.rtol, tight.atol) = (rt / 100.0, at / 100.0);
         let again = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
-        let (results, _) = simulate_side(path, again, &tight)?;
-        Some(results)
+        let mut mem = solver::Memory::default();
+        match solver::simulate(again, &crate::options(&tight), &mut mem) {
+            Ok(_) => crate::results(&mem).ok(),
+            Err(f) => {
+                eprintln!(
+                    "warning: {}: the run at rtol {:e}, atol {:e} for --solver-error failed, so its error is not \
+                     estimated: {}",
+                    path.display(),
+                    tight.rtol,
+                    tight.atol,
+                    f.error
+                );
+                None
+            }
+        }
     } else {
         None
     };
-    let (results, summary) = simulate_side(path, dae, &nl.simulation)?;
     let what = format!(
         "simulated at rtol {rt:e}, atol {at:e}: {} rows, {} steps, {} events",
         results.t.len(),
@@ -847,14 +861,16 @@ fn print_solver_error(
         let get = |e: &Option<Vec<Option<f64>>>| e.as_ref().and_then(|v| v[k]);
         let (x, y) = (get(&ea), get(&eb));
         let cell = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3e}"));
-        let verdict =
-            match (ea.is_some().then_some(x.unwrap_or(0.0)), eb.is_some().then_some(y.unwrap_or(0.0))) {
-                (Some(x), Some(y)) if s.max_abs <= x + y => "within the solver's error",
-                (Some(_), Some(_)) => "LARGER than the solver's error",
-                // One side a results file: only the model run's own error is known.
-                (Some(x), None) | (None, Some(x)) if s.max_abs <= x => "within the model run's error",
-                _ => "larger than the model run's error",
-            };
+        let verdict = match (ea.is_some(), eb.is_some(), x, y) {
+            (true, true, Some(x), Some(y)) if s.max_abs <= x + y => "within the solver's error",
+            (true, true, Some(_), Some(_)) => "LARGER than the solver's error",
+            // One side a results file: only the model run's own error is known.
+            (true, false, Some(x), _) | (false, true, _, Some(x)) if s.max_abs <= x => {
+                "within the model run's error"
+            }
+            (true, false, Some(_), _) | (false, true, _, Some(_)) => "larger than the model run's error",
+            _ => "unknown (not in the finer run)",
+        };
         let name = if s.name_a == s.name_b { s.name_a.clone() } else { format!("{}={}", s.name_a, s.name_b) };
         rows.push(vec![name, format!("{:.3e}", s.max_abs), cell(x), cell(y), verdict.to_string()]);
     }

@@ -503,6 +503,13 @@ fn an_initial_value_on_a_variable_held_by_a_source_is_a_warning() {
     // `-q` prints nothing but errors.
     let out = run(&["simulate", &path, "-q", "-o", "out.csv"], &d);
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    // A default the file does not write (p0 = 1e5 Pa) is not worth a word.
+    let quiet = text.replace(r#"Volume(volume: "1 l", p0: "2 MPa")"#, r#"Volume(volume: "1 l")"#);
+    assert_ne!(quiet, text);
+    std::fs::write(&file, quiet).expect("write model");
+    let out = run(&["check", &path], &d);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
@@ -532,4 +539,23 @@ fn a_pressure_signal_driving_a_voltage_input() {
         ],
     );
     assert!(report.contains("\"drive\": SignalVoltageSource"), "the source is not shown:\n{report}");
+}
+
+#[test]
+fn a_table_with_values_in_two_units() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "cmd": Table(times: [0.1], values: ["30 mm"], before: "0 V"),
+    },
+    outputs: { "y": "cmd.y" },
+    simulation: (stop: 1),
+)
+"#;
+    expect_error(
+        "table_in_two_units",
+        text,
+        Loc::First("\"cmd\"", 0),
+        &["Table `cmd`: its parameters give `y` two units, m and V"],
+    );
 }

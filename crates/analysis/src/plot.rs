@@ -95,14 +95,23 @@ fn axis_offset(lo: f64, hi: f64) -> f64 {
     if span.is_nan() || span <= 0.0 || !span.is_finite() || span > 1e-4 * mag {
         return 0.0;
     }
-    let unit = 10f64.powf(span.log10().ceil());
-    ((lo + hi) / 2.0 / unit).round() * unit
+    let k = span.log10().ceil() as i32;
+    ((lo + hi) / 2.0 / 10f64.powi(k)).round() * 10f64.powi(k)
+}
+
+/// The offset as a short decimal: `2.5e6`, not float noise such as `1.2345678900000001e3`.
+fn offset_text(offset: f64) -> String {
+    // Nine significant digits are more than an offset of at most 1e4 spans needs.
+    let s = format!("{offset:.8e}");
+    let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+    let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+    format!("{m}e{e}")
 }
 
 /// `name [unit]` with ` − offset` after the name.
 fn offset_label(label: &str, offset: f64) -> String {
-    let off = format!("{offset:e}");
-    match label.find(" [") {
+    let off = offset_text(offset);
+    match label.rfind(" [") {
         Some(k) => format!("{} − {off}{}", &label[..k], &label[k..]),
         None => format!("{label} − {off}"),
     }
@@ -374,6 +383,9 @@ mod tests {
         // The accumulator: 2.5 MPa varying by 0.06 Pa.
         assert_eq!(axis_offset(2.499_999_995e6, 2.500_000_07e6), 2.5e6);
         assert_eq!(offset_label("Pac [Pa]", 2.5e6), "Pac − 2.5e6 [Pa]");
+        assert_eq!(offset_label("x [a] [m]", 1234.56789), "x [a] − 1.23456789e3 [m]");
+        assert_eq!(offset_text(1234.56789 + 1e-13), "1.23456789e3");
+        assert_eq!(offset_text(-3.0e-7), "-3e-7");
         // P1: 2.498 to 2.5054 MPa, five digits tell the ticks apart; a signal around zero.
         assert_eq!(axis_offset(2.498e6, 2.5054e6), 0.0);
         assert_eq!(axis_offset(-1.0, 1.0), 0.0);

@@ -39,8 +39,8 @@ pub fn split_unit(header: &str) -> (String, Option<String>) {
 }
 
 /// A results file's column header: as [`split_unit`], and also `"Time (s)"` → `("Time", "s")`, a
-/// unit in parentheses after a space, without spaces and with balanced parentheses of its own
-/// (`"q (m^3/(s*Pa))"`), as some tools export it.
+/// unit in parentheses after a space, as some tools export it (`"q (m^3/(s*Pa))"`). Only text that
+/// is a unit counts: `"P (gauge)"` and `"flow (in)"` keep their names.
 fn split_column(header: &str) -> (String, Option<String>) {
     let (name, unit) = split_unit(header);
     if unit.is_some() {
@@ -49,8 +49,8 @@ fn split_column(header: &str) -> (String, Option<String>) {
     let h = name.as_str();
     if let (Some(open), true) = (h.find(" ("), h.ends_with(')')) {
         let (n, u) = (h[..open].trim(), &h[open + 2..h.len() - 1]);
-        let balanced = u.matches('(').count() == u.matches(')').count();
-        if !n.is_empty() && !u.is_empty() && !u.contains(char::is_whitespace) && balanced {
+        if !n.is_empty() && !u.contains(char::is_whitespace) && kirchhoff_model::units::Unit::parse(u).is_ok()
+        {
             return (n.to_string(), Some(u.to_string()));
         }
     }
@@ -253,8 +253,11 @@ mod tests {
         // Not a unit: no space before the parenthesis, a space inside.
         assert_eq!(split_column("f(x)"), ("f(x)".into(), None));
         assert_eq!(split_column("load (left side)"), ("load (left side)".into(), None));
-        // Output names of a model keep their parentheses.
-        assert_eq!(split_unit("P (gauge)"), ("P (gauge)".into(), None));
+        // Text in parentheses that is no unit is part of the name: a model's output `P (gauge)`
+        // reads back as itself, and two columns `flow (in)`, `flow (out)` stay two.
+        assert_eq!(split_column("P (gauge)"), ("P (gauge)".into(), None));
+        let r = Results::parse_csv("g.csv", "t,flow (in),flow (out)\n0,1,2\n").unwrap();
+        assert_eq!(r.names(), vec!["flow (in)", "flow (out)"]);
         let r = Results::parse_csv("s.csv", "Time (s),x (m)\n0,1\n1,2\n").unwrap();
         assert_eq!((r.t.clone(), r.get("x").map(|s| s.unit.as_str())), (vec![0.0, 1.0], Some("m")));
     }

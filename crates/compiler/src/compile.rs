@@ -478,7 +478,10 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
                         }
                     }
                 }
-                let mut d = unit_conflict(netlist, decls[ci], &insts[ci], &c, &dims);
+                let own: Vec<bool> = (0..insts[ci].ports.len())
+                    .map(|pi| of(ci, pi).and_then(|u| c.set_by[u]) == Some(ci))
+                    .collect();
+                let mut d = unit_conflict(netlist, decls[ci], &insts[ci], &c, &dims, &own);
                 for (span, text) in from {
                     d = d.label(span, text);
                 }
@@ -608,8 +611,11 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
         let slots = slot_ref[inst.offset..inst.offset + inst.nslots].to_vec();
         for Start { slot, value, fixed: fx } in inst.model.starts() {
             if let (SlotRef::Const(c), true) = (slots[slot], fx) {
-                // An initial condition on a variable that a source (or ground) holds constant.
-                if (c - value).abs() > 1e-12 * c.abs().max(value.abs()).max(1.0) {
+                // An initial condition on a variable that a source (or ground) holds constant,
+                // written in the file (a default the user did not write is not worth a word).
+                let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0);
+                let written = decls[ci].params.given_scalars().any(|g| close(g, value) || close(-g, value));
+                if written && !close(c, value) {
                     let (r, _) = cls.find(inst.offset + slot);
                     let named = |slot: usize| {
                         let ci = insts.partition_point(|i| i.offset <= slot) - 1;
@@ -629,8 +635,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
                         )
                         .label(inst.span.clone(), "this initial value is not used")
                         .help(format!(
-                            "the run starts from {c} {unit}; give the component's initial value as {c} (or leave the \
-                             parameter out if it is a default you did not write), or fix the variable elsewhere"
+                            "the run starts from {c} {unit}; give the component's initial value as {c} or leave it out"
                         ))
                         .as_warning(),
                     );
@@ -1119,6 +1124,7 @@ fn unit_conflict(
     inst: &Inst,
     c: &crate::units::Conflict,
     dims: &[Option<kirchhoff_model::units::Dimension>],
+    own: &[bool],
 ) -> Diagnostic {
     let found: Vec<String> = inst
         .ports
@@ -1147,6 +1153,16 @@ fn unit_conflict(
     err(
         "kirchhoff::unit_mismatch",
         match (c.rule.terms.as_slice(), &dims) {
+            // Two of the component's own parameters give one port two units (`Table` values in m
+            // and `before` in V).
+            ([(p, _)], _) if dims.get(*p).copied().flatten().is_some() && own.get(*p) == Some(&true) => format!(
+                "{} `{}`: its parameters give `{}` two units, {} and {}",
+                decl.ty.name,
+                decl.name,
+                inst.ports[*p].name,
+                dims[*p].map_or("?", |d| d.symbol()),
+                c.rule.dim.symbol()
+            ),
             // A port whose unit the component itself fixes (a sensor's output, a source's input).
             ([(p, _)], _) if dims.get(*p).copied().flatten().is_some() => format!(
                 "{} `{}`: `{}` is in {}, but the signal it is connected to is in {}",

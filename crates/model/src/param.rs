@@ -130,13 +130,31 @@ pub struct Params {
     /// the dimension of each of its values (`None` for a bare number, whose unit is not known).
     /// Empty (no allocation) for most components.
     dims: Vec<(usize, Box<[Option<Dimension>]>)>,
+    /// Bit `i`: parameter `i` was written in the file (or set with `--set`), not defaulted.
+    given: u64,
 }
 
 impl Params {
     /// Parameters from values in spec order (values of unit `"any"` of unknown dimension).
     pub fn new(specs: &'static [ParamSpec], values: Vec<Value>) -> Self {
         assert_eq!(specs.len(), values.len(), "one value per parameter spec");
-        Params { specs, values, dims: Vec::new() }
+        Params { specs, values, dims: Vec::new(), given: 0 }
+    }
+    /// Records that parameter `name` was written in the file rather than defaulted.
+    pub fn mark_given(&mut self, name: &str) {
+        let i = self.index(name);
+        if i < 64 {
+            self.given |= 1 << i;
+        }
+    }
+    /// The scalar values written in the file (or set), not defaulted.
+    pub fn given_scalars(&self) -> impl Iterator<Item = f64> + '_ {
+        self.values.iter().enumerate().filter(move |(i, _)| *i < 64 && self.given >> i & 1 == 1).filter_map(
+            |(_, v)| match v {
+                Value::Scalar(x) => Some(*x),
+                Value::List(_) => None,
+            },
+        )
     }
     /// Records the dimensions a parameter of unit `"any"` was written with, one per value.
     pub fn set_dims(&mut self, name: &str, dims: Vec<Option<Dimension>>) {
@@ -184,7 +202,7 @@ impl Params {
                 (Default::Required, Kind::List) => Value::List(vec![0.0, 1.0]),
             })
             .collect();
-        Params { specs, values, dims: Vec::new() }
+        Params { specs, values, dims: Vec::new(), given: 0 }
     }
     fn index(&self, name: &str) -> usize {
         self.specs
@@ -217,6 +235,7 @@ impl Params {
         }
         self.specs[i].check.check(v).map_err(|e| format!("`{name}` {e}"))?;
         self.values[i] = Value::Scalar(v);
+        self.mark_given(name);
         Ok(())
     }
     /// [`Params::set`] for a value written with dimension `dim` (`None`: a bare number).

@@ -582,6 +582,7 @@ impl ParamsSeed<'_> {
         let ctx = self.ctx;
         let specs = self.ty.params;
         let mut out = Vec::with_capacity(specs.len());
+        let given: Vec<bool> = values.iter().map(Option::is_some).collect();
         for (spec, v) in specs.iter().zip(values) {
             let v = match (v, spec.default) {
                 (Some(v), _) => v,
@@ -601,7 +602,11 @@ impl ParamsSeed<'_> {
             };
             out.push(v);
         }
-        Ok(Params::new(specs, out))
+        let mut params = Params::new(specs, out);
+        for (spec, _) in specs.iter().zip(given).filter(|(_, g)| *g) {
+            params.mark_given(spec.name);
+        }
+        Ok(params)
     }
 }
 
