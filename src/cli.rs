@@ -677,23 +677,24 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> R
     let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
     let dae = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
     print_warnings(&dae);
-    let (results, summary) = simulate_side(path, dae, &nl.simulation)?;
+    let (results, summary) = simulate_side(dae, &nl.simulation).map_err(|(code, e)| {
+        eprintln!("error: {}: {e}", path.display());
+        ExitCode::from(code)
+    })?;
     // The run at tolerances 100× tighter; if it fails, the comparison goes on without it.
     let fine_run = if fine {
         let mut tight = nl.simulation.clone();
         (tight.rtol, tight.atol) = (rt / 100.0, at / 100.0);
         let again = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
-        let mut mem = solver::Memory::default();
-        match solver::simulate(again, &crate::options(&tight), &mut mem) {
-            Ok(_) => crate::results(&mem).ok(),
-            Err(f) => {
+        match simulate_side(again, &tight) {
+            Ok((r, _)) => Some(r),
+            Err((_, e)) => {
                 eprintln!(
                     "warning: {}: the run at rtol {:e}, atol {:e} for --solver-error failed, so its error is not \
-                     estimated: {}",
+                     estimated: {e}",
                     path.display(),
                     tight.rtol,
                     tight.atol,
-                    f.error
                 );
                 None
             }
@@ -710,21 +711,15 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> R
     Ok(Side { results, what, fine: fine_run })
 }
 
-/// Simulates a compiled model for `compare`; `Err` is the exit code after the error was printed.
+/// Simulates a compiled model for `compare`; `Err` is the exit code and the message.
 fn simulate_side(
-    path: &Path,
     dae: crate::compiler::Dae,
     settings: &crate::netlist::Settings,
-) -> Result<(crate::analysis::Results, solver::Summary), ExitCode> {
+) -> Result<(crate::analysis::Results, solver::Summary), (u8, String)> {
     let mut mem = solver::Memory::default();
-    let summary = solver::simulate(dae, &crate::options(settings), &mut mem).map_err(|f| {
-        eprintln!("error: {}: {}", path.display(), f.error);
-        ExitCode::from(EXIT_SOLVER)
-    })?;
-    let results = crate::results(&mem).map_err(|e| {
-        eprintln!("error: {}: {e}", path.display());
-        ExitCode::from(EXIT_MODEL)
-    })?;
+    let summary = solver::simulate(dae, &crate::options(settings), &mut mem)
+        .map_err(|f| (EXIT_SOLVER, f.error.to_string()))?;
+    let results = crate::results(&mem).map_err(|e| (EXIT_MODEL, e))?;
     Ok((results, summary))
 }
 
@@ -826,6 +821,15 @@ fn compare(args: &CompareArgs) -> ExitCode {
     ExitCode::from(EXIT_TOLERANCE)
 }
 
+/// A compared pair as the tables name it: `x`, or `x=pos` when mapped.
+fn pair_name(s: &crate::analysis::SignalComparison) -> String {
+    if s.name_a == s.name_b {
+        s.name_a.clone()
+    } else {
+        format!("{}={}", s.name_a, s.name_b)
+    }
+}
+
 /// With `--solver-error`: each model run's distance from its run at tolerances 100× tighter, per
 /// signal, and whether the difference between A and B is within the sum of the two (as it must be
 /// if both solve the same equations: |A − B| ≤ |A − exact| + |B − exact|).
@@ -871,8 +875,7 @@ fn print_solver_error(
             (true, false, Some(_), _) | (false, true, _, Some(_)) => "larger than the model run's error",
             _ => "unknown (not in the finer run)",
         };
-        let name = if s.name_a == s.name_b { s.name_a.clone() } else { format!("{}={}", s.name_a, s.name_b) };
-        rows.push(vec![name, format!("{:.3e}", s.max_abs), cell(x), cell(y), verdict.to_string()]);
+        rows.push(vec![pair_name(s), format!("{:.3e}", s.max_abs), cell(x), cell(y), verdict.to_string()]);
     }
     print_table(out, &rows);
     Ok(())
@@ -903,13 +906,7 @@ fn print_table(out: &mut impl Write, rows: &[Vec<String>]) {
 }
 
 fn print_comparison(out: &mut impl Write, c: &crate::analysis::Comparison) {
-    let name = |s: &crate::analysis::SignalComparison| {
-        if s.name_a == s.name_b {
-            s.name_a.clone()
-        } else {
-            format!("{}={}", s.name_a, s.name_b)
-        }
-    };
+    let name = pair_name;
     let mut rows = vec![["signal", "unit", "max |A−B|", "at t [s]", "max rel", "RMS A−B", "tolerance"]
         .map(String::from)
         .to_vec()];

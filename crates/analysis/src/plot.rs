@@ -92,7 +92,7 @@ fn tick(v: f64, span: f64) -> String {
 /// (an accumulator's 2.50000006e6 Pa), so that its ticks show the variation; `0` otherwise.
 fn axis_offset(lo: f64, hi: f64) -> f64 {
     let (span, mag) = (hi - lo, lo.abs().max(hi.abs()));
-    if span.is_nan() || span <= 0.0 || !span.is_finite() || span > 1e-4 * mag {
+    if !span.is_finite() || span <= 0.0 || span > 1e-4 * mag {
         return 0.0;
     }
     let k = span.log10().ceil() as i32;

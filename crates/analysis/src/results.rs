@@ -121,9 +121,9 @@ impl Results {
     /// Parses CSV text: a header row, then one row per time. The time column is the one called
     /// `t` or `time` (any case, a unit in brackets allowed: `time [s]`), wherever it stands; every
     /// other column is a signal, its unit taken from brackets after its name (`x [m]`) or from
-    /// parentheses after a space (`x (m)`). Fields are
-    /// separated by commas, or by semicolons or tabs when the header has no comma; then a decimal
-    /// comma is read as a decimal point (`2,5e6`). `path` names the text in errors.
+    /// parentheses after a space (`x (m)`). Fields are separated by commas, or by semicolons or
+    /// tabs when the header has no comma; then a decimal comma is read as a decimal point
+    /// (`2,5e6`). `path` names the text in errors.
     pub fn parse_csv(path: &str, text: &str) -> Result<Self, Error> {
         let bad = |message: String| Error::Format { path: path.to_string(), message };
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);

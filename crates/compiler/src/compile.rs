@@ -71,9 +71,7 @@ impl Classes {
         self.parent[ra] = rb as u32;
         self.sign[ra] = s;
         match (ca, cb) {
-            (Some((va, wa)), Some((vb, wb)))
-                if (va - s * vb).abs() > 1e-12 * va.abs().max(vb.abs()).max(1.0) =>
-            {
+            (Some((va, wa)), Some((vb, wb))) if !same_value(va, s * vb) => {
                 return Err((wa, wb));
             }
             (Some((va, wa)), None) => self.constant[rb] = Some((s * va, wa)),
@@ -84,7 +82,7 @@ impl Classes {
     fn bind(&mut self, a: usize, value: f64) -> Result<(), (usize, usize)> {
         let (r, s) = self.find(a);
         match self.constant[r] {
-            Some((v, w)) if (v - s * value).abs() > 1e-12 * v.abs().max(value.abs()).max(1.0) => Err((w, a)),
+            Some((v, w)) if !same_value(v, s * value) => Err((w, a)),
             Some(_) => Ok(()),
             None => {
                 self.constant[r] = Some((s * value, a));
@@ -92,6 +90,17 @@ impl Classes {
             }
         }
     }
+}
+
+/// Two constants that are the same value to rounding (relative 1e-12, absolute below 1).
+fn same_value(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
+}
+
+/// The name of raw slot `slot` (component slots laid out one after the other by `offset`).
+fn raw_slot_name(decls: &[&ComponentDecl], insts: &[Inst], slot: usize) -> String {
+    let ci = insts.partition_point(|i| i.offset <= slot) - 1;
+    slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
 }
 
 fn err(code: &'static str, message: String, netlist: &Netlist) -> Diagnostic {
@@ -293,10 +302,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
 
     // 3. Aliases: nodes, component aliases, constants.
     let mut cls = Classes::new(nraw);
-    let raw_name = |slot: usize| -> String {
-        let ci = insts.partition_point(|i| i.offset <= slot) - 1;
-        slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
-    };
+    let raw_name = |slot: usize| raw_slot_name(&decls, &insts, slot);
     let conflict = |(a, b): (usize, usize)| {
         err(
             "kirchhoff::conflicting_constants",
@@ -461,32 +467,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
                     }
                 }
             }
-            Err(c) => {
-                let ci = c.component;
-                let dims: Vec<_> =
-                    (0..insts[ci].ports.len()).map(|pi| of(ci, pi).and_then(|u| c.dims[u])).collect();
-                // Where the units this component disagrees with were fixed: another component.
-                let mut from: Vec<(Span, String)> = Vec::new();
-                for (pi, p) in insts[ci].ports.iter().enumerate() {
-                    let Some(u) = of(ci, pi) else { continue };
-                    if let (Some(o), Some(d)) = (c.set_by[u].filter(|&o| o != ci), c.dims[u]) {
-                        if !from.iter().any(|(s, _)| *s == decls[o].span) {
-                            from.push((
-                                decls[o].span.clone(),
-                                format!("`{}` is {} from here", p.name, d.symbol()),
-                            ));
-                        }
-                    }
-                }
-                let own: Vec<bool> = (0..insts[ci].ports.len())
-                    .map(|pi| of(ci, pi).and_then(|u| c.set_by[u]) == Some(ci))
-                    .collect();
-                let mut d = unit_conflict(netlist, decls[ci], &insts[ci], &c, &dims, &own);
-                for (span, text) in from {
-                    d = d.label(span, text);
-                }
-                return Err(d);
-            }
+            Err(c) => return Err(unit_conflict(netlist, &decls, &insts, &c, of)),
         }
     }
 
@@ -613,14 +594,11 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             if let (SlotRef::Const(c), true) = (slots[slot], fx) {
                 // An initial condition on a variable that a source (or ground) holds constant,
                 // written in the file (a default the user did not write is not worth a word).
-                let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0);
-                let written = decls[ci].params.given_scalars().any(|g| close(g, value) || close(-g, value));
-                if written && !close(c, value) {
+                let written =
+                    decls[ci].params.given_scalars().any(|g| same_value(g, value) || same_value(-g, value));
+                if written && !same_value(c, value) {
                     let (r, _) = cls.find(inst.offset + slot);
-                    let named = |slot: usize| {
-                        let ci = insts.partition_point(|i| i.offset <= slot) - 1;
-                        slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
-                    };
+                    let named = |slot: usize| raw_slot_name(&decls, &insts, slot);
                     let by = cls.constant[r].map(|(_, w)| named(w)).unwrap_or_default();
                     let (name, unit) = (named(inst.offset + slot), slot_unit(inst, slot));
                     let (value, c) = (short(value), short(c));
@@ -1116,75 +1094,70 @@ fn short(v: f64) -> String {
     }
 }
 
-/// The error for signals whose units contradict each other at component `decl`; `dims` is the
-/// inferred dimension of each of its ports (`None` for physical ports and unknown units).
+/// The error for signals whose units contradict each other at component `c.component`, with a
+/// label at each other component that fixed one of its signals' units. `of(component, port)` is
+/// the signal unknown of a port (`None` for a physical port).
 fn unit_conflict(
     netlist: &Netlist,
-    decl: &ComponentDecl,
-    inst: &Inst,
+    decls: &[&ComponentDecl],
+    insts: &[Inst],
     c: &crate::units::Conflict,
-    dims: &[Option<kirchhoff_model::units::Dimension>],
-    own: &[bool],
+    of: impl Fn(usize, usize) -> Option<usize>,
 ) -> Diagnostic {
-    let found: Vec<String> = inst
-        .ports
-        .iter()
-        .zip(dims)
-        .filter(|(p, _)| p.domain == Domain::Signal)
-        .map(|(p, d)| format!("`{}` is {}", p.name, d.map_or("of unknown unit", |d| d.symbol())))
-        .collect();
-    let relation = match c.rule.terms.as_slice() {
-        [(y, 1), (u, -1)] if c.rule.dim.is_dimensionless() => {
-            format!("`{}` and `{}` must have the same unit", inst.ports[*y].name, inst.ports[*u].name)
+    let ci = c.component;
+    let (decl, inst) = (decls[ci], &insts[ci]);
+    let port = |pi: usize| inst.ports[pi].name;
+    let dim = |pi: usize| of(ci, pi).and_then(|u| c.dims[u]);
+    let sym = |d: Option<kirchhoff_model::units::Dimension>| d.map_or("of unknown unit", |d| d.symbol());
+    let rule = sym(Some(c.rule.dim));
+    let message = match c.rule.terms[..] {
+        // A port whose unit the component fixes itself (a sensor's output, a source's input)...
+        [(p, _)] if dim(p).is_some() => {
+            if of(ci, p).and_then(|u| c.set_by[u]) == Some(ci) {
+                // ... and fixes differently through another of its parameters.
+                format!("its parameters give `{}` two units, {} and {rule}", port(p), sym(dim(p)))
+            } else {
+                format!("`{}` is in {rule}, but the signal it is connected to is in {}", port(p), sym(dim(p)))
+            }
         }
-        [(y, 1), (u, -1)] => format!(
-            "unit of `{}` = {} × unit of `{}`",
-            inst.ports[*y].name,
-            c.rule.dim.symbol(),
-            inst.ports[*u].name
-        ),
-        [(p, 1)] => format!("`{}` must be {} here", inst.ports[*p].name, c.rule.dim.symbol()),
-        terms => {
-            let lhs: Vec<String> =
-                terms.iter().map(|&(pi, e)| format!("`{}`^{e}", inst.ports[pi].name)).collect();
-            format!("{} must be {}", lhs.join(" · "), c.rule.dim.symbol())
+        _ => {
+            let found: Vec<String> = (0..inst.ports.len())
+                .filter(|&pi| inst.ports[pi].domain == Domain::Signal)
+                .map(|pi| format!("`{}` is {}", port(pi), sym(dim(pi))))
+                .collect();
+            format!("the units of its signals do not agree: {}", found.join(", "))
         }
     };
-    err(
-        "kirchhoff::unit_mismatch",
-        match (c.rule.terms.as_slice(), &dims) {
-            // Two of the component's own parameters give one port two units (`Table` values in m
-            // and `before` in V).
-            ([(p, _)], _) if dims.get(*p).copied().flatten().is_some() && own.get(*p) == Some(&true) => format!(
-                "{} `{}`: its parameters give `{}` two units, {} and {}",
-                decl.ty.name,
-                decl.name,
-                inst.ports[*p].name,
-                dims[*p].map_or("?", |d| d.symbol()),
-                c.rule.dim.symbol()
-            ),
-            // A port whose unit the component itself fixes (a sensor's output, a source's input).
-            ([(p, _)], _) if dims.get(*p).copied().flatten().is_some() => format!(
-                "{} `{}`: `{}` is in {}, but the signal it is connected to is in {}",
-                decl.ty.name,
-                decl.name,
-                inst.ports[*p].name,
-                c.rule.dim.symbol(),
-                dims[*p].map_or("?", |d| d.symbol())
-            ),
-            _ => format!(
-                "{} `{}`: the units of its signals do not agree: {}",
-                decl.ty.name,
-                decl.name,
-                found.join(", ")
-            ),
-        },
-        netlist,
-    )
-    .label(decl.span.clone(), "this component")
-    .help(format!(
-        "{relation}; the units come from sensors, from the inputs of physical components and from parameters written with a unit (a bare number's unit is unknown)"
-    ))
+    let relation = match c.rule.terms[..] {
+        [(y, 1), (u, -1)] if c.rule.dim.is_dimensionless() => {
+            format!("`{}` and `{}` must have the same unit", port(y), port(u))
+        }
+        [(y, 1), (u, -1)] => format!("unit of `{}` = {rule} × unit of `{}`", port(y), port(u)),
+        [(p, 1)] => format!("`{}` must be {rule} here", port(p)),
+        ref terms => {
+            let lhs: Vec<String> = terms.iter().map(|&(pi, e)| format!("`{}`^{e}", port(pi))).collect();
+            format!("{} must be {rule}", lhs.join(" · "))
+        }
+    };
+    let mut d =
+        err("kirchhoff::unit_mismatch", format!("{} `{}`: {message}", decl.ty.name, decl.name), netlist)
+            .label(decl.span.clone(), "this component")
+            .help(format!(
+                "{relation}; the units come from sensors, from the inputs of physical components and from \
+             parameters written with a unit (a bare number's unit is unknown)"
+            ));
+    // Where the units this component disagrees with were fixed: other components, once each.
+    let mut labelled: Vec<usize> = Vec::new();
+    for pi in 0..inst.ports.len() {
+        let Some(u) = of(ci, pi) else { continue };
+        if let (Some(o), Some(dm)) = (c.set_by[u].filter(|&o| o != ci), c.dims[u]) {
+            if !labelled.contains(&o) {
+                labelled.push(o);
+                d = d.label(decls[o].span.clone(), format!("`{}` is {} from here", port(pi), dm.symbol()));
+            }
+        }
+    }
+    d
 }
 
 /// The SI unit of local slot `k` of a component.

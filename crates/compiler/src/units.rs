@@ -51,6 +51,28 @@ fn dim_of(e: [i32; 8]) -> Option<Dimension> {
     Some(Dimension::from_exponents(out))
 }
 
+/// What rule `r` leaves once the known dimensions are put in: the remaining exponents, the number
+/// of unknown terms and the last of them.
+fn remainder(r: &Rule, known: &[Option<[i32; 8]>]) -> ([i32; 8], usize, Option<(usize, i32)>) {
+    let (mut rest, mut n_unknown, mut unknown) = (r.dim, 0, None);
+    for &(u, p) in &r.terms {
+        match known[u] {
+            Some(d) => rest.iter_mut().zip(d).for_each(|(x, e)| *x -= p * e),
+            None => {
+                n_unknown += 1;
+                unknown = Some((u, p));
+            }
+        }
+    }
+    (rest, n_unknown, unknown)
+}
+
+/// The dimension `d` with `p·d = rest`, if it is a whole one within `i8` exponents.
+fn solve(rest: [i32; 8], p: i32) -> Option<[i32; 8]> {
+    let d = rest.map(|x| x / p);
+    (rest.iter().all(|x| x % p == 0) && d.iter().all(|x| i8::try_from(*x).is_ok())).then_some(d)
+}
+
 /// Infers the dimension of each of `n` signal unknowns. `rules` lists, per component, its rules
 /// with its ports mapped to unknowns by `unknown_of(component, port)` (`None` for a port that is
 /// not a signal). Returns the dimensions, or the first conflict in component order.
@@ -82,7 +104,6 @@ pub(crate) fn infer(
     }
     let mut known: Vec<Option<[i32; 8]>> = vec![None; n];
     let mut set_by: Vec<Option<usize>> = vec![None; n];
-    let in_range = |e: &[i32; 8]| e.iter().all(|x| i8::try_from(*x).is_ok());
     // Phase 0: rules whose constant has no angle; phase 1: all of them.
     for phase in 0..2 {
         let active = |r: &Rule| phase == 1 || r.dim[7] == 0;
@@ -90,8 +111,8 @@ pub(crate) fn infer(
         // where two chains of inference meet, not at one of their sources.
         for r in all.iter().filter(|r| active(r)) {
             if let [(u, p)] = r.terms[..] {
-                if known[u].is_none() && r.dim.iter().all(|x| x % p == 0) && in_range(&r.dim.map(|x| x / p)) {
-                    known[u] = Some(r.dim.map(|x| x / p));
+                if let (None, Some(d)) = (known[u], solve(r.dim, p)) {
+                    known[u] = Some(d);
                     set_by[u] = Some(r.owner.0);
                 }
             }
@@ -99,43 +120,18 @@ pub(crate) fn infer(
         let mut work: Vec<u32> = (0..all.len() as u32).rev().filter(|&k| active(&all[k as usize])).collect();
         while let Some(k) = work.pop() {
             let r = &all[k as usize];
-            let mut rest = r.dim;
-            let mut unknown = None;
-            let mut n_unknown = 0;
-            for &(u, p) in &r.terms {
-                match known[u] {
-                    Some(d) => rest.iter_mut().zip(d).for_each(|(x, e)| *x -= p * e),
-                    None => {
-                        n_unknown += 1;
-                        unknown = Some((u, p));
-                    }
-                }
-            }
-            let (1, Some((u, p))) = (n_unknown, unknown) else { continue };
-            let d = rest.map(|x| x / p);
-            if rest.iter().any(|x| x % p != 0) || !in_range(&d) {
-                continue; // no unit (a fractional or huge power): left unknown, checked if ever known
-            }
+            let (rest, 1, Some((u, p))) = remainder(r, &known) else { continue };
+            // No unit (a fractional or huge power): left unknown, and checked if ever known.
+            let Some(d) = solve(rest, p) else { continue };
             known[u] = Some(d);
             set_by[u] = Some(r.owner.0);
-            for &j in rules_of[u].iter().rev() {
-                if active(&all[j as usize]) {
-                    work.push(j);
-                }
-            }
+            work.extend(rules_of[u].iter().rev().filter(|&&j| active(&all[j as usize])));
         }
     }
     // Check every rule whose unknowns are all known, angle aside.
     for r in &all {
-        let mut rest = r.dim;
-        let mut complete = true;
-        for &(u, p) in &r.terms {
-            match known[u] {
-                Some(d) => rest.iter_mut().zip(d).for_each(|(x, e)| *x -= p * e),
-                None => complete = false,
-            }
-        }
-        if complete && rest[..7].iter().any(|&x| x != 0) {
+        let (rest, n_unknown, _) = remainder(r, &known);
+        if n_unknown == 0 && rest[..7].iter().any(|&x| x != 0) {
             let dims = known.iter().map(|d| d.and_then(dim_of)).collect();
             return Err(Conflict { component: r.owner.0, rule: r.owner.1.clone(), dims, set_by });
         }

@@ -224,55 +224,14 @@ pub fn parse_quantity_dim(text: &str) -> Result<(f64, Option<Dimension>), UnitEr
     quantity(text)
 }
 
-/// Symbols preferred when a dimension is shown (signal units inferred by the compiler): the first
-/// whose dimension matches is used; a dimension not listed is shown in SI base units.
-const SYMBOLS: &[&str] = &[
-    "1",
-    "m",
-    "m/s",
-    "m/s^2",
-    "s",
-    "kg",
-    "A",
-    "V",
-    "Ohm",
-    "S",
-    "H",
-    "F",
-    "C",
-    "W",
-    "Pa",
-    "m^2",
-    "m^3",
-    "m^3/s",
-    "N",
-    "N*m",
-    "rad",
-    "rad/s",
-    "rad/s^2",
-    "1/s",
-    "K",
-    "V/m",
-    "V*s/rad",
-    "N*m/A",
-    "N*m/rad",
-    "m^3/rad",
-    "m^3/(s*Pa)",
-    "Pa*s/m^3",
-    "N*s/m",
-    "N/m",
-    "N*m*s/rad",
-    "kg*m^2",
-    "A/V",
-    "Pa/s",
-    "Pa/m^3",
-    "m^3/Pa",
-    "N/A",
-];
-
+/// Symbols preferred when a dimension is shown (signal units inferred by the compiler), before the
+/// units of [`NAMES`]: torque as `N*m` rather than `J`, a motor constant as `N*m/A` rather than
+/// `Wb`, a rate as `1/s` rather than `Hz`, and a few rates and gains of the library's domains.
+const PREFERRED: &[&str] = &["N*m", "N*m/A", "1/s", "Pa/s", "Pa/m^3", "m^3/Pa", "A/V", "N/A"];
 impl Dimension {
     /// A unit symbol for this dimension: `"Pa"`, `"m^3/s"`, `"N*m"` (torque rather than `J`) for
-    /// the common ones, otherwise SI base units (`"kg*m^2/(s^3*A)"`).
+    /// the common ones ([`PREFERRED`], then [`NAMES`]), otherwise SI base units
+    /// (`"kg*m^2/(s^3*A)"`).
     pub fn symbol(&self) -> &'static str {
         use std::collections::HashMap;
         use std::sync::{Mutex, OnceLock};
@@ -280,7 +239,7 @@ impl Dimension {
         static OTHER: Mutex<Option<HashMap<Dimension, &'static str>>> = Mutex::new(None);
         let known = KNOWN.get_or_init(|| {
             let mut v: Vec<(Dimension, &'static str)> = Vec::new();
-            for &sym in SYMBOLS {
+            for sym in PREFERRED.iter().copied().chain(NAMES.iter().map(|n| n.0)) {
                 let d = Unit::parse(sym).expect("a listed symbol parses").dim;
                 if !v.iter().any(|(e, _)| *e == d) {
                     v.push((d, sym));

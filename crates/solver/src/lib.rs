@@ -920,10 +920,10 @@ impl Scan {
 
     /// Cheap screen of the step `[t_lo, t_hi]` whose end has the surfaces `g_end`. Each surface
     /// with the same sign at both ends gets the polynomial through its values at the last three or
-    /// four step ends (computed for the sign test anyway: no extra evaluation). Only when that curve, as a cubic
-    /// Hermite over the step, turns towards zero by at least half of the nearer end's distance
-    /// is the step scanned on IDA's interpolant ([`Scan::find`]). The first two steps after a
-    /// restart, which have no such history, are always scanned.
+    /// four step ends (computed for the sign test anyway: no extra evaluation). Only when that
+    /// curve, as a cubic Hermite over the step, turns towards zero by at least half of the nearer
+    /// end's distance is the step scanned on IDA's interpolant ([`Scan::find`]). The first two
+    /// steps after a restart, which have no such history, are always scanned.
     fn screen(
         &mut self,
         ida: &Ida,
