@@ -17,6 +17,8 @@ use crate::solver::{self, Event, Sink};
 pub const EXIT_MODEL: u8 = 1;
 /// Exit code for a solver failure (results up to the failure are kept in a `.partial` file).
 pub const EXIT_SOLVER: u8 = 3;
+/// Exit code for a run ended by SIGINT or SIGTERM (results up to then kept in the `.partial` file).
+pub const EXIT_INTERRUPTED: u8 = 130;
 /// Exit code for an I/O problem writing results.
 pub const EXIT_IO: u8 = 4;
 /// Exit code of `compare` when a `--tol` is exceeded.
@@ -189,6 +191,23 @@ struct CsvSink {
     out: csv::Writer<BufWriter<File>>,
     events: Option<csv::Writer<BufWriter<File>>>,
     row: Vec<String>,
+    /// Rows are flushed to the file at least once a second, so that what was computed survives a
+    /// crash or a kill.
+    last_flush: Instant,
+}
+
+impl CsvSink {
+    fn new(out: csv::Writer<BufWriter<File>>, events: Option<csv::Writer<BufWriter<File>>>) -> Self {
+        CsvSink { out, events, row: Vec::new(), last_flush: Instant::now() }
+    }
+    fn flush_now(&mut self) -> std::io::Result<()> {
+        self.out.flush()?;
+        if let Some(e) = &mut self.events {
+            e.flush()?;
+        }
+        self.last_flush = Instant::now();
+        Ok(())
+    }
 }
 
 impl Sink for CsvSink {
@@ -206,6 +225,9 @@ impl Sink for CsvSink {
         self.row.push(format!("{t:.9}"));
         self.row.extend(values.iter().map(|v| format!("{v:.12e}")));
         self.out.write_record(&self.row)?;
+        if self.last_flush.elapsed() >= std::time::Duration::from_secs(1) {
+            self.flush_now()?;
+        }
         Ok(())
     }
     fn event(&mut self, e: &Event) -> std::io::Result<()> {
@@ -220,11 +242,7 @@ impl Sink for CsvSink {
         Ok(())
     }
     fn finish(&mut self) -> std::io::Result<()> {
-        self.out.flush()?;
-        if let Some(e) = &mut self.events {
-            e.flush()?;
-        }
-        Ok(())
+        self.flush_now()
     }
 }
 
@@ -298,12 +316,21 @@ fn simulate(a: SimulateArgs) -> ExitCode {
             .map_err(|e| format!("cannot write `{}`: {e}", p.display()))
     };
     let mut sink = match (open(&partial), a.events.as_deref().map(open).transpose()) {
-        (Ok(out), Ok(events)) => CsvSink { out, events, row: Vec::new() },
+        (Ok(out), Ok(events)) => CsvSink::new(out, events),
         (Err(e), _) | (_, Err(e)) => {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_IO);
         }
     };
+    // SIGINT and SIGTERM end the run cleanly at the next step: the partial file is complete up
+    // to the last output time and the exit code is 130.
+    let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A handler that cannot be installed (one is already there) only loses the clean stop.
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    }
+    opts.interrupt = Some(interrupt);
     let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
     let result = match memory.as_mut() {
         Some(mem) => solver::simulate(dae, &opts, &mut Tee { first: &mut sink, second: mem }),
@@ -312,6 +339,11 @@ fn simulate(a: SimulateArgs) -> ExitCode {
     drop(sink);
     match result {
         Ok(s) => {
+            if !a.quiet {
+                for w in &s.warnings {
+                    eprintln!("warning: {}: {w}", a.model.display());
+                }
+            }
             if let Err(e) = std::fs::rename(&partial, &out) {
                 eprintln!("error: cannot move results to `{}`: {e}", out.display());
                 return ExitCode::from(EXIT_IO);
@@ -326,12 +358,16 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         }
         Err(f) => {
             eprintln!("error: {}: {}", a.model.display(), f.error);
-            eprintln!(
-                "  results up to t = {:.9} s ({} rows) are in `{}` (incomplete run)",
-                f.summary.t_end,
-                f.summary.rows,
-                partial.display()
-            );
+            if f.summary.rows == 0 {
+                eprintln!("  no results rows were written; `{}` holds the header", partial.display());
+            } else {
+                eprintln!(
+                    "  results up to t = {:.9} s ({} rows) are in `{}` (incomplete run)",
+                    f.summary.t_last_row,
+                    f.summary.rows,
+                    partial.display()
+                );
+            }
             if !a.quiet {
                 let s = f.summary;
                 eprintln!(
@@ -341,6 +377,9 @@ fn simulate(a: SimulateArgs) -> ExitCode {
                     s.stats.jacobian_evals,
                     s.events.len()
                 );
+            }
+            if matches!(f.error, solver::SolveError::Interrupted { .. }) {
+                return ExitCode::from(EXIT_INTERRUPTED);
             }
             ExitCode::from(EXIT_SOLVER)
         }

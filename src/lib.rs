@@ -46,6 +46,7 @@ pub fn options(s: &Settings) -> solver::Options {
             LinearSolverChoice::Klu => Some(solver::LinearSolver::Klu),
         },
         suppress_alg: s.error_control == netlist::ErrorControl::States,
+        allow_negative_pressure: s.allow_negative_pressure,
         ..solver::Options::default()
     }
 }

@@ -194,9 +194,12 @@ fn pump_conserves_energy_and_volume() {
             connections: [["rotor.flange", "pump.shaft"], ["pump.a", "va.port"], ["pump.b", "vb.port"],
                           ["pump.case", "vc.port"]],
             outputs: {{ "w": "rotor.w", "pa": "va.port.p", "pb": "vb.port.p", "pc": "vc.port.p" }},
-            simulation: (stop: 0.05, output_step: "0.1 ms", rtol: 1e-10, atol: 1e-10),
+            simulation: (stop: 0.05, output_step: "0.1 ms", rtol: 1e-10, atol: 1e-10,
+                         negative_pressure: "warn"),
         )"#
         );
+        // The 10 MPa swing takes line b below zero: the energy balance holds for any pressure,
+        // so the run allows it (a warning) instead of stopping there.
         let (m, _) = run(&text);
         let (w, pa, pb, pc) = (col(&m, "w"), col(&m, "pa"), col(&m, "pb"), col(&m, "pc"));
         let energy = |k: usize| {

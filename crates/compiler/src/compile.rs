@@ -737,7 +737,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
             }
         }
         for (local, name) in surf_names.iter().enumerate() {
-            surfaces.push(SurfaceInfo { comp: ci, local, name });
+            surfaces.push(SurfaceInfo { comp: ci, local, name, limit: inst.model.limit(local) });
         }
         for (local, t) in inst.model.time_events().into_iter().enumerate() {
             time_events.push(TimeEvent { t, comp: ci, local });

@@ -169,6 +169,8 @@ pub struct SurfaceInfo {
     pub local: usize,
     /// Name.
     pub name: &'static str,
+    /// A limit of the component's physics ([`kirchhoff_model::Component::limit`]).
+    pub limit: Option<kirchhoff_model::Limit>,
 }
 
 /// A time event.
@@ -484,18 +486,21 @@ impl Dae {
         c.model.on_time_event(ev.local, &mut self.modes[c.mode0..c.mode0 + c.nmodes])
     }
 
-    /// Sets every component's modes from the values `y` at time `t` (before the first step).
-    pub fn init_modes(&mut self, t: f64, y: &[f64]) {
-        let yp = vec![0.0; y.len()];
-        if let Some((z, zp)) = self.take_full(t, y, &yp, crate::reduce::Need::All) {
-            self.init_modes_full(t, &z);
+    /// Sets every component's modes from the values `y`, `yp` at time `t` (before the first
+    /// step). The derivatives matter: a substituted unknown may be computed from them (the
+    /// current of a capacitor, `C·v̇`, and from it the voltage across a resistor in series), so
+    /// before the consistent initialisation they are guesses and the modes are chosen again
+    /// from the consistent values.
+    pub fn init_modes(&mut self, t: f64, y: &[f64], yp: &[f64]) {
+        if let Some((z, zp)) = self.take_full(t, y, yp, crate::reduce::Need::All) {
+            self.init_modes_full(t, &z, &zp);
             self.put_back(z, zp);
         } else {
-            self.init_modes_full(t, y);
+            self.init_modes_full(t, y, yp);
         }
     }
 
-    fn init_modes_full(&mut self, t: f64, y: &[f64]) {
+    fn init_modes_full(&mut self, t: f64, y: &[f64], yp: &[f64]) {
         for c in &self.comps {
             if c.nmodes == 0 {
                 continue;
@@ -503,7 +508,7 @@ impl Dae {
             let ns = c.slots.len();
             for (k, s) in c.slots.iter().enumerate() {
                 self.x[k] = s.value(y);
-                self.dx[k] = 0.0;
+                self.dx[k] = s.derivative(yp);
             }
             let snapshot: Vec<i32> = self.modes[c.mode0..c.mode0 + c.nmodes].to_vec();
             let e = Eval::new(t, &self.x[..ns], &self.dx[..ns], &c.port_slot, c.var_base, &snapshot);

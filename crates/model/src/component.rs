@@ -269,6 +269,17 @@ impl UnitRule {
     }
 }
 
+/// What kind of limit of a component's physics a surface is ([`Component::limit`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Limit {
+    /// Beyond it the component's law means nothing (a chamber or gas volume reaching zero, the
+    /// base of a fractional power going negative): always an error.
+    Hard,
+    /// An absolute pressure going negative: an error unless the run allows negative pressures
+    /// (then a warning, once per surface).
+    Pressure,
+}
+
 /// Which way a surface crossed zero.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Direction {
@@ -347,6 +358,11 @@ pub trait Component: Send + Sync {
     }
     /// A surface crossed zero: update the modes. Returns a short name of what happened (`"open"`),
     /// or `None` if the crossing changes nothing in the current modes.
+    ///
+    /// The solver also calls it after every re-initialisation with the side each surface is on
+    /// (`Rising` for a positive value, `Falling` for a negative one), to choose the modes from the
+    /// consistent values: a component whose mode already agrees with that side must return
+    /// `None`, one whose mode disagrees switches (a step that jumps across a whole band).
     fn on_surface(
         &self,
         _surface: usize,
@@ -354,6 +370,14 @@ pub trait Component: Send + Sync {
         _e: &Eval<f64>,
         _modes: &mut [i32],
     ) -> Option<&'static str> {
+        None
+    }
+    /// Whether surface `surface` is a limit of the component's physics rather than a mode switch
+    /// (a chamber's volume, an absolute pressure, the base of a fractional power): it must stay
+    /// positive, and the run stops with an error naming the component and the surface where it
+    /// falls through zero (or at the start, where it is negative). Its component is never asked
+    /// to switch on it. Default: no surface is a limit.
+    fn limit(&self, _surface: usize) -> Option<Limit> {
         None
     }
     /// Times at which the component switches by itself (steps, table breakpoints), sorted.

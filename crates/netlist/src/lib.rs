@@ -122,6 +122,9 @@ pub struct Settings {
     pub linear_solver: LinearSolverChoice,
     /// Which unknowns IDA's local error test covers.
     pub error_control: ErrorControl,
+    /// Whether an absolute pressure below zero is allowed (a warning, once per pressure) rather
+    /// than the end of the run (`negative_pressure: "warn"`; default `"error"`).
+    pub allow_negative_pressure: bool,
 }
 
 /// Which unknowns IDA's local error test covers.
@@ -146,6 +149,7 @@ impl Default for Settings {
             max_step: None,
             linear_solver: LinearSolverChoice::Auto,
             error_control: ErrorControl::All,
+            allow_negative_pressure: false,
         }
     }
 }

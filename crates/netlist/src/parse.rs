@@ -809,8 +809,17 @@ impl<'de> Visitor<'de> for OutputsSeed<'_> {
 
 struct SettingsSeed<'c>(&'c Ctx);
 
-const SETTINGS_FIELDS: &[&str] =
-    &["start", "stop", "rtol", "atol", "output_step", "max_step", "linear_solver"];
+const SETTINGS_FIELDS: &[&str] = &[
+    "start",
+    "stop",
+    "rtol",
+    "atol",
+    "output_step",
+    "max_step",
+    "linear_solver",
+    "error_control",
+    "negative_pressure",
+];
 
 impl<'de> DeserializeSeed<'de> for SettingsSeed<'_> {
     type Value = Settings;
@@ -846,6 +855,20 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
                             return Err(ctx.fail(
                                 "kirchhoff::bad_setting",
                                 format!("`error_control` must be \"all\" or \"states\", not \"{other}\""),
+                                None,
+                            ))
+                        }
+                    };
+                    continue;
+                }
+                "negative_pressure" => {
+                    s.allow_negative_pressure = match map.next_value::<String>()?.as_str() {
+                        "error" => false,
+                        "warn" => true,
+                        other => {
+                            return Err(ctx.fail(
+                                "kirchhoff::bad_setting",
+                                format!("`negative_pressure` must be \"error\" or \"warn\", not \"{other}\""),
                                 None,
                             ))
                         }

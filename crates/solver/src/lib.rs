@@ -58,6 +58,10 @@ pub struct Options {
     /// algebraic unknowns are smooth functions of the states, but their interpolated outputs between
     /// steps are then not error-controlled; off by default.
     pub suppress_alg: bool,
+    /// A negative absolute pressure is a warning (once per surface) instead of an error.
+    pub allow_negative_pressure: bool,
+    /// Set from outside (a signal handler) to end the run cleanly at the next step.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Default for Options {
@@ -74,6 +78,8 @@ impl Default for Options {
             chatter_window: 1e-6,
             interior_scan: true,
             suppress_alg: false,
+            allow_negative_pressure: false,
+            interrupt: None,
         }
     }
 }
@@ -156,6 +162,8 @@ pub struct Summary {
     pub n: usize,
     /// Last time reached.
     pub t_end: f64,
+    /// Time of the last output row written (`-inf` before the first).
+    pub t_last_row: f64,
     /// Output rows written.
     pub rows: usize,
     /// Crossings found inside a step (both ends on the same side) rather than by IDA.
@@ -164,6 +172,8 @@ pub struct Summary {
     pub flickers_ignored: usize,
     /// Steps whose cubic screen sent them to the full interior scan.
     pub steps_scanned: usize,
+    /// Warnings (a negative pressure that the run allows), in order.
+    pub warnings: Vec<String>,
 }
 
 impl Summary {
@@ -206,6 +216,58 @@ pub enum SolveError {
         /// Window [s].
         window: f64,
     },
+    /// A limit of a component's physics was crossed (a chamber's volume reached zero).
+    #[error(
+        "{type_name} `{component}`: {surface} reached zero at t = {t:.9} s, outside the component's physics"
+    )]
+    Domain {
+        /// Time.
+        t: f64,
+        /// Component.
+        component: String,
+        /// Its type.
+        type_name: &'static str,
+        /// The limit.
+        surface: String,
+    },
+    /// The solver stopped advancing: its step collapsed against the time.
+    #[error("the solver stopped advancing at t = {t:.9} s (step {h:e} s){}", hint.as_ref().map(|h| format!("; {h}")).unwrap_or_default())]
+    Stalled {
+        /// Time reached.
+        t: f64,
+        /// Last step size.
+        h: f64,
+        /// What it was fighting, if known.
+        hint: Option<String>,
+    },
+    /// An unknown overflowed (or became not finite) in the solution.
+    #[error("`{variable}` left the range of numbers at t = {t:.9} s (value {value:e}): the model is unstable or a value grows without bound")]
+    Overflow {
+        /// Time.
+        t: f64,
+        /// The variable.
+        variable: String,
+        /// Its value.
+        value: f64,
+    },
+    /// An output is not finite.
+    #[error("output `{output}` is not finite ({value}) at t = {t:.9} s{}", hint.as_ref().map(|h| format!("; {h}")).unwrap_or_default())]
+    NotFinite {
+        /// Time.
+        t: f64,
+        /// Output name.
+        output: String,
+        /// Its value.
+        value: f64,
+        /// The surface at zero that explains it (a denominator), if there is one.
+        hint: Option<String>,
+    },
+    /// The run was interrupted (SIGINT or SIGTERM).
+    #[error("interrupted at t = {t:.9} s")]
+    Interrupted {
+        /// Time reached.
+        t: f64,
+    },
     /// Writing results failed.
     #[error("writing results failed: {0}")]
     Io(#[from] std::io::Error),
@@ -242,10 +304,12 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         linear_solver: ls,
         n,
         t_end: opts.start,
+        t_last_row: f64::NEG_INFINITY,
         rows: 0,
         interior_events: 0,
         flickers_ignored: 0,
         steps_scanned: 0,
+        warnings: Vec::new(),
     };
     let dae = Rc::new(RefCell::new(dae));
     let trouble = Rc::new(RefCell::new(Trouble::default()));
@@ -259,6 +323,8 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         acc: Stats::default(),
         last_switch: Default::default(),
         out_buf: Default::default(),
+        warned: Vec::new(),
+        last_row_t: f64::NEG_INFINITY,
     };
     let result = run.go(ls);
     let _ = run.sink.finish();
@@ -290,6 +356,10 @@ struct Run<'a> {
     last_switch: std::collections::HashMap<usize, (f64, Direction)>,
     /// Output, state and derivative buffers of `emit_upto`.
     out_buf: (Vec<f64>, Vec<f64>, Vec<f64>),
+    /// Limit surfaces already warned about.
+    warned: Vec<usize>,
+    /// Time of the last row written.
+    last_row_t: f64,
 }
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
@@ -316,7 +386,7 @@ impl Run<'_> {
         // Modes at the start: time events at or before the start have happened.
         {
             let mut d = self.dae.borrow_mut();
-            d.init_modes(o.start, &y0);
+            d.init_modes(o.start, &y0, &vec![0.0; n]);
         }
         let ida_err =
             |e: sundials_wrapper::Error| (SolveError::Ida { t: o.start, source: e, hint: None }, None);
@@ -378,17 +448,29 @@ impl Run<'_> {
         // The modes were chosen from the guesses; the consistent values may put a kink on its other
         // side (a dead zone fed by an algebraic signal): choose again from them until they agree.
         for _ in 0..=nsurf {
-            let y = ida.y().to_vec();
+            let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
             let before = self.dae.borrow().modes.clone();
-            self.dae.borrow_mut().init_modes(o.start, &y);
+            self.dae.borrow_mut().init_modes(o.start, &y, &yp);
             if self.dae.borrow().modes == before {
                 break;
             }
-            let yp = ida.yp().to_vec();
             let st = ida.stats().map_err(|e| self.fail(&ida, e))?;
             self.acc = add_stats(self.acc, st);
             ida.reinit(o.start, &y, &yp).map_err(|e| self.fail(&ida, e))?;
             self.consistent_init(&mut ida, tout1, o.start)?;
+        }
+        // A limit already below zero at the start (a chamber that begins with no volume).
+        {
+            let g0 = self.surfaces_at(o.start, ida.y(), ida.yp());
+            let limits: Vec<(usize, kirchhoff_model::Limit)> = {
+                let d = self.dae.borrow();
+                (0..nsurf)
+                    .filter_map(|s| d.surfaces[s].limit.filter(|_| g0[s] < 0.0).map(|l| (s, l)))
+                    .collect()
+            };
+            for (s, l) in limits {
+                self.limit_crossed(s, l, o.start, &ida)?;
+            }
         }
         self.emit_upto(&ida, o.start, true, true)?;
 
@@ -402,18 +484,24 @@ impl Run<'_> {
         // Surfaces at the start of the part of the step still to be searched.
         let mut g_from = vec![0.0; nsurf];
         scan.seed(o.start, &g_prev);
+        let mut stalled = 0;
         while t < o.stop {
+            if o.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
+                let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
+                return Err((SolveError::Interrupted { t }, stats));
+            }
             let target = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
             ida.set_stop_time(target).map_err(|e| self.fail(&ida, e))?;
             let step = ida.solve(target, Task::OneStep).map_err(|e| self.fail(&ida, e))?;
+            self.check_step(&ida, t, &mut stalled)?;
             // Crossings within the step: a sign change of a surface between the step's ends, or
             // (the interior scan) one that begins and ends inside it, found on IDA's interpolant.
             // The earliest wins; the state there is interpolated. A crossing that switches
             // nothing (a flicker, a mode already taken) is passed, and the rest of the step is
             // searched again from it.
             let mut end_fired: Vec<usize> = Vec::new();
-            let mut end_g_before: Option<Vec<f64>> = None;
             let mut restarted = false;
+            let mut zero_passed: Vec<usize> = Vec::new();
             if nsurf > 0 {
                 let (tn, h) = ida.last_interval().map_err(|e| self.fail(&ida, e))?;
                 let mut from = t_last.max(tn - h);
@@ -422,7 +510,19 @@ impl Run<'_> {
                 for pass in 0..4 * nsurf + 8 {
                     let mut event: Option<Located> = None;
                     let mut interior = false;
-                    {
+                    // Surfaces that start the interval exactly at zero and leave it: an event at
+                    // its start, in the direction they move.
+                    let leaving: Vec<(usize, Direction)> = (0..nsurf)
+                        .filter(|&s| left_zero(g_from[s], g_end[s]))
+                        .map(|s| (s, if g_end[s] > 0.0 { Direction::Rising } else { Direction::Falling }))
+                        .collect();
+                    if !leaving.is_empty() {
+                        let (mut y, mut yp) = (vec![0.0; n], vec![0.0; n]);
+                        ida.dky(from, 0, &mut y).map_err(|e| self.fail(&ida, e))?;
+                        ida.dky(from, 1, &mut yp).map_err(|e| self.fail(&ida, e))?;
+                        zero_passed = leaving.iter().map(|&(s, _)| s).collect();
+                        event = Some(Located { t: from, fired: leaving, y, yp });
+                    } else {
                         let mut dae = self.dae.borrow_mut();
                         let crossing: Vec<usize> =
                             (0..nsurf).filter(|&s| crossed(g_from[s], g_end[s])).collect();
@@ -464,8 +564,19 @@ impl Run<'_> {
                     }
                     let at_end = tc >= step.t;
                     let g_before = self.surfaces_at(tc, &y, &yp);
-                    // The rows up to the crossing, in the modes before it.
-                    self.emit_upto(&ida, tc, false, at_end)?;
+                    // The rows up to the crossing, in the modes before it. At a limit of a
+                    // component's physics the row at the crossing itself may not be finite (a gas
+                    // volume of zero): the limit's error below is the one to report.
+                    let at_limit = {
+                        let d = self.dae.borrow();
+                        fired
+                            .iter()
+                            .any(|&(s, dir)| dir == Direction::Falling && d.surfaces[s].limit.is_some())
+                    };
+                    match self.emit_upto(&ida, tc, false, at_end) {
+                        Err((SolveError::NotFinite { .. }, _)) if at_limit => {}
+                        r => r?,
+                    }
                     let mut switched = Vec::new();
                     for (s, dir) in fired {
                         if self.surface_event(s, dir, tc, &y, &yp, &mut recent, &ida)? {
@@ -476,7 +587,6 @@ impl Run<'_> {
                         if at_end && step.kind == StepKind::StopTime {
                             // Restart once, below, with the time events of this instant.
                             end_fired = switched;
-                            end_g_before = Some(g_before);
                         } else {
                             // The step went past a switch: restart there; IDA's solution beyond
                             // `tc` belonged to the old modes and is discarded.
@@ -485,7 +595,7 @@ impl Run<'_> {
                             }
                             t = tc;
                             t_last = tc;
-                            self.restart(&mut ida, t, &y, &yp, target, &switched, g_before)?;
+                            self.restart(&mut ida, t, &y, &yp, target, &switched)?;
                             g_prev = self.surfaces_at(t, ida.y(), ida.yp());
                             scan.reset();
                             scan.seed(t, &g_prev);
@@ -498,6 +608,12 @@ impl Run<'_> {
                     }
                     from = tc;
                     g_from = g_before;
+                    // A surface that left zero without switching anything is on its new side.
+                    for s in zero_passed.drain(..) {
+                        if g_from[s] == 0.0 {
+                            g_from[s] = g_end[s].signum() * f64::MIN_POSITIVE;
+                        }
+                    }
                 }
             }
             if restarted {
@@ -509,10 +625,6 @@ impl Run<'_> {
             self.emit_upto(&ida, t, false, true)?;
             if step.kind == StepKind::StopTime {
                 let mut changed = !end_fired.is_empty();
-                let g_before = match end_g_before {
-                    Some(g) => g,
-                    None => self.surfaces_at(t, ida.y(), ida.yp()),
-                };
                 while next_te < time_events.len() && time_events[next_te] <= t {
                     let (what, component) = {
                         let mut dae = self.dae.borrow_mut();
@@ -522,21 +634,104 @@ impl Run<'_> {
                     self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
                     next_te += 1;
                     changed = true;
+                    // A time event changes the inputs' law (a table's breakpoint): a surface may
+                    // turn back at this instant (a ramp touching a limit and leaving it), which is
+                    // physics, not the round-off flicker of a restart.
+                    self.last_switch.clear();
                 }
                 if changed && t < o.stop {
                     let next = time_events.get(next_te).copied().unwrap_or(o.stop).min(o.stop);
                     let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
-                    self.restart(&mut ida, t, &y, &yp, next, &end_fired, g_before)?;
+                    self.restart(&mut ida, t, &y, &yp, next, &end_fired)?;
                     g_prev = self.surfaces_at(t, ida.y(), ida.yp());
                     scan.reset();
                     scan.seed(t, &g_prev);
                 }
             }
         }
+        // The last row is always at the stop time, also when the output step does not divide the
+        // run (or is longer than it).
+        if o.output_step.is_some() && t >= o.stop && self.last_row_t < o.stop {
+            let mut vals = vec![0.0; self.dae.borrow().outputs.len()];
+            self.dae.borrow_mut().output_values(o.stop, ida.y(), ida.yp(), &mut vals);
+            check_outputs(&self.dae.borrow(), o.stop, &vals)?;
+            self.sink.row(o.stop, &vals).map_err(|e| (e.into(), None))?;
+            self.summary.rows += 1;
+            self.last_row_t = o.stop;
+            self.summary.t_last_row = o.stop;
+        }
         self.summary.t_end = t;
         self.summary.steps_scanned = scan.scanned;
         let last = ida.stats().map_err(|e| self.fail(&ida, e))?;
         Ok(add_stats(self.acc, last))
+    }
+
+    /// The surface nearest to zero at the solver's current point, if one is at zero to within
+    /// 1e-9 (a denominator or a power's base at the edge of its domain, where the solver stalls).
+    fn surface_at_zero(&self, t: f64, ida: &Ida) -> Option<String> {
+        self.surface_at_zero_of(t, ida.y(), ida.yp())
+    }
+
+    fn surface_at_zero_of(&self, t: f64, y: &[f64], yp: &[f64]) -> Option<String> {
+        let g = self.surfaces_at(t, y, yp);
+        let (s, v) = g.iter().enumerate().min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))?;
+        if v.abs() > 1e-9 {
+            return None;
+        }
+        let dae = self.dae.borrow();
+        let si = &dae.surfaces[s];
+        let c = &dae.comps[si.comp];
+        Some(format!("{} `{}`: its {} is {v:e}", c.type_name, c.name, si.name))
+    }
+
+    /// A not-finite output with the surface at zero that explains it, if there is one (a
+    /// division's denominator).
+    fn with_zero_hint(
+        &self,
+        (e, st): (SolveError, Option<Stats>),
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+    ) -> (SolveError, Option<Stats>) {
+        match e {
+            SolveError::NotFinite { t: te, output, value, .. } => {
+                let hint = self.surface_at_zero_of(t, y, yp);
+                (SolveError::NotFinite { t: te, output, value, hint }, st)
+            }
+            e => (e, st),
+        }
+    }
+
+    /// After each step: steps collapsed against the time ([`STALL_STEPS`] in a row: the solver no
+    /// longer advances, as when a quotient or a power leaves its domain and IDA keeps shrinking its
+    /// step in front of it), or an unknown that left the range of numbers, ends the run.
+    fn check_step(
+        &mut self,
+        ida: &Ida,
+        t_before: f64,
+        stalled: &mut u32,
+    ) -> Result<(), (SolveError, Option<Stats>)> {
+        let (tn, h) = ida.last_interval().map_err(|e| self.fail(ida, e))?;
+        if tn <= t_before || h.abs() <= 64.0 * f64::EPSILON * tn.abs() {
+            *stalled += 1;
+        } else {
+            *stalled = 0;
+        }
+        if *stalled >= STALL_STEPS {
+            let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
+            let hint = match (self.surface_at_zero(tn, ida), self.hint(ida)) {
+                (Some(a), Some(b)) => Some(format!("{a}; {b}")),
+                (a, b) => a.or(b),
+            };
+            return Err((SolveError::Stalled { t: tn, h, hint }, stats));
+        }
+        if let Some((k, &v)) = ida.y().iter().enumerate().find(|(_, v)| !v.is_finite() || v.abs() > OVERFLOW)
+        {
+            let variable = self.dae.borrow().names[k].clone();
+            let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
+            return Err((SolveError::Overflow { t: tn, variable, value: v }, stats));
+        }
+        Ok(())
     }
 
     /// A surface crossed: let its component switch; log; watch for chattering.
@@ -551,11 +746,17 @@ impl Run<'_> {
         recent: &mut [Vec<f64>],
         ida: &Ida,
     ) -> Result<bool, (SolveError, Option<Stats>)> {
-        let (comp, local, sname) = {
+        let (comp, local, sname, limit) = {
             let dae = self.dae.borrow();
             let si = &dae.surfaces[s];
-            (si.comp, si.local, si.name)
+            (si.comp, si.local, si.name, si.limit)
         };
+        if let Some(limit) = limit {
+            if d == Direction::Falling {
+                self.limit_crossed(s, limit, t, ida)?;
+            }
+            return Ok(false);
+        }
         // A reversal within a few nanoseconds of the surface's last switch is round-off at the
         // restart point (|g| ~ 1e-7 of its scale after re-initialisation), not physics: ignore it.
         // The mode stays as switched; the next genuine crossing is found as usual.
@@ -591,6 +792,34 @@ impl Run<'_> {
         Ok(true)
     }
 
+    /// Limit surface `s` is below zero at `t`: an error, or for a pressure that the run allows
+    /// to go negative, a warning the first time.
+    fn limit_crossed(
+        &mut self,
+        s: usize,
+        limit: kirchhoff_model::Limit,
+        t: f64,
+        ida: &Ida,
+    ) -> Result<(), (SolveError, Option<Stats>)> {
+        let (component, type_name, surface) = {
+            let dae = self.dae.borrow();
+            let si = &dae.surfaces[s];
+            let c = &dae.comps[si.comp];
+            (c.name.clone(), c.type_name, si.name.to_string())
+        };
+        if limit == kirchhoff_model::Limit::Pressure && self.opts.allow_negative_pressure {
+            if !self.warned.contains(&s) {
+                self.warned.push(s);
+                self.summary.warnings.push(format!(
+                    "{type_name} `{component}`: {surface} went negative at t = {t:.9} s (allowed by the run's settings)"
+                ));
+            }
+            return Ok(());
+        }
+        let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
+        Err((SolveError::Domain { t, component, type_name, surface }, stats))
+    }
+
     fn log(&mut self, e: Event) -> Result<(), (SolveError, Option<Stats>)> {
         self.sink.event(&e).map_err(|er| (er.into(), None))?;
         self.summary.events.push(e);
@@ -605,9 +834,11 @@ impl Run<'_> {
     }
 
     /// After a mode switch at `t`: re-initialise IDA from `(y, yp)`, recompute consistent algebraic
-    /// variables and derivatives, and repeat while the new solution puts another surface on the
-    /// other side of zero (a jump through a kink: a saturation hit by a step command).
-    #[allow(clippy::too_many_arguments)]
+    /// variables and derivatives, and choose the modes again from the new values: every surface
+    /// (but those that just fired, which sit at zero up to round-off) is offered to its component
+    /// with the side it is on, and a component whose mode disagrees with that side switches
+    /// ([`kirchhoff_model::Component::on_surface`]). Repeat while a switch changes the values
+    /// (a jump through a kink, or across a whole band: a saturation hit by a step command).
     fn restart(
         &mut self,
         ida: &mut Ida,
@@ -616,7 +847,6 @@ impl Run<'_> {
         yp: &[f64],
         next: f64,
         just_fired: &[usize],
-        mut g_before: Vec<f64>,
     ) -> Result<(), (SolveError, Option<Stats>)> {
         let nsurf = self.dae.borrow().surfaces.len();
         let mut g_after = vec![0.0; nsurf];
@@ -636,13 +866,10 @@ impl Run<'_> {
                 if skip.contains(&s) {
                     continue;
                 }
-                let (a, b) = (g_before[s], g_after[s]);
-                let dir = if a <= 0.0 && b > 0.0 {
-                    Direction::Rising
-                } else if a >= 0.0 && b < 0.0 {
-                    Direction::Falling
-                } else {
-                    continue;
+                let dir = match g_after[s] {
+                    g if g > 0.0 => Direction::Rising,
+                    g if g < 0.0 => Direction::Falling,
+                    _ => continue,
                 };
                 let mut recent = vec![Vec::new(); nsurf];
                 if self.surface_event(s, dir, t, &y, &yp, &mut recent, ida)? {
@@ -653,7 +880,6 @@ impl Run<'_> {
                 return Ok(());
             }
             skip.extend(changed);
-            g_before.copy_from_slice(&g_after);
         }
         Ok(())
     }
@@ -750,8 +976,15 @@ impl Run<'_> {
                     dae.output_values(t, &y, &yp, &mut vals);
                 }
                 if first || t > self.summary.t_end {
+                    if let Err(e) = check_outputs(&dae, t, &vals) {
+                        drop(dae);
+                        let (y, yp) = if at_solution { (ida.y(), ida.yp()) } else { (&y[..], &yp[..]) };
+                        return Err(self.with_zero_hint(e, t, y, yp));
+                    }
                     self.sink.row(t, &vals).map_err(io)?;
                     self.summary.rows += 1;
+                    self.last_row_t = t;
+                    self.summary.t_last_row = t;
                 }
             }
             Some(h) => loop {
@@ -775,8 +1008,14 @@ impl Run<'_> {
                     }
                 }
                 dae.output_values(tk, &y, &yp, &mut vals);
+                if let Err(e) = check_outputs(&dae, tk, &vals) {
+                    drop(dae);
+                    return Err(self.with_zero_hint(e, tk, &y, &yp));
+                }
                 self.sink.row(tk, &vals).map_err(io)?;
                 self.summary.rows += 1;
+                self.last_row_t = tk;
+                self.summary.t_last_row = tk;
                 self.out_k += 1;
             },
         }
@@ -785,6 +1024,21 @@ impl Run<'_> {
         Ok(())
     }
 }
+
+/// Every output value must be finite: a row with NaN or inf ends the run before it is written.
+fn check_outputs(dae: &Dae, t: f64, vals: &[f64]) -> Result<(), (SolveError, Option<Stats>)> {
+    let Some(k) = vals.iter().position(|v| !v.is_finite()) else { return Ok(()) };
+    Err((SolveError::NotFinite { t, output: dae.outputs[k].name.clone(), value: vals[k], hint: None }, None))
+}
+
+/// Consecutive steps within 64 ulps of the time that mean the solver no longer advances. After a
+/// restart IDA may begin with a few such steps and doubles them; a hundred in a row is no longer
+/// a start but a collapse.
+const STALL_STEPS: u32 = 100;
+
+/// Magnitude beyond which an unknown has left the range of numbers a physical model can mean
+/// (products of two such values overflow `f64`).
+const OVERFLOW: f64 = 1e150;
 
 /// Counters of two IDA runs added; step information from the later one.
 fn add_stats(a: Stats, b: Stats) -> Stats {
@@ -803,10 +1057,19 @@ fn add_stats(a: Stats, b: Stats) -> Stats {
     }
 }
 
-/// Whether a surface at `a` has crossed zero when it is at `g`: a sign change, or reaching zero
-/// from a nonzero value (a surface exactly at zero at the start of a step has no side yet).
+/// Whether a surface at `a` has crossed zero when it is at `g`: a sign change. A surface that
+/// only reaches zero has not crossed yet: if it goes on, it leaves zero on the other side at the
+/// start of the next interval ([`left_zero`]); if it turns back (a signal touching a limit at a
+/// breakpoint), nothing switches.
 fn crossed(a: f64, g: f64) -> bool {
-    (a < 0.0 && g >= 0.0) || (a > 0.0 && g <= 0.0)
+    (a < 0.0 && g > 0.0) || (a > 0.0 && g < 0.0)
+}
+
+/// Whether a surface that was exactly zero at `a` has left zero by `g`: it moves into the
+/// region on that side, and a mode chosen on the boundary (a ramp starting at a dead zone's
+/// edge, `max(ramp, 0)` from 0) must follow it from the boundary on.
+fn left_zero(a: f64, g: f64) -> bool {
+    a == 0.0 && g != 0.0
 }
 
 /// Looks for surface crossings inside the last step, on IDA's interpolating polynomial.

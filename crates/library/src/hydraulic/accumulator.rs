@@ -1,7 +1,7 @@
 //! Gas-charged accumulator with a polytropic gas law.
 
 use kirchhoff_model::{
-    Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start, Var,
+    Check, Component, ComponentType, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar, Start, Var,
 };
 
 /// Paper eq. 5: `p = p0·(V_gas/(V_gas − V))^k`, `dV/dt = q`, with `V` the liquid volume taken in
@@ -32,6 +32,16 @@ impl Component for GasAccumulator {
         r[0] = e.der(0) - e.through(0);
         // p·(V_gas − V)^k = p0·V_gas^k, written as a ratio so that Dual and f64 agree exactly.
         r[1] = e.across(0) - ((-v + self.v_gas).recip() * self.v_gas).powf(self.k) * self.p0;
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        vec!["gas volume (v_gas − v)"]
+    }
+    fn limit(&self, _s: usize) -> Option<Limit> {
+        // The gas law has no meaning once the liquid fills the whole gas volume (overfilled).
+        Some(Limit::Hard)
+    }
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
+        g[0] = -e.var(0) + self.v_gas;
     }
 }
 

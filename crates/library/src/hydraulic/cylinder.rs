@@ -2,8 +2,8 @@
 //! end stops.
 
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Direction, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
-    Var,
+    Alias, Check, Component, ComponentType, Direction, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar,
+    Start, Var,
 };
 
 /// Paper eqs. 6–7 with end stops, `Δp = a.p − b.p`:
@@ -99,7 +99,21 @@ impl Component for Cylinder {
         modes[LOWER] = i32::from(x < self.x_min);
     }
     fn surfaces(&self) -> Vec<&'static str> {
-        vec!["upper stop", "lower stop"]
+        vec![
+            "upper stop",
+            "lower stop",
+            "chamber 1 volume (v1 + area·x)",
+            "chamber 2 volume (v2 − area·x)",
+            "chamber 1 pressure (a.p)",
+            "chamber 2 pressure (b.p)",
+        ]
+    }
+    fn limit(&self, s: usize) -> Option<Limit> {
+        match s {
+            2 | 3 => Some(Limit::Hard),
+            4 | 5 => Some(Limit::Pressure),
+            _ => None,
+        }
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         let (x, v) = (e.var(X), e.var(V));
@@ -109,6 +123,12 @@ impl Component for Cylinder {
         g[UPPER] = if e.mode(UPPER) == 1 { du * self.ks + v * self.cs } else { du };
         let dl = -(x - self.x_min);
         g[LOWER] = if e.mode(LOWER) == 1 { dl * self.ks - v * self.cs } else { dl };
+        // Limits of the chambers' physics: a volume reaching zero (the piston pushed through a stop
+        // that is too soft), an absolute pressure going negative.
+        g[2] = x * self.area + self.v1;
+        g[3] = -x * self.area + self.v2;
+        g[4] = e.across(A);
+        g[5] = e.across(B);
     }
     fn on_surface(
         &self,

@@ -7,7 +7,7 @@ pub mod cylinder;
 pub mod pump;
 
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
+    Alias, Check, Component, ComponentType, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar, Start,
 };
 
 /// Fixed compressible volume: `(V/β)·dp/dt = q`.
@@ -29,6 +29,15 @@ impl Component for Volume {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.der_across(0) * (self.volume / self.beta) - e.through(0);
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        vec!["pressure (absolute)"]
+    }
+    fn limit(&self, _s: usize) -> Option<Limit> {
+        Some(Limit::Pressure)
+    }
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
+        g[0] = e.across(0);
     }
 }
 

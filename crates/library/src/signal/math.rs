@@ -3,7 +3,8 @@
 use super::band::{Band, ABOVE, BELOW};
 use kirchhoff_model::units::Dimension;
 use kirchhoff_model::{
-    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule,
+    Check, Component, ComponentType, Direction, Eval, Limit, Model, ParamSpec, Params, Port, Scalar, Start,
+    UnitRule,
 };
 
 /// `y = k·u`.
@@ -214,8 +215,12 @@ pub static PRODUCT: ComponentType = ComponentType {
 /// [`Saturation`] or a `Max` with a floor).
 pub struct Division;
 
+/// Dividing with a positive denominator.
 const DIVIDING: i32 = 0;
 const ZERO_DENOMINATOR: i32 = 1;
+/// Dividing with a negative denominator (the mode records the side, so that a surface offered
+/// with the side it is on switches only when it has reached zero).
+const DIVIDING_NEGATIVE: i32 = 2;
 
 impl Component for Division {
     fn ports(&self) -> Vec<Port> {
@@ -247,7 +252,10 @@ impl Component for Division {
     }
     fn mode_values(&self, _m: usize) -> Vec<i32> {
         // The stopped mode has no equation structure to add to the pattern.
-        vec![DIVIDING]
+        vec![DIVIDING, DIVIDING_NEGATIVE]
+    }
+    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+        modes[0] = if e.signal(1) < 0.0 { DIVIDING_NEGATIVE } else { DIVIDING };
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["denominator"]
@@ -258,11 +266,15 @@ impl Component for Division {
     fn on_surface(
         &self,
         _s: usize,
-        _dir: Direction,
+        dir: Direction,
         _e: &Eval<f64>,
         modes: &mut [i32],
     ) -> Option<&'static str> {
-        (modes[0] == DIVIDING).then(|| {
+        let reached = matches!(
+            (dir, modes[0]),
+            (Direction::Falling, DIVIDING) | (Direction::Rising, DIVIDING_NEGATIVE)
+        );
+        reached.then(|| {
             modes[0] = ZERO_DENOMINATOR;
             "denominator reached zero"
         })
@@ -300,6 +312,21 @@ impl Component for Power {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.signal(1) - e.signal(0).powf(self.p);
+    }
+    fn surfaces(&self) -> Vec<&'static str> {
+        if self.p.fract() == 0.0 {
+            Vec::new()
+        } else {
+            vec!["base (must stay ≥ 0 for a non-integer exponent)"]
+        }
+    }
+    fn limit(&self, _s: usize) -> Option<Limit> {
+        Some(Limit::Hard)
+    }
+    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
+        if self.p.fract() != 0.0 {
+            g[0] = e.signal(0);
+        }
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
         // exponent = a/b (b ≤ 16): dim(y)^b = dim(u)^a. A whole exponent gives dim(y) = dim(u)^n;
