@@ -11,19 +11,29 @@
 //! - `rms = √(mean Δ²)` over the common times (samples weighted equally).
 //!
 //! Signals pair up by name (units in brackets removed), plus the pairs given in
-//! [`Options::map`]. A tolerance bounds `max_abs` of the signal it names.
+//! [`Options::map`]. A tolerance bounds `max_abs` of the signal it names. Both sides are in SI (a
+//! results file's columns are converted with their header units when it is read); two paired
+//! signals whose units both are known and have different dimensions are an error
+//! ([`Error::DimensionMismatch`]), never a comparison of their numbers.
+//!
+//! Step metrics ([`crate::step`]) are given for a pair when both responses settle to a new level
+//! ([`looks_like_step`]), or for every pair with [`StepSelection::All`]; [`SignalComparison::settles`]
+//! then says which of them do.
 
-use crate::results::{interpolate, Results};
+use kirchhoff_model::units::{Dimension, Unit};
+
+use crate::results::{interpolate, Results, Signal};
 use crate::step::{looks_like_step, step_metrics, StepMetrics};
 use crate::Error;
 
 /// Which signals get step metrics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum StepSelection {
-    /// Those that look like one step response in A or in B ([`looks_like_step`]).
+    /// Those that settle to a new level after the step in A and in B ([`looks_like_step`]).
     #[default]
     Auto,
-    /// Every compared signal.
+    /// Every compared signal where the metrics can be measured (`--step`), including those that
+    /// do not settle to a new level ([`SignalComparison::settles`] says which).
     All,
 }
 
@@ -64,6 +74,9 @@ pub struct SignalComparison {
     pub rms: f64,
     /// Step metrics of A and of B, when selected and measurable in both.
     pub step: Option<(StepMetrics, StepMetrics)>,
+    /// Whether A and B each settle to a new level after the step ([`looks_like_step`]): only
+    /// then do their rise time, overshoot and settling time describe a step response.
+    pub settles: (bool, bool),
     /// Tolerance on `max_abs`, if one was given.
     pub tolerance: Option<f64>,
 }
@@ -99,6 +112,17 @@ impl Comparison {
     /// Pairs whose tolerance is exceeded.
     pub fn failures(&self) -> Vec<&SignalComparison> {
         self.signals.iter().filter(|s| !s.within_tolerance()).collect()
+    }
+}
+
+/// The dimension of a signal's unit and how to name the signal in a message, when its unit is
+/// known: from the file's header for a column read from a file, else from the signal's SI unit.
+fn known_dimension(r: &Results, s: &Signal, side: &str) -> Option<(Dimension, String)> {
+    let of = if r.source.is_empty() { side.to_string() } else { format!("{side} ({})", r.source) };
+    match r.column(&s.name) {
+        Some(c) => c.dim.map(|d| (d, format!("column `{}` of {of}", c.header))),
+        None if s.unit.is_empty() => None,
+        None => Unit::parse(&s.unit).ok().map(|u| (u.dim, format!("`{}` of {of}", s.name))),
     }
 }
 
@@ -155,6 +179,16 @@ pub fn compare(a: &Results, b: &Results, opts: &Options) -> Result<Comparison, E
         }
     }
 
+    for &(ia, ib) in &pairs {
+        let da = known_dimension(a, &a.signals[ia], "A");
+        let db = known_dimension(b, &b.signals[ib], "B");
+        if let (Some((dim_a, a)), Some((dim_b, b))) = (da, db) {
+            if dim_a != dim_b {
+                return Err(Error::DimensionMismatch { a, dim_a, b, dim_b });
+            }
+        }
+    }
+
     let mut signals = Vec::with_capacity(pairs.len());
     for &(ia, ib) in &pairs {
         let (sa, sb) = (&a.signals[ia], &b.signals[ib]);
@@ -173,9 +207,10 @@ pub fn compare(a: &Results, b: &Results, opts: &Options) -> Result<Comparison, E
             sq += d * d;
         }
         let scale = if max_abs(&va) > 0.0 { max_abs(&va) } else { max_abs(&vb) };
+        let settles = (looks_like_step(&t, &va, opts.step_time), looks_like_step(&t, &vb, opts.step_time));
         let step = match opts.step {
             StepSelection::All => true,
-            StepSelection::Auto => looks_like_step(&t, &va) || looks_like_step(&t, &vb),
+            StepSelection::Auto => settles.0 && settles.1,
         };
         let step = if step {
             step_metrics(&t, &va, opts.step_time).zip(step_metrics(&t, &vb, opts.step_time))
@@ -195,6 +230,7 @@ pub fn compare(a: &Results, b: &Results, opts: &Options) -> Result<Comparison, E
             a: va,
             b: vb,
             step,
+            settles,
             tolerance,
         });
     }
@@ -279,6 +315,52 @@ mod tests {
         assert!(e.unwrap_err().to_string().contains("no compared signal `zz`"));
         let e = compare(&a, &b, &Options { map: vec![("x".into(), "nope".into())], ..Options::default() });
         assert!(e.unwrap_err().to_string().contains("B has no signal `nope`"));
+    }
+
+    #[test]
+    fn header_units_are_applied_and_contradicting_dimensions_refused() {
+        // A model's SI results: x in m, P1 in Pa.
+        let mut model =
+            results(vec![0.0, 1.0], &[("x", "m", vec![0.0, 0.002]), ("P1", "Pa", vec![1e5, 2e5])]);
+        model.source = "eha.ron".into();
+        // The same in mm and bar, times in ms: no difference once converted.
+        let file = Results::parse_csv("mm.csv", "t [ms],x [mm],P1 [bar]\n0,0,1\n1000,2,2\n").unwrap();
+        let c = compare(&model, &file, &Options::default()).unwrap();
+        assert_eq!(c.t, vec![0.0, 1.0]);
+        assert!(c.signals.iter().all(|s| s.max_abs == 0.0), "{c:?}");
+        // P1 in mm against a pressure: an error naming both sides and both units.
+        let bad = Results::parse_csv("bad.csv", "t,x [mm],P1 [mm]\n0,0,1\n1,2,2\n").unwrap();
+        let e = compare(&model, &bad, &Options::default()).unwrap_err();
+        assert!(matches!(e, Error::DimensionMismatch { .. }));
+        assert_eq!(
+            e.to_string(),
+            "units do not agree: `P1` of A (eha.ron) is a pressure [Pa], but column `P1 [mm]` of B \
+             (bad.csv) is a length [m]; the two cannot be compared (fix the unit in the file's header, \
+             or pair other signals with --map)"
+        );
+        // Two files: the columns' own units are named.
+        let e = compare(&file, &bad, &Options::default()).unwrap_err().to_string();
+        assert!(e.contains("column `P1 [bar]` of A (mm.csv) is a pressure [Pa]"), "{e}");
+        // A side whose unit is unknown (no unit in the header, or a model's unit `1`) is not checked.
+        let bare = Results::parse_csv("bare.csv", "t,x,P1\n0,0,1e5\n1,0.002,2e5\n").unwrap();
+        assert!(compare(&bare, &bad, &Options::default()).is_ok());
+    }
+
+    #[test]
+    fn step_metrics_only_for_signals_settling_to_a_new_level() {
+        // x: a critically damped step, 1 − (1 + t/τ)·e^(−t/τ); v = its derivative (t/τ²)·e^(−t/τ),
+        // up from 0 and back to 0, as a piston's velocity while its position steps.
+        let tau = 0.2;
+        let t: Vec<f64> = (0..=500).map(|k| k as f64 * 0.01).collect();
+        let x: Vec<f64> = t.iter().map(|&t| 1.0 - (1.0 + t / tau) * (-t / tau).exp()).collect();
+        let v: Vec<f64> = t.iter().map(|&t| t / (tau * tau) * (-t / tau).exp()).collect();
+        let r = results(t, &[("x", "m", x), ("v", "m/s", v)]);
+        let c = compare(&r, &r, &Options::default()).unwrap();
+        assert_eq!((c.signals[0].settles, c.signals[1].settles), ((true, true), (false, false)));
+        assert!(c.signals[0].step.is_some() && c.signals[1].step.is_none());
+        // With --step every measurable signal gets them, flagged by `settles`.
+        let c = compare(&r, &r, &Options { step: StepSelection::All, ..Options::default() }).unwrap();
+        assert!(c.signals[1].step.is_some() && c.signals[1].settles == (false, false));
     }
 
     #[test]

@@ -15,10 +15,12 @@ pub mod compare;
 pub mod plot;
 pub mod results;
 pub mod step;
+pub mod units;
 
 pub use compare::{compare, Comparison, Options, SignalComparison, StepSelection};
 pub use results::{split_unit, Results, Signal};
 pub use step::StepMetrics;
+pub use units::ColumnUnit;
 
 /// What can go wrong reading, comparing or plotting results.
 #[derive(Debug, thiserror::Error)]
@@ -39,6 +41,35 @@ pub enum Error {
         path: String,
         /// What is wrong, with the line where it helps.
         message: String,
+    },
+    /// A results file's column whose unit cannot be used: it does not parse (`x [psi]`), it is a
+    /// temperature with an offset (`T [degC]`), or the time column's unit is not a time.
+    #[error("{path}: column `{column}`: {message}")]
+    Unit {
+        /// File.
+        path: String,
+        /// The column's header as written (`x [psi]`).
+        column: String,
+        /// What is wrong with its unit.
+        message: String,
+    },
+    /// Two signals paired for comparison whose units have different dimensions (a column
+    /// `P1 [mm]` against a pressure): comparing their numbers would be meaningless.
+    #[error(
+        "units do not agree: {a} is {}, but {b} is {}; the two cannot be compared (fix the unit in \
+         the file's header, or pair other signals with --map)",
+        units::quantity(*dim_a),
+        units::quantity(*dim_b)
+    )]
+    DimensionMismatch {
+        /// A's signal as the message names it: "column `P1 [bar]` of a.csv", "`P1` of eha.ron".
+        a: String,
+        /// Its dimension.
+        dim_a: kirchhoff_model::units::Dimension,
+        /// B's signal, named the same way.
+        b: String,
+        /// Its dimension.
+        dim_b: kirchhoff_model::units::Dimension,
     },
     /// Results that cannot be compared as asked (no overlap, unknown signal in a map or tolerance).
     #[error("{0}")]

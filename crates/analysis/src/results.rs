@@ -2,7 +2,13 @@
 
 use std::path::Path;
 
+use kirchhoff_model::units::Dimension;
+
+use crate::units::{is_offset_temperature, quantity, ColumnUnit};
 use crate::Error;
+
+/// The dimension of time.
+const TIME: Dimension = Dimension::from_exponents([0, 0, 1, 0, 0, 0, 0, 0]);
 
 /// One result column.
 #[derive(Clone, Debug, PartialEq)]
@@ -15,14 +21,19 @@ pub struct Signal {
     pub values: Vec<f64>,
 }
 
-/// A table of signals over time. Times are non-decreasing; a time may repeat (a row before and
-/// one after an event), and the later row is then the value from that time on.
+/// A table of signals over time, in SI. Times are non-decreasing; a time may repeat (a row before
+/// and one after an event), and the later row is then the value from that time on.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Results {
     /// Times [s].
     pub t: Vec<f64>,
     /// Signals, in column order.
     pub signals: Vec<Signal>,
+    /// Where the results come from (a file name), for messages; empty when not known.
+    pub source: String,
+    /// For results read from a file: how each column was read (its header unit and the factor to
+    /// SI), the time column first; empty otherwise.
+    pub columns: Vec<ColumnUnit>,
 }
 
 /// Splits `"x [m]"` into `("x", Some("m"))`; a name without brackets has no unit. Surrounding
@@ -40,7 +51,8 @@ pub fn split_unit(header: &str) -> (String, Option<String>) {
 
 /// A results file's column header: as [`split_unit`], and also `"Time (s)"` → `("Time", "s")`, a
 /// unit in parentheses after a space, as some tools export it (`"q (m^3/(s*Pa))"`). Only text that
-/// is a unit counts: `"P (gauge)"` and `"flow (in)"` keep their names.
+/// is a unit counts: `"P (gauge)"` and `"flow (in)"` keep their names; a temperature with an offset
+/// (`"T (degC)"`) counts, so that it is refused rather than read as part of the name.
 fn split_column(header: &str) -> (String, Option<String>) {
     let (name, unit) = split_unit(header);
     if unit.is_some() {
@@ -49,8 +61,8 @@ fn split_column(header: &str) -> (String, Option<String>) {
     let h = name.as_str();
     if let (Some(open), true) = (h.find(" ("), h.ends_with(')')) {
         let (n, u) = (h[..open].trim(), &h[open + 2..h.len() - 1]);
-        if !n.is_empty() && !u.contains(char::is_whitespace) && kirchhoff_model::units::Unit::parse(u).is_ok()
-        {
+        let is_unit = kirchhoff_model::units::Unit::parse(u).is_ok() || is_offset_temperature(u);
+        if !n.is_empty() && !u.contains(char::is_whitespace) && is_unit {
             return (n.to_string(), Some(u.to_string()));
         }
     }
@@ -86,7 +98,7 @@ impl Results {
                 return Err(format!("two columns are called `{}`", s.name));
             }
         }
-        Ok(Results { t, signals })
+        Ok(Results { t, signals, source: String::new(), columns: Vec::new() })
     }
 
     /// Results from a solver's column-wise names and units and its rows (`rows[k][j]` is signal
@@ -119,11 +131,13 @@ impl Results {
     }
 
     /// Parses CSV text: a header row, then one row per time. The time column is the one called
-    /// `t` or `time` (any case, a unit in brackets allowed: `time [s]`), wherever it stands; every
-    /// other column is a signal, its unit taken from brackets after its name (`x [m]`) or from
-    /// parentheses after a space (`x (m)`). Fields are separated by commas, or by semicolons or
-    /// tabs when the header has no comma; then a decimal comma is read as a decimal point
-    /// (`2,5e6`). `path` names the text in errors.
+    /// `t` or `time` (any case, a unit allowed: `time [ms]`), wherever it stands; every other
+    /// column is a signal, its unit taken from brackets after its name (`x [mm]`) or from
+    /// parentheses after a space (`x (mm)`). Every column is converted to SI with its unit
+    /// ([`ColumnUnit`]); a bracketed unit that does not parse, a temperature in °C or °F, and a
+    /// time column whose unit is not a time are errors ([`Error::Unit`]). Fields are separated by
+    /// commas, or by semicolons or tabs when the header has no comma; then a decimal comma is read
+    /// as a decimal point (`2,5e6`). `path` names the text in errors.
     pub fn parse_csv(path: &str, text: &str) -> Result<Self, Error> {
         let bad = |message: String| Error::Format { path: path.to_string(), message };
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -159,6 +173,27 @@ impl Results {
             }
             _ => return Err(bad("more than one time column (`t`, `time`)".into())),
         };
+        let mut units = Vec::with_capacity(cols.len());
+        for (j, (name, unit)) in cols.iter().enumerate() {
+            let unit_error = |message: String| Error::Unit {
+                path: path.to_string(),
+                column: header[j].trim().to_string(),
+                message,
+            };
+            let u = match unit {
+                Some(u) => ColumnUnit::parse(&header[j], name, u).map_err(unit_error)?,
+                None => ColumnUnit::none(&header[j], name),
+            };
+            if let (true, Some(d), Some(w)) = (j == tcol, u.dim, &u.written) {
+                if d != TIME {
+                    return Err(unit_error(format!(
+                        "the time column's unit `{w}` is {}, not a time (write s, ms, min, ...)",
+                        quantity(d)
+                    )));
+                }
+            }
+            units.push(u);
+        }
         let mut t = Vec::new();
         let mut values: Vec<Vec<f64>> = vec![Vec::new(); cols.len()];
         for (k, rec) in rdr.records().enumerate() {
@@ -183,6 +218,7 @@ impl Results {
                 if !v.is_finite() {
                     return Err(bad(format!("line {line}, column `{}`: {v} is not finite", cols[j].0)));
                 }
+                let v = units[j].to_si(v);
                 if j == tcol {
                     t.push(v);
                 } else {
@@ -196,11 +232,22 @@ impl Results {
         let signals = cols
             .into_iter()
             .zip(values)
+            .zip(&units)
             .enumerate()
             .filter(|&(j, _)| j != tcol)
-            .map(|(_, ((name, unit), values))| Signal { name, unit: unit.unwrap_or_default(), values })
+            .map(|(_, (((name, _), values), u))| Signal { name, unit: known_unit(u.si()), values })
             .collect();
-        Results::new(t, signals).map_err(bad)
+        let mut r = Results::new(t, signals).map_err(bad)?;
+        r.source = path.to_string();
+        let time = units.remove(tcol);
+        units.insert(0, time);
+        r.columns = units;
+        Ok(r)
+    }
+
+    /// How the column of signal `name` was read from its file, if the results come from one.
+    pub fn column(&self, name: &str) -> Option<&ColumnUnit> {
+        self.columns.iter().skip(1).find(|c| c.name == name)
     }
 
     /// The signal called `name` (without unit).
@@ -263,11 +310,69 @@ mod tests {
     }
 
     #[test]
+    fn header_units_convert_every_column_to_si() {
+        // As Amesim exports: ms, mm, bar, rpm, L/min; one column without a unit, one in SI.
+        let text = "time [ms],x [mm],P1 (bar),w [rpm],q [L/min],n,v [m/s]\n\
+                    0,0,1,0,0,7,0\n\
+                    10,1500,25,60,60,8,0.5\n";
+        let r = Results::parse_csv("amesim.csv", text).unwrap();
+        // 10 ms = 0.01 s exactly (divided by 1000); 1500 mm = 1.5 m; 25 bar = 2.5e6 Pa.
+        assert_eq!(r.t, vec![0.0, 0.01]);
+        assert_eq!(r.get("x").unwrap().values, vec![0.0, 1.5]);
+        assert_eq!(r.get("P1").unwrap().values, vec![1e5, 2.5e6]);
+        // 60 rpm = one revolution per second = 2π rad/s; 60 L/min = 1 L/s = 1e-3 m³/s.
+        let w = r.get("w").unwrap().values[1];
+        assert!((w - std::f64::consts::TAU).abs() < 1e-15, "{w}");
+        let q = r.get("q").unwrap().values[1];
+        assert!((q - 1e-3).abs() < 1e-18, "{q}");
+        assert_eq!(
+            (r.get("n").unwrap().values.clone(), r.get("v").unwrap().values[1]),
+            (vec![7.0, 8.0], 0.5)
+        );
+        let units: Vec<&str> = r.signals.iter().map(|s| s.unit.as_str()).collect();
+        assert_eq!(units, vec!["m", "Pa", "rad/s", "m^3/s", "", "m/s"]);
+        // How each column was read, the time column first.
+        let read: Vec<(&str, Option<&str>)> =
+            r.columns.iter().map(|c| (c.header.as_str(), c.written.as_deref())).collect();
+        assert_eq!(read[0], ("time [ms]", Some("ms")));
+        assert_eq!(read[3], ("w [rpm]", Some("rpm")));
+        assert_eq!(read[5], ("n", None));
+        assert_eq!(r.column("P1").map(|c| c.factor), Some(1e5));
+        assert_eq!(r.source, "amesim.csv");
+        // Amesim's `[null]` and an empty `[]` mean no unit.
+        let r = Results::parse_csv("n.csv", "t [s],k [null],m []\n0,2,3\n").unwrap();
+        assert_eq!((r.names(), r.get("k").unwrap().values.clone()), (vec!["k", "m"], vec![2.0]));
+    }
+
+    #[test]
+    fn unusable_header_units_are_errors_naming_file_and_column() {
+        let unit_error = |text: &str| match Results::parse_csv("f.csv", text) {
+            Err(e @ Error::Unit { .. }) => e.to_string(),
+            other => panic!("expected a unit error, got {other:?}"),
+        };
+        assert_eq!(unit_error("t,P1 [psi]\n0,1\n"), "f.csv: column `P1 [psi]`: unknown unit `psi` in `psi`");
+        let e = unit_error("t,w [RPM]\n0,1\n");
+        assert!(e.contains("column `w [RPM]`") && e.contains("did you mean `rpm`"), "{e}");
+        // Temperatures with an offset, in brackets or parentheses.
+        for h in ["temp [degC]", "temp (°C)", "temp (degF)"] {
+            let e = unit_error(&format!("t,{h}\n0,20\n"));
+            assert!(e.contains(&format!("column `{h}`")) && e.contains("offset from kelvin"), "{e}");
+        }
+        // A time column in a unit that is not a time.
+        let e = unit_error("time [mm],x\n0,1\n");
+        assert!(e.contains("column `time [mm]`") && e.contains("is a length [m], not a time"), "{e}");
+        // Parenthesised text that is no unit stays part of the name.
+        let r = Results::parse_csv("g.csv", "t,P (gauge)\n0,1\n").unwrap();
+        assert_eq!((r.names(), r.columns[1].written.clone()), (vec!["P (gauge)"], None));
+    }
+
+    #[test]
     fn decimal_commas_with_semicolons() {
-        let r = Results::parse_csv("eu.csv", "Zeit;time [s];p [bar]\n1,5;0,25;-2,5e6\n2;1;3,0\n").unwrap();
+        let r = Results::parse_csv("eu.csv", "Zeit;time [s];p [MPa]\n1,5;0,25;-2,5e0\n2;1;3,0\n").unwrap();
         assert_eq!(r.t, vec![0.25, 1.0]);
         assert_eq!(r.get("Zeit").unwrap().values, vec![1.5, 2.0]);
-        assert_eq!(r.get("p").unwrap().values, vec![-2.5e6, 3.0]);
+        // MPa to Pa: ×10⁶.
+        assert_eq!(r.get("p").unwrap().values, vec![-2.5e6, 3e6]);
         // With commas between fields there is no decimal comma; a doubled comma is no number.
         assert!(Results::parse_csv("x.csv", "t;x\n0;1,2,3\n").is_err());
     }

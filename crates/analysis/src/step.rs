@@ -106,23 +106,46 @@ pub fn step_metrics(t: &[f64], y: &[f64], t_step: Option<f64>) -> Option<StepMet
     })
 }
 
-/// Whether `y(t)` looks like a response to one step: it ends settled (its last 10 % of samples
-/// within the 2 % band of the final value) at a value away from its initial one by at least half
-/// of its whole range (so overshoots up to 100 % pass, while a signal that returns to where it
-/// started, or goes through several steps, does not).
-pub fn looks_like_step(t: &[f64], y: &[f64]) -> bool {
+/// Share of the signal's range by which the final value must differ from the initial one for the
+/// signal to have settled to a *new* level (see [`looks_like_step`]).
+pub const NEW_LEVEL: f64 = 0.5;
+/// Closing share of the time after the step over which a step response must stay in the settling
+/// band (see [`looks_like_step`]).
+pub const SETTLED_SPAN: f64 = 0.1;
+
+/// Whether `y(t)` settles to a new level after the step, so that rise time, overshoot and settling
+/// time describe it. From the step (the sample at or before `t_step`, or the first sample) to the
+/// end, with `y0` the value at the step, `yf` the last value and `range = max y − min y`:
+///
+/// - **a new level**: `|yf − y0| ≥ 0.5·range` ([`NEW_LEVEL`]). Overshoots up to 100 % pass, while a
+///   signal that goes up and comes back (a velocity while a position steps, a pressure pulse) has
+///   a net change that is a small part of its range, and its "overshoot" relative to that change
+///   would be meaningless (275 005 % for the EHA's piston velocity). So does a signal that goes
+///   through several levels;
+/// - **settled**: over the last 10 % of the time after the step ([`SETTLED_SPAN`]) it stays
+///   within the 2 % settling band around `yf`, so that `yf` is the final value and not a sample of
+///   a signal still moving (a ramp, an oscillation, a run stopped too early);
+/// - at least 10 samples, and a change larger than rounding (10⁻⁹ of the signal's size).
+///
+/// Time, not sample count, measures the closing span: a variable-step export has many samples
+/// where the signal moves and few where it rests.
+pub fn looks_like_step(t: &[f64], y: &[f64], t_step: Option<f64>) -> bool {
     let n = t.len().min(y.len());
-    if n < 10 {
+    let k0 = t_step.map_or(0, |ts| t[..n].partition_point(|&x| x <= ts).saturating_sub(1));
+    if n < 10 || n - k0 < 10 {
         return false;
     }
-    let (y0, yf) = (y[0], y[n - 1]);
+    let (t, y) = (&t[k0..n], &y[k0..n]);
+    let (y0, yf) = (y[0], y[y.len() - 1]);
     let delta = yf - y0;
-    let (lo, hi) = y[..n].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let (lo, hi) = y.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let scale = lo.abs().max(hi.abs());
-    if delta == 0.0 || delta.abs() <= 1e-9 * scale || delta.abs() < 0.5 * (hi - lo) {
+    if delta == 0.0 || delta.abs() <= 1e-9 * scale || delta.abs() < NEW_LEVEL * (hi - lo) {
         return false;
     }
-    y[n - n / 10..n].iter().all(|v| ((v - yf) / delta).abs() <= SETTLING_BAND)
+    let (t0, t1) = (t[0], t[t.len() - 1]);
+    let from = t1 - SETTLED_SPAN * (t1 - t0);
+    t.iter().zip(y).filter(|&(&tk, _)| tk >= from).all(|(_, v)| ((v - yf) / delta).abs() <= SETTLING_BAND)
 }
 
 #[cfg(test)]
@@ -196,17 +219,17 @@ mod tests {
         assert_eq!(m.overshoot, 0.0);
         // Settling is measured from the detected start, within a sample of t = 1.
         assert!((m.t_step + m.settling_time - (1.0 + tau * 50f64.ln())).abs() < 1e-6, "{m:?}");
-        assert!(looks_like_step(&t, &y));
+        assert!(looks_like_step(&t, &y, None) && looks_like_step(&t, &y, Some(1.0)));
     }
 
     #[test]
     fn not_a_step() {
         let t: Vec<f64> = (0..1000).map(|k| k as f64 * 1e-3).collect();
         let pulse: Vec<f64> = t.iter().map(|&t| if (0.2..0.4).contains(&t) { 1.0 } else { 0.0 }).collect();
-        assert!(!looks_like_step(&t, &pulse));
+        assert!(!looks_like_step(&t, &pulse, None));
         assert!(step_metrics(&t, &pulse, None).is_none());
         let ringing: Vec<f64> = t.iter().map(|&t| (t * 100.0).sin() + t).collect();
-        assert!(!looks_like_step(&t, &ringing));
+        assert!(!looks_like_step(&t, &ringing, None));
         let two_steps: Vec<f64> = t
             .iter()
             .map(|&t| {
@@ -219,6 +242,22 @@ mod tests {
                 }
             })
             .collect();
-        assert!(!looks_like_step(&t, &two_steps));
+        assert!(!looks_like_step(&t, &two_steps, None));
+        // A ramp, and a first-order response stopped at one time constant, are still moving.
+        let ramp: Vec<f64> = t.to_vec();
+        assert!(!looks_like_step(&t, &ramp, None));
+        let early: Vec<f64> = t.iter().map(|&t| 1.0 - (-t).exp()).collect();
+        assert!(!looks_like_step(&t, &early, None));
+        // A 60 % overshoot that has died out by the end is a step.
+        let ringing_step: Vec<f64> = t.iter().map(|&t| 1.0 - (-20.0 * t).exp() * (50.0 * t).cos()).collect();
+        assert!(looks_like_step(&t, &ringing_step, None));
+        // The closing 10 % is measured in time: 900 samples crowded in the first 0.1 s of a 1 s
+        // run, 100 in the rest, and a response that moves during the last 0.1 s is no step.
+        let crowded: Vec<f64> = (0..1000)
+            .map(|k| if k < 900 { k as f64 * 1e-4 } else { 0.09 + (k - 899) as f64 * 0.0091 })
+            .collect();
+        let late: Vec<f64> = crowded.iter().map(|&t| if t < 0.95 { 1.0 } else { 1.5 }).collect();
+        assert!(late.iter().filter(|&&v| v == 1.5).count() < 10);
+        assert!(!looks_like_step(&crowded, &late, None));
     }
 }
