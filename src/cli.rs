@@ -560,7 +560,8 @@ fn components(name: Option<&str>) -> ExitCode {
 /// Arguments of `kirchhoff compare`.
 #[derive(clap::Args, Debug)]
 pub struct CompareArgs {
-    /// Reference run: a model file (`.ron`, simulated now) or a results CSV.
+    /// Reference run: a model file (`.ron`, simulated now) or a results CSV (its columns converted
+    /// to SI with the units in its header: `x [mm]`, `time [ms]`).
     pub a: PathBuf,
     /// Compared run: a model file (`.ron`) or a results CSV, interpolated onto A's times.
     pub b: PathBuf,
@@ -570,7 +571,8 @@ pub struct CompareArgs {
     /// Fail with exit code 5 when max |A − B| of SIGNAL exceeds VALUE (SI, or with a unit: "10 Pa").
     #[arg(long = "tol", value_name = "SIGNAL=VALUE")]
     pub tol: Vec<String>,
-    /// Step metrics for every signal (by default only for those that look like a step response).
+    /// Step metrics for every signal, those that do not settle to a new level marked `*` (by
+    /// default only for those that settle to a new level in both runs).
     #[arg(long)]
     pub step: bool,
     /// Time of the input step [s] for the step metrics (default: where each response starts).
@@ -661,6 +663,7 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> R
                 eprintln!("error: {e}");
                 Err(ExitCode::from(EXIT_IO))
             }
+            Err(e @ crate::analysis::Error::Unit { .. }) => Err(usage_error(e.to_string())),
             Err(e) => {
                 eprintln!("error: {e}");
                 Err(ExitCode::from(EXIT_MODEL))
@@ -677,10 +680,11 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> R
     let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
     let dae = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
     print_warnings(&dae);
-    let (results, summary) = simulate_side(dae, &nl.simulation).map_err(|(code, e)| {
+    let (mut results, summary) = simulate_side(dae, &nl.simulation).map_err(|(code, e)| {
         eprintln!("error: {}: {e}", path.display());
         ExitCode::from(code)
     })?;
+    results.source = path.display().to_string();
     // The run at tolerances 100× tighter; if it fails, the comparison goes on without it.
     let fine_run = if fine {
         let mut tight = nl.simulation.clone();
@@ -786,6 +790,8 @@ fn compare(args: &CompareArgs) -> ExitCode {
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "A: {} ({})", args.a.display(), a.what);
     let _ = writeln!(out, "B: {} ({})", args.b.display(), b.what);
+    print_units(&mut out, "A", &a.results);
+    print_units(&mut out, "B", &b.results);
     let (t0, t1) = (c.t[0], c.t[c.t.len() - 1]);
     let _ = writeln!(out, "{} common times from {t0} s to {t1} s (A's times within B's range)\n", c.t.len());
     print_comparison(&mut out, &c);
@@ -819,6 +825,26 @@ fn compare(args: &CompareArgs) -> ExitCode {
         );
     }
     ExitCode::from(EXIT_TOLERANCE)
+}
+
+/// For results read from a file: how its columns' header units were converted to SI, one line per
+/// converted column (`B: x [mm] → m (×0.001)`), then the columns already in SI and those without
+/// a unit (whose numbers are taken as SI).
+fn print_units(out: &mut impl Write, side: &str, r: &crate::analysis::Results) {
+    for c in r.columns.iter().filter(|c| c.converts()) {
+        let _ = writeln!(out, "{side}: {}", c.describe());
+    }
+    let list = |keep: fn(&crate::analysis::ColumnUnit) -> bool| {
+        r.columns.iter().filter(|c| keep(c)).map(|c| c.header.as_str()).collect::<Vec<_>>().join(", ")
+    };
+    let si = list(|c| c.written.is_some() && !c.converts());
+    if !si.is_empty() {
+        let _ = writeln!(out, "{side}: in SI already: {si}");
+    }
+    let none = list(|c| c.written.is_none());
+    if !none.is_empty() {
+        let _ = writeln!(out, "{side}: no unit in the header, read as SI: {none}");
+    }
 }
 
 /// A compared pair as the tables name it: `x`, or `x=pos` when mapped.
@@ -942,9 +968,14 @@ fn print_comparison(out: &mut impl Write, c: &crate::analysis::Comparison) {
         vec![["signal", "step at [s]", "rise time [s]", "overshoot [%]", "settling time [s]", "final value"]
             .map(String::from)
             .to_vec()];
+    let mut not_steps = Vec::new();
     for (s, (a, b)) in steps {
+        let settles = s.settles.0 && s.settles.1;
+        if !settles {
+            not_steps.push(name(s));
+        }
         rows.push(vec![
-            name(s),
+            if settles { name(s) } else { format!("{}*", name(s)) },
             format!("{:.4} | {:.4}", a.t_step, b.t_step),
             format!("{:.5} | {:.5}", a.rise_time, b.rise_time),
             format!("{:.3} | {:.3}", a.overshoot, b.overshoot),
@@ -953,4 +984,12 @@ fn print_comparison(out: &mut impl Write, c: &crate::analysis::Comparison) {
         ]);
     }
     print_table(out, &rows);
+    if !not_steps.is_empty() {
+        let _ = writeln!(
+            out,
+            "* {}: no step response in A or B (it does not settle to a new level: its net change is under \
+             half its range, or it still moves in the last 10 % of the run); the metrics describe no step",
+            not_steps.join(", ")
+        );
+    }
 }

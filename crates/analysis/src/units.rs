@@ -43,7 +43,7 @@ pub fn is_offset_temperature(unit: &str) -> bool {
 
 /// Units as written that mean "no unit": the values are taken as they are.
 fn means_no_unit(unit: &str) -> bool {
-    matches!(unit.trim(), "" | "-" | "null" | "none")
+    matches!(unit.trim(), "" | "-" | "null")
 }
 
 impl ColumnUnit {
