@@ -344,3 +344,192 @@ fn check_lists_the_outputs_with_their_inferred_units() {
     let want = "  outputs: x [m], v [m/s], i [A], omega [rad/s], P1 [Pa], P2 [Pa], Pac [Pa], U [V]";
     assert!(text.lines().any(|l| l == want), "no `{want}` in:\n{text}");
 }
+
+/// `kirchhoff compare A B extra…`.
+fn kirchhoff_compare(a: &Path, b: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
+        .arg("compare")
+        .args([a, b])
+        .args(extra)
+        .output()
+        .expect("run kirchhoff")
+}
+
+/// Simulates `model` with `kirchhoff simulate -o` into `dir` and returns its results CSV (no units
+/// in the header: SI, 13 significant digits) as (header names, rows).
+fn own_results(model: &str, dir: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let csv = dir.join("own.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
+        .args(["simulate", repo_path(model).to_str().unwrap(), "-o", csv.to_str().unwrap()])
+        .output()
+        .expect("run kirchhoff");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).expect("results");
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let names = lines.next().expect("header").split(',').map(String::from).collect();
+    let rows = lines.map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect()).collect();
+    (names, rows)
+}
+
+/// Writes `rows` under `header`, each column multiplied by its factor (SI → the header's units),
+/// in Rust's shortest round-trip form.
+fn write_rescaled(path: &Path, header: &[&str], factors: &[f64], rows: &[Vec<f64>]) {
+    let mut text = header.join(",") + "\n";
+    for r in rows {
+        let fields: Vec<String> = r.iter().zip(factors).map(|(v, f)| format!("{}", v * f)).collect();
+        text += &(fields.join(",") + "\n");
+    }
+    std::fs::write(path, text).expect("write CSV");
+}
+
+/// The main table's row of `signal` in `compare`'s output: (unit, max |A−B|, max rel).
+fn table_row(stdout: &str, signal: &str) -> (String, f64, f64) {
+    let line = stdout
+        .lines()
+        .skip_while(|l| !l.starts_with("signal"))
+        .find(|l| l.split_whitespace().next() == Some(signal))
+        .unwrap_or_else(|| panic!("no row `{signal}` in:\n{stdout}"));
+    let f: Vec<&str> = line.split_whitespace().collect();
+    let num = |k: usize| f[k].parse::<f64>().unwrap_or_else(|_| panic!("`{}` in `{line}`", f[k]));
+    (f[1].to_string(), num(2), num(4))
+}
+
+#[test]
+fn rc_against_its_own_results_in_ms_and_mv_agrees_after_conversion() {
+    // Issue 12 §5: this file compared as 39.8 V apart with a 4 s rise time, its units unapplied.
+    let dir = scratch("rc_ms");
+    let (names, rows) = own_results("models/rc.ron", &dir);
+    assert_eq!(names, ["t", "v"]);
+    let csv = dir.join("rc_ms.csv");
+    write_rescaled(&csv, &["time [ms]", "v [mV]"], &[1e3, 1e3], &rows);
+    // The solver's tolerance on v: rtol 1e-8 of the 10 V it charges to, plus atol 1e-10 V
+    // (models/rc.ron's settings).
+    let out = kirchhoff_compare(&repo_path("models/rc.ron"), &csv, &["--tol", "v=1.0001e-7 V"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    // Times in ms are times: 0 … 5000 ms is the model's 0 … 5 s, all 501 rows in common.
+    assert!(stdout.contains("501 common times from 0 s to 5 s"), "{stdout}");
+    assert!(stdout.contains("B: time [ms] → s (×0.001)\nB: v [mV] → V (×0.001)\n"), "{stdout}");
+    // The same run, so what is left is the CSV's 13 significant digits (≤ 5e-13 of a value)
+    // and the conversions' rounding.
+    let (unit, d, rel) = table_row(&stdout, "v");
+    assert_eq!(unit, "V");
+    assert!(d < 1e-11 && rel < 1e-12, "max |Δv| = {d:e} V, relative {rel:e}");
+    // The same step response on both sides: the rise time of v = 10·(1 − e^(−t)) measured to the
+    // last sample (t = 5 s), −ln(1 − 0.9·(1 − e^(−5))) + ln(1 − 0.1·(1 − e^(−5))) = 2.1391 s.
+    let reach = |p: f64| -(1.0 - p * (1.0 - (-5f64).exp())).ln();
+    let rise = format!("{:.5}", reach(0.9) - reach(0.1));
+    assert_eq!(rise, "2.13910");
+    assert!(stdout.contains(&format!("{rise} | {rise}")), "{stdout}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The EHA's own results as Amesim exports them by default: x in mm, ω in rpm, pressures in bar
+/// (absolute, as Kirchhoff's: gauge or absolute is not a unit), one unit in parentheses.
+const AMESIM_HEADER: [&str; 9] =
+    ["time [s]", "x [mm]", "v [m/s]", "i [A]", "omega [rpm]", "P1 [bar]", "P2 [bar]", "Pac (bar)", "U [V]"];
+/// SI → those units: 1 m = 1000 mm, 1 rad/s = 60/(2π) rpm, 1 Pa = 1e-5 bar.
+const AMESIM_FACTORS: [f64; 9] = [1.0, 1e3, 1.0, 1.0, 60.0 / std::f64::consts::TAU, 1e-5, 1e-5, 1e-5, 1.0];
+
+fn write_eha_as_amesim(dir: &Path, header: &[&str]) -> std::path::PathBuf {
+    let (names, rows) = own_results("models/eha.ron", dir);
+    assert_eq!(names, ["t", "x", "v", "i", "omega", "P1", "P2", "Pac", "U"]);
+    let csv = dir.join("eha_amesim.csv");
+    write_rescaled(&csv, header, &AMESIM_FACTORS, &rows);
+    csv
+}
+
+#[test]
+fn eha_against_its_own_results_in_mm_bar_and_rpm_as_amesim_exports_them() {
+    let dir = scratch("eha_amesim");
+    let csv = write_eha_as_amesim(&dir, &AMESIM_HEADER);
+    // Tolerances at the model's own rtol 1e-6 of each signal's size: 10 mm stroke, ≈ 300 rad/s,
+    // 2.5 MPa.
+    let out = kirchhoff_compare(
+        &repo_path("models/eha.ron"),
+        &csv,
+        &["--tol", "x=1e-8", "--tol", "omega=3e-4", "--tol", "P1=2.5 Pa", "--tol", "Pac=2.5 Pa"],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    for line in [
+        "B: x [mm] → m (×0.001)",
+        "B: omega [rpm] → rad/s (×0.10472)",
+        "B: P1 [bar] → Pa (×100000)",
+        "B: Pac (bar) → Pa (×100000)",
+        "B: in SI already: time [s], v [m/s], i [A], U [V]",
+    ] {
+        assert!(stdout.lines().any(|l| l == line), "no `{line}` in:\n{stdout}");
+    }
+    // The same run on both sides: every signal agrees to the CSV's 13 digits, in SI units.
+    for (signal, unit) in [("x", "m"), ("omega", "rad/s"), ("P1", "Pa"), ("P2", "Pa"), ("Pac", "Pa")] {
+        let (u, d, rel) = table_row(&stdout, signal);
+        assert_eq!(u, unit, "{signal}");
+        assert!(rel < 1e-12, "{signal}: max |Δ| = {d:e} {u}, relative {rel:e}");
+    }
+    // Step metrics for x alone: the velocity, current, speed and pressures go up and come back,
+    // and their "overshoot" (275 005 % for v) was no step response.
+    let steps = stdout.split("step responses").nth(1).expect("a step table");
+    let rows: Vec<&str> = steps.lines().skip(2).filter_map(|l| l.split_whitespace().next()).collect();
+    assert_eq!(rows, ["x"], "{steps}");
+    // With --step they are given, and marked as describing no step.
+    let all = kirchhoff_compare(&repo_path("models/eha.ron"), &csv, &["--step"]);
+    let stdout = String::from_utf8_lossy(&all.stdout);
+    assert!(stdout.lines().any(|l| l.starts_with("v* ")), "{stdout}");
+    assert!(stdout.contains("* v, i, omega, P1, P2, Pac, U: no step response in A or B"), "{stdout}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_column_whose_unit_contradicts_the_signal_is_an_error_naming_file_column_and_units() {
+    let dir = scratch("contradicting");
+    let mut header = AMESIM_HEADER;
+    header[5] = "P1 [mm]";
+    let bad = write_eha_as_amesim(&dir, &header);
+    let model = repo_path("models/eha.ron");
+    let out = kirchhoff_compare(&model, &bad, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let want = format!(
+        "error: units do not agree: `P1` of A ({}) is a pressure [Pa], but column `P1 [mm]` of B ({}) is a \
+         length [m]",
+        model.display(),
+        bad.display()
+    );
+    assert!(stderr.starts_with(&want), "{stderr}");
+    assert!(out.stdout.is_empty(), "no comparison is printed");
+    // Between two files: each column with its own unit.
+    let good = dir.join("good.csv");
+    std::fs::copy(&bad, &good).unwrap();
+    let text = std::fs::read_to_string(&good).unwrap().replacen("P1 [mm]", "P1 [bar]", 1);
+    std::fs::write(&good, text).unwrap();
+    let out = kirchhoff_compare(&good, &bad, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains(&format!("column `P1 [bar]` of A ({}) is a pressure [Pa]", good.display())));
+    assert!(stderr.contains(&format!("column `P1 [mm]` of B ({}) is a length [m]", bad.display())));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn an_unknown_bracketed_unit_is_an_error() {
+    let dir = scratch("unknown_unit");
+    let mut header = AMESIM_HEADER;
+    header[5] = "P1 [psi]";
+    let bad = write_eha_as_amesim(&dir, &header);
+    let out = kirchhoff_compare(&repo_path("models/eha.ron"), &bad, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(
+        stderr.trim_end(),
+        format!("error: {}: column `P1 [psi]`: unknown unit `psi` in `psi`", bad.display())
+    );
+    // A temperature with an offset is refused the same way, not converted by a factor alone.
+    let text = std::fs::read_to_string(&bad).unwrap().replacen("P1 [psi]", "P1 (degC)", 1);
+    std::fs::write(&bad, text).unwrap();
+    let out = kirchhoff_compare(&repo_path("models/eha.ron"), &bad, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("column `P1 (degC)`") && stderr.contains("offset from kelvin"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}
