@@ -1,10 +1,11 @@
 //! Analysis of simulation results: the last stage of the data flow, after the solver.
 //!
-//! - [`Results`]: named time series with units, from a solver run or read from a CSV file
-//!   (Kirchhoff's own, or one exported from Simulink or Amesim: time column `t` or `time`, any
-//!   column order, units in brackets after a name, `x [m]`).
+//! - [`Results`]: named time series in SI, from a solver run or read from a CSV file (Kirchhoff's
+//!   own, or one exported from Simulink or Amesim: time column `t` or `time`, any column order,
+//!   units in brackets or parentheses after a name, `x [mm]`, converted to SI by [`units`]).
 //! - [`compare()`]: two results side by side on common times, signal by signal: maximum absolute and
-//!   relative difference, RMS difference, time of the largest difference, tolerances.
+//!   relative difference, RMS difference, time of the largest difference, tolerances; signals whose
+//!   units have different dimensions are refused.
 //! - [`step`]: rise time, overshoot, settling time and final value of step responses.
 //! - [`plot`]: PNG or SVG plots of results and of comparisons (plotters).
 //!
