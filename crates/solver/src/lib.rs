@@ -15,6 +15,8 @@ use kirchhoff_compiler::Dae;
 use kirchhoff_model::Direction;
 use sundials_wrapper::{Atol, CallbackError, IcMode, Ida, SparsePattern, Stats, StepKind, Task};
 
+mod project;
+
 /// Which linear solver IDA uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LinearSolver {
@@ -325,6 +327,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         out_buf: Default::default(),
         warned: Vec::new(),
         last_row_t: f64::NEG_INFINITY,
+        projection: project::Projection::for_model(&dae.borrow()),
     };
     let result = run.go(ls);
     let _ = run.sink.finish();
@@ -360,6 +363,8 @@ struct Run<'a> {
     warned: Vec<usize>,
     /// Time of the last row written.
     last_row_t: f64,
+    /// Output points made consistent with the equations ([`project`]), where they need it.
+    projection: Option<project::Projection>,
 }
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
@@ -653,7 +658,11 @@ impl Run<'_> {
         // run (or is longer than it).
         if o.output_step.is_some() && t >= o.stop && self.last_row_t < o.stop {
             let mut vals = vec![0.0; self.dae.borrow().outputs.len()];
-            self.dae.borrow_mut().output_values(o.stop, ida.y(), ida.yp(), &mut vals);
+            let (mut y, mut yp) = (ida.y().to_vec(), ida.yp().to_vec());
+            if let Some(p) = self.projection.as_mut() {
+                p.apply(&mut self.dae.borrow_mut(), o.stop, &mut y, &mut yp);
+            }
+            self.dae.borrow_mut().output_values(o.stop, &y, &yp, &mut vals);
             check_outputs(&self.dae.borrow(), o.stop, &vals)?;
             self.sink.row(o.stop, &vals).map_err(|e| (e.into(), None))?;
             self.summary.rows += 1;
@@ -963,23 +972,27 @@ impl Run<'_> {
         vals.resize(dae.outputs.len(), 0.0);
         y.resize(dae.n, 0.0);
         yp.resize(dae.n, 0.0);
-        let need_yp = dae.outputs_need_derivatives();
+        // The projection starts from the interpolated derivatives.
+        let need_yp = dae.outputs_need_derivatives() || self.projection.is_some();
         let io = |e: std::io::Error| (SolveError::Io(e), None);
         match self.opts.output_step {
             None => {
                 if at_solution {
-                    dae.output_values(t, ida.y(), ida.yp(), &mut vals);
+                    y.copy_from_slice(ida.y());
+                    yp.copy_from_slice(ida.yp());
                 } else {
                     let bad = |e| (SolveError::Ida { t, source: e, hint: None }, None);
                     ida.dky(t, 0, &mut y).map_err(bad)?;
                     ida.dky(t, 1, &mut yp).map_err(bad)?;
-                    dae.output_values(t, &y, &yp, &mut vals);
                 }
+                if let Some(p) = self.projection.as_mut() {
+                    p.apply(&mut dae, t, &mut y, &mut yp);
+                }
+                dae.output_values(t, &y, &yp, &mut vals);
                 if first || t > self.summary.t_end {
                     if let Err(e) = check_outputs(&dae, t, &vals) {
                         drop(dae);
-                        let (y, yp) = if at_solution { (ida.y(), ida.yp()) } else { (&y[..], &yp[..]) };
-                        return Err(self.with_zero_hint(e, t, y, yp));
+                        return Err(self.with_zero_hint(e, t, &y, &yp));
                     }
                     self.sink.row(t, &vals).map_err(io)?;
                     self.summary.rows += 1;
@@ -1006,6 +1019,9 @@ impl Run<'_> {
                     if need_yp {
                         ida.dky(tk, 1, &mut yp).map_err(bad)?;
                     }
+                }
+                if let Some(p) = self.projection.as_mut() {
+                    p.apply(&mut dae, tk, &mut y, &mut yp);
                 }
                 dae.output_values(tk, &y, &yp, &mut vals);
                 if let Err(e) = check_outputs(&dae, tk, &vals) {
