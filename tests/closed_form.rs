@@ -132,6 +132,39 @@ fn inertia_spins_down_on_a_rotational_damper() {
     check(&mem, "spin_down", "tau", |t| d * w0 * (-d * t / j).exp());
 }
 
+/// Regression: `Torque` took a parameter `f` documented as a force. Its parameter and its input
+/// are `tau`: a constant torque from the parameter on one inertia, from a signal into `tau` on
+/// another, each spinning up as w = tau·t/j, phi = tau·t²/(2j).
+#[test]
+fn torque_named_tau_spins_up_an_inertia() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "motor": Torque(tau: "2 N*m"),
+            "rotor": Inertia(j: "0.5 kg*m^2"),
+            "level": Constant(k: 3),
+            "driven": Torque,
+            "wheel": Inertia(j: "1.5 kg*m^2", phi0: "1 rad"),
+        },
+        connections: [
+            ["motor.flange", "rotor.flange"],
+            ["level.y", "driven.tau"],
+            ["driven.flange", "wheel.flange"],
+        ],
+        outputs: {
+            "w": "rotor.w", "phi": "rotor.phi", "tau": "rotor.flange.tau",
+            "w2": "wheel.w", "phi2": "wheel.phi",
+        },
+        simulation: (start: 0, stop: 2, output_step: "10 ms", rtol: 1e-8, atol: 1e-10),
+    )"#;
+    let mem = simulate("torque.ron", text, 1e-10);
+    check(&mem, "torque", "w", |t| 2.0 * t / 0.5);
+    check(&mem, "torque", "phi", |t| 2.0 * t * t / (2.0 * 0.5));
+    check(&mem, "torque", "tau", |_| 2.0);
+    check(&mem, "torque", "w2", |t| 3.0 * t / 1.5);
+    check(&mem, "torque", "phi2", |t| 1.0 + 3.0 * t * t / (2.0 * 1.5));
+}
+
 #[test]
 fn volume_filled_by_constant_flow_rises_linearly() {
     let text = r#"(

@@ -7,7 +7,7 @@ use kirchhoff_model::{
     UnitRule, Var,
 };
 
-/// Unit and variable names of one mechanical domain.
+/// Unit, variable names and words of one mechanical domain.
 #[derive(Clone, Copy, Debug)]
 pub struct Mech {
     domain: Domain,
@@ -15,12 +15,45 @@ pub struct Mech {
     pos: (&'static str, &'static str),
     /// Velocity variable name and unit.
     vel: (&'static str, &'static str),
+    /// Name of the through variable and of a source's drive (`f` or `tau`).
+    effort: &'static str,
+    /// Words for the documentation: position, velocity, the through quantity.
+    words: Words,
+}
+
+/// What a domain calls its position, velocity and effort in the documentation.
+#[derive(Clone, Copy, Debug)]
+struct Words {
+    position: &'static str,
+    velocity: &'static str,
+    /// A source's input port.
+    drive: &'static str,
 }
 
 /// Translational: x [m], v [m/s], f [N].
-pub const TRANSLATIONAL: Mech = Mech { domain: Domain::Translational, pos: ("x", "m"), vel: ("v", "m/s") };
+pub const TRANSLATIONAL: Mech = Mech {
+    domain: Domain::Translational,
+    pos: ("x", "m"),
+    vel: ("v", "m/s"),
+    effort: "f",
+    words: Words {
+        position: "position",
+        velocity: "velocity (= flange.v)",
+        drive: "force; the parameter `f` when unconnected",
+    },
+};
 /// Rotational: phi [rad], w [rad/s], tau [N·m].
-pub const ROTATIONAL: Mech = Mech { domain: Domain::Rotational, pos: ("phi", "rad"), vel: ("w", "rad/s") };
+pub const ROTATIONAL: Mech = Mech {
+    domain: Domain::Rotational,
+    pos: ("phi", "rad"),
+    vel: ("w", "rad/s"),
+    effort: "tau",
+    words: Words {
+        position: "angle",
+        velocity: "angular velocity (= flange.w)",
+        drive: "torque; the parameter `tau` when unconnected",
+    },
+};
 
 // Two-flange slots: a.v, a.f, b.v, b.f, then own variables.
 const A: usize = 0;
@@ -32,7 +65,7 @@ fn two_flanges(m: Mech) -> Vec<Port> {
     vec![Port::physical("a", m.domain, "flange a"), Port::physical("b", m.domain, "flange b")]
 }
 
-/// A fixed point: the flange does not move.
+/// A fixed point (translational) or mount (rotational): the flange neither moves nor turns.
 pub struct Fixed {
     m: Mech,
 }
@@ -50,7 +83,8 @@ impl Component for Fixed {
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
 }
 
-/// Rigid body: `m·dv/dt = f` (sum of forces into its flange), `dx/dt = v`.
+/// Rigid body: `m·dv/dt = f` (sum of forces into its flange), `dx/dt = v`; rotational:
+/// `j·dw/dt = tau`, `dphi/dt = w`.
 pub struct Body {
     m: Mech,
     mass: f64,
@@ -64,8 +98,8 @@ impl Component for Body {
     }
     fn variables(&self) -> Vec<Var> {
         vec![
-            Var::new(self.m.pos.0, self.m.pos.1, "position"),
-            Var::new(self.m.vel.0, self.m.vel.1, "velocity (= flange velocity)"),
+            Var::new(self.m.pos.0, self.m.pos.1, self.m.words.position),
+            Var::new(self.m.vel.0, self.m.vel.1, self.m.words.velocity),
         ]
     }
     fn equations(&self) -> Vec<&'static str> {
@@ -83,8 +117,9 @@ impl Component for Body {
     }
 }
 
-/// Linear spring between flanges a and b: `f = k·s`, `ds/dt = v_b − v_a`; a stretched spring
-/// (s > 0) pulls the flanges together.
+/// Linear spring between flanges a and b: `f = k·s`, `ds/dt = v_b − v_a` (rotational: `tau = k·s`,
+/// `ds/dt = w_b − w_a`, `s` the twist angle); a stretched (twisted) spring, s > 0, pulls the
+/// flanges together.
 pub struct Spring {
     k: f64,
     s0: f64,
@@ -97,7 +132,11 @@ impl Component for Spring {
     }
     fn variables(&self) -> Vec<Var> {
         let (_, unit) = self.m.pos;
-        vec![Var::new("s", unit, "elongation (position of b minus position of a, from rest)")]
+        let doc = match self.m.domain {
+            Domain::Rotational => "twist (angle of b minus angle of a, from rest)",
+            _ => "elongation (position of b minus position of a, from rest)",
+        };
+        vec![Var::new("s", unit, doc)]
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["Hooke's law", "elongation rate"]
@@ -114,7 +153,7 @@ impl Component for Spring {
     }
 }
 
-/// Linear damper between flanges a and b: `f = d·(v_b − v_a)`.
+/// Linear damper between flanges a and b: `f = d·(v_b − v_a)` (rotational: `tau = d·(w_b − w_a)`).
 pub struct Damper {
     d: f64,
     m: Mech,
@@ -135,22 +174,26 @@ impl Component for Damper {
     }
 }
 
-/// Drives its flange with force (torque) `f`: the input signal, or the parameter when the input is
-/// unconnected. Positive `f` pushes the flange towards +x.
+/// Drives its flange with force `f` (rotational: torque `tau`): the input signal, or the parameter
+/// when the input is unconnected. A positive drive pushes the flange towards +x (turns it towards
+/// +phi).
 pub struct Source {
     m: Mech,
-    f: f64,
+    drive: f64,
 }
 
 impl Component for Source {
     fn ports(&self) -> Vec<Port> {
         vec![
             Port::physical("flange", self.m.domain, "driven flange"),
-            Port::input_or("f", self.f, "force (torque); the parameter `f` when unconnected"),
+            Port::input_or(self.m.effort, self.drive, self.m.words.drive),
         ]
     }
     fn equations(&self) -> Vec<&'static str> {
-        vec!["applied force"]
+        vec![match self.m.domain {
+            Domain::Rotational => "applied torque",
+            _ => "applied force",
+        }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.through(0) + e.signal(1);
@@ -165,17 +208,25 @@ const fn positive(name: &'static str, unit: &'static str, doc: &'static str) -> 
     ParamSpec::required(name, unit, Check::Positive, doc)
 }
 
+/// The five component types of one mechanical domain. `fixed`, `body`, `spring`, `damper` and
+/// `source` each give the static's identifier, the type name, the documentation and the names,
+/// SI units and documentation of the parameters.
 macro_rules! mech_types {
-    ($m:expr, $dom:literal, $fixed:ident, $fixed_name:literal, $body:ident, $body_name:literal,
-     $mass:literal, $mass_unit:literal, $x0:literal, $x_unit:literal, $v0:literal, $v_unit:literal,
-     $spring:ident, $spring_name:literal, $k_unit:literal, $damper:ident, $damper_name:literal,
-     $d_unit:literal, $src:ident, $src_name:literal, $f_unit:literal) => {
-        /// Fixed point.
+    ($m:expr, $dom:literal,
+     fixed: $fixed:ident, $fixed_name:literal, $fixed_summary:literal, $fixed_doc:literal;
+     body: $body:ident, $body_name:literal, $body_doc:literal,
+         $mass:literal, $mass_unit:literal, $mass_doc:literal,
+         $x0:literal, $x_unit:literal, $x0_doc:literal, $v0:literal, $v_unit:literal, $v0_doc:literal;
+     spring: $spring:ident, $spring_name:literal, $spring_doc:literal, $k_unit:literal, $s0_doc:literal;
+     damper: $damper:ident, $damper_name:literal, $damper_doc:literal, $d_unit:literal;
+     source: $src:ident, $src_name:literal, $src_summary:literal, $src_doc:literal,
+         $drive:literal, $drive_unit:literal, $drive_doc:literal) => {
+        #[doc = $fixed_summary]
         pub static $fixed: ComponentType = ComponentType {
             name: $fixed_name,
             domain: $dom,
-            summary: "fixed point (the flange does not move)",
-            doc: "flange velocity = 0",
+            summary: $fixed_summary,
+            doc: $fixed_doc,
             params: &[],
             build: |_| Ok(Box::new(Fixed { m: $m }) as Box<dyn Model>),
         };
@@ -184,11 +235,11 @@ macro_rules! mech_types {
             name: $body_name,
             domain: $dom,
             summary: "rigid body on one flange",
-            doc: concat!($mass, "·d(velocity)/dt = force into the flange; d(position)/dt = velocity"),
+            doc: $body_doc,
             params: &[
-                ParamSpec::required($mass, $mass_unit, Check::Positive, $body_name),
-                ParamSpec::with_default($x0, $x_unit, 0.0, Check::Finite, "initial position"),
-                ParamSpec::with_default($v0, $v_unit, 0.0, Check::Finite, "initial velocity"),
+                ParamSpec::required($mass, $mass_unit, Check::Positive, $mass_doc),
+                ParamSpec::with_default($x0, $x_unit, 0.0, Check::Finite, $x0_doc),
+                ParamSpec::with_default($v0, $v_unit, 0.0, Check::Finite, $v0_doc),
             ],
             build: |p| {
                 Ok(Box::new(Body { m: $m, mass: p.get($mass), x0: p.get($x0), v0: p.get($v0) })
@@ -200,10 +251,10 @@ macro_rules! mech_types {
             name: $spring_name,
             domain: $dom,
             summary: "linear spring between two flanges",
-            doc: "b.f = −a.f = k·s; ds/dt = b.v − a.v; s(0) = s0",
+            doc: $spring_doc,
             params: &[
                 ParamSpec::required("k", $k_unit, Check::Positive, "stiffness"),
-                ParamSpec::with_default("s0", $x_unit, 0.0, Check::Finite, "initial elongation"),
+                ParamSpec::with_default("s0", $x_unit, 0.0, Check::Finite, $s0_doc),
             ],
             build: |p| Ok(Box::new(Spring { m: $m, k: p.get("k"), s0: p.get("s0") }) as Box<dyn Model>),
         };
@@ -212,71 +263,47 @@ macro_rules! mech_types {
             name: $damper_name,
             domain: $dom,
             summary: "linear viscous damper between two flanges",
-            doc: "b.f = −a.f = d·(b.v − a.v)",
+            doc: $damper_doc,
             params: &[positive("d", $d_unit, "damping coefficient")],
             build: |p| Ok(Box::new(Damper { m: $m, d: p.get("d") }) as Box<dyn Model>),
         };
-        /// Force or torque source.
+        #[doc = $src_summary]
         pub static $src: ComponentType = ComponentType {
             name: $src_name,
             domain: $dom,
-            summary: "applies a force (torque) to a flange, from a parameter or a signal",
-            doc: "flange.f = −f: the source pushes the flange with f towards positive position",
-            params: &[ParamSpec::with_default(
-                "f",
-                $f_unit,
-                0.0,
-                Check::Finite,
-                "force when the input is unconnected",
-            )],
-            build: |p| Ok(Box::new(Source { m: $m, f: p.get("f") }) as Box<dyn Model>),
+            summary: $src_summary,
+            doc: $src_doc,
+            params: &[ParamSpec::with_default($drive, $drive_unit, 0.0, Check::Finite, $drive_doc)],
+            build: |p| Ok(Box::new(Source { m: $m, drive: p.get($drive) }) as Box<dyn Model>),
         };
     };
 }
 
 mech_types!(
-    TRANSLATIONAL,
-    "translational",
-    T_FIXED,
-    "Fixed",
-    MASS,
-    "Mass",
-    "m",
-    "kg",
-    "x0",
-    "m",
-    "v0",
-    "m/s",
-    T_SPRING,
-    "Spring",
-    "N/m",
-    T_DAMPER,
-    "Damper",
-    "N*s/m",
-    FORCE,
-    "Force",
-    "N"
+    TRANSLATIONAL, "translational",
+    fixed: T_FIXED, "Fixed", "fixed point (the flange does not move)", "flange.v = 0";
+    body: MASS, "Mass",
+        "m·dv/dt = flange.f (the force into the flange); dx/dt = v; x(0) = x0, v(0) = v0",
+        "m", "kg", "mass",
+        "x0", "m", "initial position", "v0", "m/s", "initial velocity";
+    spring: T_SPRING, "Spring",
+        "b.f = −a.f = k·s; ds/dt = b.v − a.v; s(0) = s0", "N/m", "initial elongation";
+    damper: T_DAMPER, "Damper", "b.f = −a.f = d·(b.v − a.v)", "N*s/m";
+    source: FORCE, "Force", "applies a force to a flange, from a parameter or a signal",
+        "flange.f = −f: the source pushes the flange with f towards positive position",
+        "f", "N", "force when the input `f` is unconnected"
 );
 mech_types!(
-    ROTATIONAL,
-    "rotational",
-    R_FIXED,
-    "RotationalFixed",
-    INERTIA,
-    "Inertia",
-    "j",
-    "kg*m^2",
-    "phi0",
-    "rad",
-    "w0",
-    "rad/s",
-    R_SPRING,
-    "RotationalSpring",
-    "N*m/rad",
-    R_DAMPER,
-    "RotationalDamper",
-    "N*m*s/rad",
-    TORQUE,
-    "Torque",
-    "N*m"
+    ROTATIONAL, "rotational",
+    fixed: R_FIXED, "RotationalFixed", "fixed mount (the flange does not rotate)", "flange.w = 0";
+    body: INERTIA, "Inertia",
+        "j·dw/dt = flange.tau (the torque into the flange); dphi/dt = w; phi(0) = phi0, w(0) = w0",
+        "j", "kg*m^2", "moment of inertia",
+        "phi0", "rad", "initial angle", "w0", "rad/s", "initial angular velocity";
+    spring: R_SPRING, "RotationalSpring",
+        "b.tau = −a.tau = k·s; ds/dt = b.w − a.w (s: twist angle); s(0) = s0", "N*m/rad", "initial twist";
+    damper: R_DAMPER, "RotationalDamper", "b.tau = −a.tau = d·(b.w − a.w)", "N*m*s/rad";
+    source: TORQUE, "Torque", "applies a torque to a flange, from a parameter or a signal",
+        "flange.tau = −tau: the source turns the flange with tau towards positive angle",
+        "tau", "N*m", "torque when the input `tau` is unconnected"
 );
