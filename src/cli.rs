@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
-use crate::model::{param, Causality, Params};
+use crate::model::{param, Causality};
 use crate::netlist::Diagnostic;
 use crate::solver::{self, Event, Sink};
 
@@ -497,7 +497,7 @@ fn components(name: Option<&str>) -> ExitCode {
     };
     let _ = writeln!(out, "{} ({}): {}\n", t.name, t.domain, t.summary);
     let _ = writeln!(out, "Equations:\n  {}\n", t.doc);
-    match (t.build)(&Params::defaults_or_examples(t.params)) {
+    match t.example() {
         Ok(m) => {
             let _ = writeln!(out, "Ports:");
             for p in m.ports() {
@@ -515,11 +515,14 @@ fn components(name: Option<&str>) -> ExitCode {
                 };
                 let _ = writeln!(out, "  {:<10} {kind} — {}", p.name, p.doc);
             }
-            let vars = m.variables();
+            // Own variables, then the other names of port slots: all are output paths.
+            let vars: Vec<_> = m.variables().into_iter().map(|v| (v.name, v.unit, v.doc)).collect();
+            let views = m.views().into_iter().map(|v| (v.name, v.unit, v.doc));
+            let vars: Vec<_> = vars.into_iter().chain(views).collect();
             if !vars.is_empty() {
                 let _ = writeln!(out, "Variables:");
-                for v in vars {
-                    let _ = writeln!(out, "  {:<10} [{}] {}", v.name, v.unit, v.doc);
+                for (name, unit, doc) in vars {
+                    let _ = writeln!(out, "  {name:<10} [{unit}] {doc}");
                 }
             }
         }

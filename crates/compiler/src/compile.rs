@@ -1176,7 +1176,8 @@ fn slot_unit(inst: &Inst, k: usize) -> &'static str {
     }
 }
 
-/// Every variable path of a component: own variables, signal ports, `port.across`, `port.through`.
+/// Every variable path of a component: signal ports, `port.across`, `port.through`, own variables,
+/// then the other names of slots it documents ([`kirchhoff_model::View`]).
 pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, &'static str)> {
     let mut out = Vec::new();
     for_each_variable(c, |a, b, k, unit| out.push((dotted(&[a, b]), k, unit)));
@@ -1203,6 +1204,9 @@ fn for_each_variable(
     }
     for (vi, v) in c.model.variables().iter().enumerate() {
         f(v.name, "", c.var_base + vi, v.unit);
+    }
+    for v in c.model.views() {
+        f(v.name, "", v.slot, v.unit);
     }
 }
 

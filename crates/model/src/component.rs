@@ -129,6 +129,28 @@ impl Var {
     }
 }
 
+/// Another name for one of the component's local slots (`i` for the inductor's `p.i`): documented
+/// and addressable as an output like a variable, but not an unknown of its own, so it costs the
+/// solver nothing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct View {
+    /// Name, unique among the component's ports and variables.
+    pub name: &'static str,
+    /// SI unit, for output headers and documentation.
+    pub unit: &'static str,
+    /// One line for the documentation, saying which slot it names.
+    pub doc: &'static str,
+    /// The local slot it names.
+    pub slot: usize,
+}
+
+impl View {
+    /// Names local slot `slot`.
+    pub fn new(name: &'static str, unit: &'static str, doc: &'static str, slot: usize) -> Self {
+        View { name, unit, doc, slot }
+    }
+}
+
 /// Initial value of a slot: `fixed` values are initial conditions (for differential unknowns),
 /// others are guesses for the consistent-initialisation solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -302,6 +324,10 @@ pub trait Component: Send + Sync {
     fn ports(&self) -> Vec<Port>;
     /// Own variables, in slot order after the ports.
     fn variables(&self) -> Vec<Var> {
+        Vec::new()
+    }
+    /// Other names for some of the local slots (see [`View`]), addressable like variables.
+    fn views(&self) -> Vec<View> {
         Vec::new()
     }
     /// One short description per residual equation, in order (used in diagnostics).

@@ -9,7 +9,7 @@ pub mod scalar;
 pub mod units;
 
 pub use component::{
-    Alias, Causality, Component, Direction, Domain, Eval, Model, Port, Residuals, Start, UnitRule, Var,
+    Alias, Causality, Component, Direction, Domain, Eval, Model, Port, Residuals, Start, UnitRule, Var, View,
 };
 pub use param::{Check, ComponentType, Kind, ParamSpec, Params, Registry, Value};
 pub use scalar::{Dual, DualV, Pattern, Scalar};

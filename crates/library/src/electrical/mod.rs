@@ -5,6 +5,7 @@ pub mod signal_voltage;
 
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start, Var,
+    View,
 };
 
 // Slots of a two-pin component: p.v, p.i, n.v, n.i.
@@ -24,6 +25,11 @@ fn two_pins() -> Vec<Port> {
 /// The current entering `p` leaves through `n`.
 fn current_through() -> Vec<Alias> {
     vec![Alias::Slots { a: NI, b: PI, sign: -1.0 }]
+}
+
+/// `i`, the current from `p` to `n` through a two-pin component: another name for `p.i`.
+fn current_view() -> Vec<View> {
+    vec![View::new("i", "A", "current from p to n through the component (= p.i = −n.i)", PI)]
 }
 
 /// Ground: `p.v = 0`. Every circuit needs one.
@@ -67,6 +73,9 @@ impl Component for Resistor {
     fn aliases(&self) -> Vec<Alias> {
         current_through()
     }
+    fn views(&self) -> Vec<View> {
+        current_view()
+    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.across(P) - e.across(N) - e.through(P) * self.r;
     }
@@ -100,6 +109,9 @@ impl Component for Capacitor {
     }
     fn aliases(&self) -> Vec<Alias> {
         current_through()
+    }
+    fn views(&self) -> Vec<View> {
+        current_view()
     }
     fn starts(&self) -> Vec<Start> {
         vec![Start { slot: 4, value: self.v0, fixed: true }]
@@ -138,6 +150,9 @@ impl Component for Inductor {
     }
     fn aliases(&self) -> Vec<Alias> {
         current_through()
+    }
+    fn views(&self) -> Vec<View> {
+        current_view()
     }
     fn starts(&self) -> Vec<Start> {
         vec![Start { slot: PI, value: self.i0, fixed: true }]
@@ -218,6 +233,9 @@ impl Component for VoltageSource {
     fn aliases(&self) -> Vec<Alias> {
         current_through()
     }
+    fn views(&self) -> Vec<View> {
+        current_view()
+    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.across(P) - e.across(N) - self.step.value::<S>(e.mode(0));
     }
@@ -260,6 +278,9 @@ impl Component for CurrentSource {
     }
     fn aliases(&self) -> Vec<Alias> {
         current_through()
+    }
+    fn views(&self) -> Vec<View> {
+        current_view()
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.through(P) - self.step.value::<S>(e.mode(0));

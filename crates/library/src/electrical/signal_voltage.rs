@@ -1,6 +1,8 @@
 //! Voltage source driven by a signal (a power amplifier, an ideal drive).
 
-use kirchhoff_model::{Alias, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, UnitRule};
+use kirchhoff_model::{
+    Alias, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, UnitRule, View,
+};
 
 /// `p.v − n.v = v` for the input signal `v`.
 pub struct SignalVoltageSource;
@@ -19,6 +21,9 @@ impl Component for SignalVoltageSource {
     fn aliases(&self) -> Vec<Alias> {
         vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
     }
+    fn views(&self) -> Vec<View> {
+        vec![View::new("i", "A", "current from p to n through the source (= p.i = −n.i)", 1)]
+    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.across(0) - e.across(1) - e.signal(2);
     }
@@ -32,7 +37,7 @@ pub static SIGNAL_VOLTAGE_SOURCE: ComponentType = ComponentType {
     name: "SignalVoltageSource",
     domain: "electrical",
     summary: "ideal voltage source following an input signal",
-    doc: "p.v − n.v = v (input); p.i = −n.i",
+    doc: "p.v − n.v = v (input); i = p.i = −n.i",
     params: &[],
     build: |_| Ok(Box::new(SignalVoltageSource) as Box<dyn Model>),
 };

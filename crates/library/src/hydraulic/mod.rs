@@ -7,10 +7,11 @@ pub mod cylinder;
 pub mod pump;
 
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start,
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start, View,
 };
 
-/// Fixed compressible volume: `(V/β)·dp/dt = q`.
+/// Fixed compressible volume: `(V/β)·dp/dt = q`, `p` and `q` the pressure and the flow in at its
+/// port.
 pub struct Volume {
     volume: f64,
     beta: f64,
@@ -23,6 +24,12 @@ impl Component for Volume {
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["mass balance of the compressible volume"]
+    }
+    fn views(&self) -> Vec<View> {
+        vec![
+            View::new("p", "Pa", "pressure in the volume (= port.p)", 0),
+            View::new("q", "m^3/s", "flow into the volume (= port.q)", 1),
+        ]
     }
     fn starts(&self) -> Vec<Start> {
         vec![Start { slot: 0, value: self.p0, fixed: true }]
@@ -37,7 +44,7 @@ pub static VOLUME: ComponentType = ComponentType {
     name: "Volume",
     domain: "hydraulic",
     summary: "fixed volume of compressible fluid",
-    doc: "(volume/bulk_modulus)·dp/dt = q; p(0) = p0",
+    doc: "(volume/bulk_modulus)·dp/dt = q; p = port.p, q = port.q; p(0) = p0",
     params: &[
         ParamSpec::required("volume", "m^3", Check::Positive, "volume"),
         ParamSpec::with_default("bulk_modulus", "Pa", 1.5e9, Check::Positive, "fluid bulk modulus"),

@@ -1,6 +1,6 @@
 //! Bi-directional fixed-displacement pump with internal and external leakage.
 
-use kirchhoff_model::{Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar};
+use kirchhoff_model::{Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, View};
 
 /// Pump on a shaft (paper eqs. 2 and 3), with `Δp = a.p − b.p`:
 /// delivers `Q1 = D·ω − Kil·Δp − Kel·(a.p − case.p)` out of `a`, draws
@@ -30,6 +30,9 @@ impl Component for Pump {
     fn equations(&self) -> Vec<&'static str> {
         vec!["delivery into line 1", "suction from line 2", "case drain", "shaft torque"]
     }
+    fn views(&self) -> Vec<View> {
+        vec![View::new("w", "rad/s", "shaft speed (= shaft.w)", 6)]
+    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let (pa, pb, pc, w) = (e.across(A), e.across(B), e.across(CASE), e.across(SHAFT));
         let geo = w * self.d - (pa - pb) * self.kil;
@@ -47,7 +50,7 @@ pub static PUMP: ComponentType = ComponentType {
     name: "Pump",
     domain: "hydraulic",
     summary: "bi-directional fixed-displacement pump with internal and external leakage",
-    doc: "a.q = −(D·w − k_internal·(a.p − b.p) − k_external·(a.p − case.p)); b.q = D·w − k_internal·(a.p − b.p) + k_external·(b.p − case.p); case.q = −k_external·(a.p + b.p − 2·case.p); shaft.tau = D·(a.p − b.p)",
+    doc: "a.q = −(D·w − k_internal·(a.p − b.p) − k_external·(a.p − case.p)); b.q = D·w − k_internal·(a.p − b.p) + k_external·(b.p − case.p); case.q = −k_external·(a.p + b.p − 2·case.p); shaft.tau = D·(a.p − b.p); w = shaft.w",
     params: &[
         ParamSpec::required("displacement", "m^3/rad", Check::Positive, "displacement D (volume per shaft angle)"),
         ParamSpec::with_default("k_internal", "m^3/(s*Pa)", 0.0, Check::NonNegative, "internal (cross-port) leakage coefficient"),
