@@ -332,6 +332,37 @@ fn over_determined_parallel_voltage_sources_name_both() {
     assert_eq!(report.matches("over-determined (source voltage)").count(), 2, "{report}");
 }
 
+/// Regression: two pressure sources on one node were reported without file, line and column.
+/// The report points at the second source's port in `connections` and marks the first.
+#[test]
+fn two_pressure_sources_on_one_node_point_at_the_node() {
+    let text = r#"(
+    version: 1,
+    components: {
+        "supply": PressureSource(p: "100 bar"),
+        "chamber": Volume(volume: "1 l"),
+        "tank": PressureSource(p: "1 bar"),
+    },
+    connections: [
+        ["supply.port", "chamber.port", "tank.port"],
+    ],
+    simulation: (stop: 1),
+)
+"#;
+    let report = expect_error(
+        "conflicting_constants",
+        text,
+        Loc::First(r#""tank.port""#, 0),
+        &[
+            "kirchhoff::conflicting_constants",
+            "`supply.port.p` and `tank.port.p` are joined but fixed to different values",
+            "`tank.port.p` fixed here",
+            "`supply.port.p` fixed here",
+        ],
+    );
+    assert!(report.contains("two sources"), "{report}");
+}
+
 #[test]
 fn under_determined_node_between_current_sources_names_it() {
     let text = r#"(

@@ -303,12 +303,28 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     // 3. Aliases: nodes, component aliases, constants.
     let mut cls = Classes::new(nraw);
     let raw_name = |slot: usize| raw_slot_name(&decls, &insts, slot);
-    let conflict = |(a, b): (usize, usize)| {
+    // Where raw slot `slot` is written: its port's place in `connections`, or the component.
+    let slot_span = |slot: usize| {
+        let ci = insts.partition_point(|i| i.offset <= slot) - 1;
+        let k = slot - insts[ci].offset;
+        if k >= insts[ci].var_base {
+            return insts[ci].span.clone();
+        }
+        pspan(ci, insts[ci].port_slot.partition_point(|&s| s as usize <= k) - 1)
+    };
+    // `first` was fixed before `second`: the report points at `second`, where the values meet.
+    let conflict = |(first, second): (usize, usize)| {
         err(
             "kirchhoff::conflicting_constants",
-            format!("`{}` and `{}` are joined but fixed to different values", raw_name(a), raw_name(b)),
+            format!(
+                "`{}` and `{}` are joined but fixed to different values",
+                raw_name(first),
+                raw_name(second)
+            ),
             netlist,
         )
+        .label(slot_span(second), format!("`{}` fixed here", raw_name(second)))
+        .label(slot_span(first), format!("`{}` fixed here", raw_name(first)))
         .help("two sources (or grounds at different levels) impose different values on one node")
     };
     let mut node_sums_raw: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
