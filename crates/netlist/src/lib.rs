@@ -150,6 +150,82 @@ impl Default for Settings {
     }
 }
 
+/// The most output rows a run may ask for, `(stop − start)/output_step`. A row holds the time and
+/// every output, at least two fields of 13 to 19 characters: 10⁸ rows are several gigabytes of
+/// CSV, and the solver stops at each. A smaller `output_step` is a typing error, not a wish.
+pub const MAX_OUTPUT_ROWS: f64 = 1e8;
+
+/// The most steps a `max_step` may force, `(stop − start)/max_step`. A step of the smallest model
+/// (one unknown) takes about 2.6 µs here, so 10⁹ forced steps are about 45 minutes of solving
+/// for nothing larger than a single RC circuit, and steps that small (below 10⁻⁹ of the run)
+/// approach the resolution of the times themselves.
+pub const MAX_FORCED_STEPS: f64 = 1e9;
+
+/// A run setting that cannot be used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadSetting {
+    /// The setting at fault, as a model file writes it (`output_step`).
+    pub key: &'static str,
+    /// The other settings the condition involves (`stop` and `start` for a too-small output step).
+    pub with: &'static [&'static str],
+    /// What is wrong, naming the setting.
+    pub message: String,
+}
+
+impl Settings {
+    /// Checks that a run with these settings can be made: finite times with `stop` after `start`,
+    /// finite positive tolerances, and output and maximal steps that are finite, positive and not
+    /// so small against the run that it could not end ([`MAX_OUTPUT_ROWS`],
+    /// [`MAX_FORCED_STEPS`]). The parser applies it to a model file's settings and the command
+    /// line to the settings its options override, so that both refuse the same values.
+    pub fn check(&self) -> Result<(), BadSetting> {
+        let bad = |key, with, message| Err(BadSetting { key, with, message });
+        for (key, v) in [("start", self.start), ("stop", self.stop)] {
+            if !v.is_finite() {
+                return bad(key, &[], format!("`{key}` must be a finite time, got {v}"));
+            }
+        }
+        if self.stop <= self.start {
+            return bad(
+                "stop",
+                &["start"],
+                format!("`stop` ({} s) must be after `start` ({} s)", self.stop, self.start),
+            );
+        }
+        for (key, v) in [("rtol", self.rtol), ("atol", self.atol)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return bad(key, &[], format!("`{key}` must be a finite number > 0, got {v}"));
+            }
+        }
+        let length = self.stop - self.start;
+        let steps = [
+            ("output_step", self.output_step, MAX_OUTPUT_ROWS, "write", "rows"),
+            ("max_step", self.max_step, MAX_FORCED_STEPS, "force", "steps"),
+        ];
+        for (key, step, most, verb, what) in steps {
+            let Some(h) = step else { continue };
+            if !(h > 0.0 && h.is_finite()) {
+                return bad(key, &[], format!("`{key}` must be a finite time > 0, got {h}"));
+            }
+            if length / h > most {
+                return bad(
+                    key,
+                    &["stop", "start"],
+                    format!(
+                        "`{key}` ({h:e} s) would {verb} {:.1e} {what} from {} s to {} s, more than the \
+                         {most:e} a run may {verb}: it must be at least {:e} s",
+                        length / h,
+                        self.start,
+                        self.stop,
+                        length / most
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Parses a model file's text. `name` is the path shown in diagnostics.
 pub fn parse(name: &str, text: &str, registry: Registry) -> Result<Netlist, Diagnostic> {
     parse::parse(SourceFile::new(name, text), registry)

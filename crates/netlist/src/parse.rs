@@ -37,6 +37,9 @@ enum Anchor {
     /// The type name of component `name`, instead of ron's position (a missing parameter is
     /// noticed at the closing parenthesis).
     TypeOf(String),
+    /// The value of simulation setting `key`, instead of ron's position (a condition between
+    /// settings is checked at the end of the block), and those of the settings `with` it.
+    Setting { key: &'static str, with: &'static [&'static str] },
 }
 
 /// A struct field name: ron hands field names to `deserialize_identifier` only.
@@ -251,6 +254,15 @@ pub(crate) fn parse_with(
                             let ty = key(name, &(0..0)).and_then(|(k, _)| comp_toks.get(k + 2));
                             d = d.label(ty.map_or(span, |t| t.span.clone()), label);
                         }
+                        Anchor::Setting { key, with } => {
+                            let sim = field_tokens(&tokens, "simulation");
+                            d = d.label(setting_span(sim, key).unwrap_or(span), label);
+                            for w in *with {
+                                if let Some(s) = setting_span(sim, w) {
+                                    d = d.label(s, format!("`{w}`"));
+                                }
+                            }
+                        }
                     }
                     if let Some(h) = p.help {
                         d = d.help(h);
@@ -278,6 +290,22 @@ pub(crate) fn parse_with(
         }
     };
     Ok(locate(raw, Outline { comp_keys, conn_strs, out_strs, ..Outline::default() }, src))
+}
+
+/// The span of the value of setting `key` among the tokens of the `simulation` block.
+fn setting_span(sim: &[Token], key: &str) -> Option<Span> {
+    let depth = sim.first()?.depth + 1;
+    let k = sim.iter().enumerate().position(|(k, t)| {
+        t.depth == depth
+            && t.tok == Tok::Ident(key)
+            && sim.get(k + 1).is_some_and(|c| c.tok == Tok::Punct(':'))
+    })?;
+    let value = &sim[k + 2..];
+    let end = value
+        .iter()
+        .position(|t| t.depth < depth || (t.depth == depth && t.tok == Tok::Punct(',')))
+        .unwrap_or(value.len());
+    Some(value.first()?.span.start..value[..end].last()?.span.end)
 }
 
 /// When a syntax error is found back at the top level of the file right after a field's value
@@ -315,6 +343,7 @@ fn short_label(code: &str) -> Option<&'static str> {
         "kirchhoff::duplicate_parameter" => "given again here",
         "kirchhoff::duplicate_output" => "named again here",
         "kirchhoff::unknown_setting" => "unknown setting",
+        "kirchhoff::bad_setting" => "not admissible",
         "kirchhoff::unknown_field" => "unknown field",
         "kirchhoff::missing_parameter" => "a required parameter is missing",
         "kirchhoff::unterminated_string" => "this string is not closed on its line",
@@ -900,13 +929,14 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
                 Some("e.g. `simulation: (stop: 2)`".into()),
             )
         })?;
-        if s.stop <= s.start {
-            return Err(ctx.fail(
+        s.check().map_err(|b| {
+            ctx.fail_at(
                 "kirchhoff::bad_setting",
-                format!("`stop` ({}) must be after `start` ({})", s.stop, s.start),
+                format!("setting {}", b.message),
                 None,
-            ));
-        }
+                Anchor::Setting { key: b.key, with: b.with },
+            )
+        })?;
         Ok(s)
     }
 }
@@ -1133,6 +1163,24 @@ mod tests {
         assert_eq!(labels(&d), vec![(at(&text, "rr: 2"), "unknown parameter".to_string())]);
         let (line, col) = at(&text, "rr: 2");
         assert_eq!(d.location(), Some(format!("m.ron:{line}:{col}")));
+    }
+
+    /// The bounds of `Settings::check`: exactly 10⁸ rows and 10⁹ forced steps are allowed, one
+    /// more refused, each naming the setting and the ones it depends on.
+    #[test]
+    fn settings_check_bounds_rows_and_forced_steps() {
+        let s = crate::Settings { start: 1.0, stop: 3.0, ..Default::default() };
+        let with = |output_step, max_step| crate::Settings { output_step, max_step, ..s.clone() };
+        assert_eq!(with(Some(2e-8), Some(2e-9)).check(), Ok(()));
+        let rows = with(Some(2e-8 * (1.0 - 1e-9)), None).check().unwrap_err();
+        assert_eq!((rows.key, rows.with), ("output_step", &["stop", "start"][..]));
+        let steps = with(None, Some(2e-9 * (1.0 - 1e-9))).check().unwrap_err();
+        assert_eq!(steps.key, "max_step");
+        assert!(steps.message.contains("it must be at least 2e-9 s"), "{}", steps.message);
+        let nan = crate::Settings { rtol: f64::NAN, ..s.clone() }.check().unwrap_err();
+        assert_eq!(nan.key, "rtol");
+        let back = crate::Settings { stop: 1.0, ..s.clone() }.check().unwrap_err();
+        assert_eq!((back.key, back.with), ("stop", &["start"][..]));
     }
 
     #[test]
