@@ -13,16 +13,21 @@ use crate::model::{param, Causality};
 use crate::netlist::Diagnostic;
 use crate::solver::{self, Event, Sink};
 
-/// Exit code for a model that does not parse or compile.
+// The exit codes, as the README's table lists them.
+/// Exit code for a model (or a results file) that does not parse or compile, including a bad
+/// value in its `simulation` block.
 pub const EXIT_MODEL: u8 = 1;
+/// Exit code for command-line arguments that cannot be used, in every command: a bad `--stop`,
+/// `--rtol`, `--atol`, `--set`, `--map` or `--tol`, a `--plot` name that is neither `.png` nor
+/// `.svg`, an unknown component type, an unknown signal.
+pub const EXIT_USAGE: u8 = 2;
 /// Exit code for a solver failure (results up to the failure are kept in a `.partial` file).
 pub const EXIT_SOLVER: u8 = 3;
-/// Exit code for an I/O problem writing results.
+/// Exit code for a file that cannot be read or written (a model, a results CSV, `-o`, `--events`,
+/// a plot).
 pub const EXIT_IO: u8 = 4;
 /// Exit code of `compare` when a `--tol` is exceeded.
 pub const EXIT_TOLERANCE: u8 = 5;
-/// Exit code for command-line arguments that cannot be used (a malformed `--map`, an unknown signal).
-pub const EXIT_USAGE: u8 = 2;
 
 /// Acausal multi-domain physical modelling, solved with SUNDIALS IDA.
 #[derive(Parser, Debug)]
@@ -120,9 +125,7 @@ pub fn main(cli: Cli) -> ExitCode {
             simulate(SimulateArgs {
                 model,
                 output,
-                stop,
-                rtol,
-                atol,
+                overrides: RunOverrides { stop, rtol, atol },
                 set,
                 linear_solver,
                 events,
@@ -139,8 +142,7 @@ pub fn main(cli: Cli) -> ExitCode {
 
 fn generate(kind: GenerateKind, n: usize, output: Option<&Path>) -> ExitCode {
     if n == 0 {
-        eprintln!("error: N must be at least 1");
-        return ExitCode::from(EXIT_MODEL);
+        return usage_error("N must be at least 1".into());
     }
     let text = match kind {
         GenerateKind::Ladder => crate::generate::rc_ladder(n),
@@ -171,12 +173,63 @@ fn model_error(d: &Diagnostic) -> ExitCode {
     ExitCode::from(EXIT_MODEL)
 }
 
-struct SimulateArgs {
-    model: PathBuf,
-    output: Option<PathBuf>,
+/// A command-line argument that cannot be used, reported as a diagnostic (a `--set`).
+fn usage_diagnostic(d: &Diagnostic) -> ExitCode {
+    eprint!("{}", d.render());
+    ExitCode::from(EXIT_USAGE)
+}
+
+/// Reads and parses a model file: `Err` is the exit code after the error was printed (I/O for a
+/// file that cannot be read, model otherwise).
+fn load_model(path: &Path) -> Result<crate::netlist::Netlist, ExitCode> {
+    crate::load(path).map_err(|d| {
+        eprint!("{}", d.render());
+        ExitCode::from(if d.code == crate::IO_ERROR { EXIT_IO } else { EXIT_MODEL })
+    })
+}
+
+/// Run settings given on the command line, over the model file's.
+#[derive(Clone, Copy, Debug, Default)]
+struct RunOverrides {
     stop: Option<f64>,
     rtol: Option<f64>,
     atol: Option<f64>,
+}
+
+impl RunOverrides {
+    /// Applies the options to `settings` and checks the result with the validator the parser
+    /// applies to the file ([`crate::netlist::Settings::check`]). The file's settings passed it,
+    /// so a failure is the command line's: the message names the options involved (`--stop nan`,
+    /// or `--stop` for an `output_step` too small for the longer run).
+    fn apply(&self, settings: &mut crate::netlist::Settings) -> Result<(), String> {
+        let options =
+            [("stop", "--stop", self.stop), ("rtol", "--rtol", self.rtol), ("atol", "--atol", self.atol)];
+        let mut s = settings.clone();
+        s.stop = self.stop.unwrap_or(s.stop);
+        s.rtol = self.rtol.unwrap_or(s.rtol);
+        s.atol = self.atol.unwrap_or(s.atol);
+        s.check().map_err(|b| {
+            let named: Vec<String> = options
+                .iter()
+                .filter_map(|&(key, flag, v)| {
+                    v.filter(|_| key == b.key || b.with.contains(&key)).map(|v| format!("{flag} {v}"))
+                })
+                .collect();
+            if named.is_empty() {
+                format!("setting {}", b.message)
+            } else {
+                format!("{}: {}", named.join(", "), b.message)
+            }
+        })?;
+        *settings = s;
+        Ok(())
+    }
+}
+
+struct SimulateArgs {
+    model: PathBuf,
+    output: Option<PathBuf>,
+    overrides: RunOverrides,
     set: Vec<String>,
     linear_solver: Option<LinearSolverArg>,
     events: Option<PathBuf>,
@@ -236,39 +289,20 @@ fn partial_path(p: &Path) -> PathBuf {
 
 fn simulate(a: SimulateArgs) -> ExitCode {
     let t0 = Instant::now();
-    let mut nl = match crate::load(&a.model) {
+    let mut nl = match load_model(&a.model) {
         Ok(n) => n,
-        Err(d) => return model_error(&d),
+        Err(code) => return code,
     };
     for s in &a.set {
         if let Err(d) = nl.set_parameter(s) {
-            return model_error(&d);
+            return usage_diagnostic(&d);
         }
     }
-    if let Some(s) = a.stop {
-        if s <= nl.simulation.start {
-            return model_error(&Diagnostic::new(
-                "kirchhoff::bad_setting",
-                format!("--stop {s} is not after the start time {}", nl.simulation.start),
-            ));
-        }
-        nl.simulation.stop = s;
+    if let Err(m) = a.overrides.apply(&mut nl.simulation) {
+        return usage_error(m);
     }
-    for (flag, v) in [("--rtol", a.rtol), ("--atol", a.atol)] {
-        if let Some(v) = v {
-            if !(v > 0.0 && v.is_finite()) {
-                return model_error(&Diagnostic::new(
-                    "kirchhoff::bad_setting",
-                    format!("{flag} must be a positive number, got {v}"),
-                ));
-            }
-        }
-    }
-    if let Some(r) = a.rtol {
-        nl.simulation.rtol = r;
-    }
-    if let Some(x) = a.atol {
-        nl.simulation.atol = x;
+    if let Some(Err(e)) = a.plot.as_deref().map(crate::analysis::plot::check_path) {
+        return usage_error(format!("--plot: {e}"));
     }
     let t_parse = t0.elapsed();
     let dae = match crate::compiler::compile(&nl) {
@@ -393,9 +427,9 @@ fn print_summary(
 
 fn check(model: &Path) -> ExitCode {
     let t0 = Instant::now();
-    let nl = match crate::load(model) {
+    let nl = match load_model(model) {
         Ok(n) => n,
-        Err(d) => return model_error(&d),
+        Err(code) => return code,
     };
     let dae = match crate::compiler::compile(&nl) {
         Ok(d) => d,
@@ -493,7 +527,7 @@ fn components(name: Option<&str>) -> ExitCode {
         if let Some(s) = crate::netlist::did_you_mean(name, reg.iter().map(|t| t.name)) {
             d = d.help(format!("did you mean `{s}`?"));
         }
-        return model_error(&d);
+        return usage_diagnostic(&d);
     };
     let _ = writeln!(out, "{} ({}): {}\n", t.name, t.domain, t.summary);
     let _ = writeln!(out, "Equations:\n  {}\n", t.doc);
@@ -652,7 +686,7 @@ struct Side {
 }
 
 /// Simulates a model file or reads a CSV; `Err` is the exit code after the error was printed.
-fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> Result<Side, ExitCode> {
+fn load_side(path: &Path, overrides: RunOverrides, fine: bool) -> Result<Side, ExitCode> {
     let is_model = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("ron"));
     if !is_model {
         return match crate::analysis::Results::read_csv(path) {
@@ -670,13 +704,8 @@ fn load_side(path: &Path, rtol: Option<f64>, atol: Option<f64>, fine: bool) -> R
             }
         };
     }
-    let mut nl = crate::load(path).map_err(|d| model_error(&d))?;
-    if let Some(r) = rtol {
-        nl.simulation.rtol = r;
-    }
-    if let Some(a) = atol {
-        nl.simulation.atol = a;
-    }
+    let mut nl = load_model(path)?;
+    overrides.apply(&mut nl.simulation).map_err(|m| usage_error(format!("{}: {m}", path.display())))?;
     let (rt, at) = (nl.simulation.rtol, nl.simulation.atol);
     let dae = crate::compiler::compile(&nl).map_err(|d| model_error(&d))?;
     print_warnings(&dae);
@@ -759,12 +788,10 @@ fn compare_options(a: &CompareArgs) -> Result<crate::analysis::Options, String> 
         }
         opts.tolerances.push((name.to_string(), v));
     }
-    for (flag, v) in [("--rtol", a.rtol), ("--atol", a.atol)] {
-        if let Some(v) = v {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(format!("{flag} must be a positive number, got {v}"));
-            }
-        }
+    // The tolerances apply to model files only, but are refused even when both sides are CSV.
+    RunOverrides { stop: None, rtol: a.rtol, atol: a.atol }.apply(&mut Default::default())?;
+    if let Some(Err(e)) = a.plot.as_deref().map(crate::analysis::plot::check_path) {
+        return Err(format!("--plot: {e}"));
     }
     Ok(opts)
 }
@@ -774,11 +801,12 @@ fn compare(args: &CompareArgs) -> ExitCode {
         Ok(o) => o,
         Err(m) => return usage_error(m),
     };
-    let a = match load_side(&args.a, args.rtol, args.atol, args.solver_error) {
+    let overrides = RunOverrides { stop: None, rtol: args.rtol, atol: args.atol };
+    let a = match load_side(&args.a, overrides, args.solver_error) {
         Ok(s) => s,
         Err(code) => return code,
     };
-    let b = match load_side(&args.b, args.rtol, args.atol, args.solver_error) {
+    let b = match load_side(&args.b, overrides, args.solver_error) {
         Ok(s) => s,
         Err(code) => return code,
     };

@@ -23,10 +23,13 @@ pub fn parse(name: &str, text: &str) -> Result<Netlist, Diagnostic> {
     netlist::parse(name, text, library::REGISTRY)
 }
 
+/// The code of [`load`]'s diagnostic for a file that cannot be read.
+pub const IO_ERROR: &str = "kirchhoff::io";
+
 /// Reads and parses a model file.
 pub fn load(path: &std::path::Path) -> Result<Netlist, Diagnostic> {
     let text = std::fs::read_to_string(path).map_err(|e| {
-        Diagnostic::new("kirchhoff::io", format!("cannot read model file `{}`: {e}", path.display()))
+        Diagnostic::new(IO_ERROR, format!("cannot read model file `{}`: {e}", path.display()))
     })?;
     parse(&path.display().to_string(), &text)
 }

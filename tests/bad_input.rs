@@ -50,8 +50,13 @@ fn line_col(text: &str, off: usize) -> (usize, usize) {
 }
 
 fn assert_failed_cleanly(out: &Output, what: &str) -> String {
+    assert_failed_with(out, 1, what)
+}
+
+/// Asserts exit code `code` without a panic; returns standard error.
+fn assert_failed_with(out: &Output, code: i32, what: &str) -> String {
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(1), "{what}: exit code {:?}, stderr:\n{stderr}", out.status.code());
+    assert_eq!(out.status.code(), Some(code), "{what}: exit code {:?}, stderr:\n{stderr}", out.status.code());
     assert!(!stderr.contains("panicked"), "{what}: panicked:\n{stderr}");
     assert!(!stderr.contains("RUST_BACKTRACE"), "{what}: panicked:\n{stderr}");
     stderr
@@ -445,12 +450,17 @@ fn inductor_in_series_with_a_current_source_is_high_index() {
     );
 }
 
+/// A model file that cannot be read is an I/O error (exit 4), like a results file in `compare`.
 #[test]
 fn missing_model_file() {
     let d = dir("missing_file");
-    let out = run(&["check", "no_such_model.ron"], &d);
-    let stderr = assert_failed_cleanly(&out, "missing file");
-    assert!(stderr.contains("cannot read model file `no_such_model.ron`"), "{stderr}");
+    for command in ["check", "simulate"] {
+        let out = run(&[command, "no_such_model.ron"], &d);
+        let stderr = assert_failed_with(&out, 4, "missing file");
+        assert!(stderr.contains("cannot read model file `no_such_model.ron`"), "{stderr}");
+    }
+    let out = run(&["compare", "no_such_model.ron", "no_such_model.ron"], &d);
+    assert_failed_with(&out, 4, "compare of a missing model file");
 }
 
 #[test]
@@ -459,12 +469,13 @@ fn bad_parameter_override_suggests_the_closest() {
     let file = d.join("rc.ron");
     std::fs::write(&file, RC).expect("write model");
     let path = file.display().to_string();
+    // A command-line option: exit 2, like every unusable option.
     let out = run(&["simulate", &path, "--set", "r.rr=2 kOhm"], &d);
-    let stderr = assert_failed_cleanly(&out, "bad --set");
+    let stderr = assert_failed_with(&out, 2, "bad --set");
     assert!(stderr.contains("Resistor `r` has no parameter `rr`"), "{stderr}");
     assert!(stderr.contains("did you mean `r`?"), "{stderr}");
     let out = run(&["simulate", &path, "--set", "r.r=5 mm"], &d);
-    let stderr = assert_failed_cleanly(&out, "--set with a wrong unit");
+    let stderr = assert_failed_with(&out, 2, "--set with a wrong unit");
     assert!(stderr.contains("length") && stderr.contains("resistance"), "{stderr}");
 }
 
@@ -589,4 +600,149 @@ fn a_table_with_values_in_two_units() {
         Loc::First("\"cmd\"", 0),
         &["Table `cmd`: its parameters give `y` two units, m and V"],
     );
+}
+
+/// Each simulation setting that cannot be met, written in the model file: exit 1, pointing at
+/// the setting's value and naming it. Regressions: `output_step: 1e-300` and `max_step: 1e-300`
+/// ran for ever instead.
+#[test]
+fn simulation_settings_that_cannot_be_met_are_refused_at_their_value() {
+    let cases: &[(&str, &str, &str, &[&str])] = &[
+        (
+            "output_step_tiny",
+            "stop: 1, output_step: 1e-300",
+            "1e-300",
+            &["setting `output_step` (1e-300 s) would write 1.0e300 rows", "it must be at least 1e-8 s"],
+        ),
+        (
+            "max_step_tiny",
+            "stop: 1, max_step: 1e-300",
+            "1e-300",
+            &["setting `max_step` (1e-300 s) would force 1.0e300 steps", "it must be at least 1e-9 s"],
+        ),
+        (
+            "output_step_against_a_long_run",
+            r#"stop: 1e7, output_step: "10 ms""#,
+            r#""10 ms""#,
+            &["setting `output_step` (1e-2 s) would write 1.0e9 rows from 0 s to 10000000 s"],
+        ),
+        ("stop_at_start", "start: 2, stop: 2", "2)", &["setting `stop` (2 s) must be after `start` (2 s)"]),
+        (
+            "stop_before_start",
+            "stop: 1, start: 3",
+            "1, start",
+            &["setting `stop` (1 s) must be after `start` (3 s)"],
+        ),
+        ("stop_inf", "stop: inf", "inf", &["setting `stop` inf is not a finite number"]),
+        ("stop_nan", "stop: NaN", "NaN", &["setting `stop` NaN is not a finite number"]),
+        ("start_nan", "start: NaN, stop: 1", "NaN", &["setting `start` NaN is not a finite number"]),
+        ("rtol_zero", "stop: 1, rtol: 0", "0)", &["setting `rtol` must be > 0, got 0"]),
+        ("atol_negative", "stop: 1, atol: -1e-9", "-1e-9", &["setting `atol` must be > 0, got -0.000000001"]),
+        ("rtol_nan", "stop: 1, rtol: NaN", "NaN", &["setting `rtol` NaN is not a finite number"]),
+        ("max_step_nan", "stop: 1, max_step: NaN", "NaN", &["setting `max_step` NaN is not a finite number"]),
+        (
+            "output_step_inf",
+            "stop: 1, output_step: inf",
+            "inf",
+            &["setting `output_step` inf is not a finite"],
+        ),
+    ];
+    for (test, settings, at, words) in cases {
+        let text = RC.replace("simulation: (stop: 1)", &format!("simulation: ({settings})"));
+        expect_error(test, &text, Loc::Last(at, 0), words);
+    }
+}
+
+/// Writes the RC model to `test/rc.ron` and returns the directory and the path.
+fn rc_file(test: &str) -> (PathBuf, String) {
+    let d = dir(test);
+    let file = d.join("rc.ron");
+    std::fs::write(
+        &file,
+        RC.replace("simulation: (stop: 1)", r#"simulation: (stop: 1, output_step: "10 ms")"#),
+    )
+    .expect("write model");
+    let path = file.display().to_string();
+    (d, path)
+}
+
+/// Each run setting given on the command line that cannot be met: exit 2 before the run, the
+/// option and the setting named, nothing written. Regressions: `--stop nan` exited 0 with one
+/// row; a bad `--rtol` exited 1 in `simulate` but 2 in `compare`.
+#[test]
+fn command_line_settings_that_cannot_be_met_exit_2() {
+    let (d, path) = rc_file("cli_settings");
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["--stop", "nan"], &["--stop NaN: `stop` must be a finite time, got NaN"]),
+        (&["--stop", "inf"], &["--stop inf: `stop` must be a finite time, got inf"]),
+        (&["--stop", "0"], &["--stop 0: `stop` (0 s) must be after `start` (0 s)"]),
+        (&["--stop=-1"], &["--stop -1: `stop` (-1 s) must be after `start` (0 s)"]),
+        (&["--stop", "1e7"], &["--stop 10000000: `output_step` (1e-2 s) would write 1.0e9 rows"]),
+        (&["--rtol", "0"], &["--rtol 0: `rtol` must be a finite number > 0, got 0"]),
+        (&["--rtol", "NaN"], &["--rtol NaN: `rtol` must be a finite number > 0"]),
+        (&["--atol=-1e-9"], &["--atol -0.000000001: `atol` must be a finite number > 0"]),
+        (&["--atol", "inf"], &["--atol inf: `atol` must be a finite number > 0, got inf"]),
+    ];
+    let csv = d.join("out.csv");
+    for (options, words) in cases {
+        let mut args = vec!["simulate", &path, "-o", csv.to_str().expect("utf-8 path")];
+        args.extend_from_slice(options);
+        let stderr = assert_failed_with(&run(&args, &d), 2, &format!("simulate {options:?}"));
+        for w in *words {
+            assert!(stderr.contains(w), "simulate {options:?}: `{w}` missing from:\n{stderr}");
+        }
+        assert!(!csv.exists() && !d.join("out.csv.partial").exists(), "{options:?}: results written");
+    }
+    // `compare` refuses the same tolerances with the same code, even between two CSV files.
+    for (options, word) in [
+        (["--rtol", "0"], "--rtol 0: `rtol` must be a finite number > 0"),
+        (["--atol", "nan"], "--atol NaN: `atol` must be a finite number > 0"),
+    ] {
+        let mut args = vec!["compare", &path, &path];
+        args.extend_from_slice(&options);
+        let stderr = assert_failed_with(&run(&args, &d), 2, &format!("compare {options:?}"));
+        assert!(stderr.contains(word), "compare {options:?}: `{word}` missing from:\n{stderr}");
+        let mut args = vec!["compare", "a.csv", "b.csv"];
+        args.extend_from_slice(&options);
+        assert_failed_with(&run(&args, &d), 2, &format!("compare of CSV files {options:?}"));
+    }
+}
+
+/// An unusable argument is exit 2 in every command, before anything is computed.
+#[test]
+fn unusable_arguments_exit_2_in_every_command() {
+    let (d, path) = rc_file("usage");
+    let csv = d.join("out.csv");
+    let out = run(&["simulate", &path, "-o", csv.to_str().expect("utf-8 path"), "--plot", "out.bmp"], &d);
+    let stderr = assert_failed_with(&out, 2, "--plot out.bmp");
+    assert!(stderr.contains(".png or .svg"), "{stderr}");
+    assert!(!csv.exists(), "the run was made for a plot that cannot be drawn");
+    let out = run(&["compare", &path, &path, "--plot", "out.pdf"], &d);
+    assert_failed_with(&out, 2, "compare --plot out.pdf");
+    let out = run(&["compare", &path, &path, "--tol", "v=-1"], &d);
+    assert_failed_with(&out, 2, "compare --tol v=-1");
+    let stderr = assert_failed_with(&run(&["components", "Resistr"], &d), 2, "components Resistr");
+    assert!(stderr.contains("did you mean `Resistor`?"), "{stderr}");
+    let stderr = assert_failed_with(&run(&["generate", "ladder", "0"], &d), 2, "generate ladder 0");
+    assert!(stderr.contains("N must be at least 1"), "{stderr}");
+    // clap's own errors (an unknown option, a value that is not a number) are 2 as well.
+    assert_failed_with(&run(&["simulate", &path, "--stop", "soon"], &d), 2, "--stop soon");
+    assert_failed_with(&run(&["check", &path, "--frobnicate"], &d), 2, "check --frobnicate");
+}
+
+/// Files that cannot be written or read: exit 4.
+#[test]
+fn files_that_cannot_be_written_or_read_exit_4() {
+    let (d, path) = rc_file("io");
+    let nowhere = d.join("no_such_dir").join("out.csv");
+    let nowhere = nowhere.to_str().expect("utf-8 path");
+    let stderr =
+        assert_failed_with(&run(&["simulate", &path, "-o", nowhere], &d), 4, "-o into a missing dir");
+    assert!(stderr.contains("cannot write"), "{stderr}");
+    let csv = d.join("out.csv");
+    let args = ["simulate", &path, "-o", csv.to_str().expect("utf-8 path"), "--events", nowhere];
+    let stderr = assert_failed_with(&run(&args, &d), 4, "--events into a missing dir");
+    assert!(stderr.contains("cannot write"), "{stderr}");
+    let stderr = assert_failed_with(&run(&["compare", &path, "missing.csv"], &d), 4, "compare missing.csv");
+    assert!(stderr.contains("missing.csv"), "{stderr}");
 }

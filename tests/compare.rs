@@ -271,7 +271,8 @@ fn compare_and_simulate_write_png_and_svg_plots() {
         .args(["simulate", repo_path("models/rc.ron").to_str().unwrap(), "--plot", "rc.pdf"])
         .output()
         .unwrap();
-    assert_eq!(bad.status.code(), Some(4));
+    // An unusable argument (exit 2), refused before the run.
+    assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .svg"));
     std::fs::remove_dir_all(&dir).ok();
 }

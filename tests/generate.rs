@@ -56,7 +56,7 @@ fn subcommand_writes_the_generated_text() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
     let out = Command::new(BIN).args(["generate", "ladder", "0"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2), "an unusable argument");
 }
 
 #[test]

@@ -298,6 +298,25 @@ fn draw_comparison<DB: DrawingBackend>(
     root.present().map_err(|e| err(&e))
 }
 
+/// Whether a plot can be written to `path`: its name ends in `.png` or `.svg` (any case). The
+/// command line asks before a run, so that a wrong name does not cost the run.
+pub fn check_path(path: &Path) -> Result<(), Error> {
+    is_svg(path).map(|_| ())
+}
+
+/// `Ok(true)` for `.svg`, `Ok(false)` for `.png`.
+fn is_svg(path: &Path) -> Result<bool, Error> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("png") => Ok(false),
+        Some("svg") => Ok(true),
+        _ => Err(Error::Plot {
+            path: path.display().to_string(),
+            message: "the file name must end in .png or .svg".into(),
+        }),
+    }
+}
+
 /// Backend by extension: `.png` or `.svg`.
 fn with_backend(
     path: &Path,
@@ -306,17 +325,12 @@ fn with_backend(
     svg: impl FnOnce(DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 ) -> Result<(), Error> {
     let fail = |message: String| Error::Plot { path: path.display().to_string(), message };
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png") => {
-            ensure_font().map_err(fail)?;
-            png(BitMapBackend::new(path, size).into_drawing_area()).map_err(fail)
-        }
-        Some("svg") => {
-            ensure_font().map_err(fail)?;
-            svg(SVGBackend::new(path, size).into_drawing_area()).map_err(fail)
-        }
-        _ => Err(fail("the file name must end in .png or .svg".into())),
+    let svg_file = is_svg(path)?;
+    ensure_font().map_err(fail)?;
+    if svg_file {
+        svg(SVGBackend::new(path, size).into_drawing_area()).map_err(fail)
+    } else {
+        png(BitMapBackend::new(path, size).into_drawing_area()).map_err(fail)
     }
 }
 
