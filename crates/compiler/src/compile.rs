@@ -303,12 +303,28 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     // 3. Aliases: nodes, component aliases, constants.
     let mut cls = Classes::new(nraw);
     let raw_name = |slot: usize| raw_slot_name(&decls, &insts, slot);
-    let conflict = |(a, b): (usize, usize)| {
+    // Where raw slot `slot` is written: its port's place in `connections`, or the component.
+    let slot_span = |slot: usize| {
+        let ci = insts.partition_point(|i| i.offset <= slot) - 1;
+        let k = slot - insts[ci].offset;
+        if k >= insts[ci].var_base {
+            return insts[ci].span.clone();
+        }
+        pspan(ci, insts[ci].port_slot.partition_point(|&s| s as usize <= k) - 1)
+    };
+    // `first` was fixed before `second`: the report points at `second`, where the values meet.
+    let conflict = |(first, second): (usize, usize)| {
         err(
             "kirchhoff::conflicting_constants",
-            format!("`{}` and `{}` are joined but fixed to different values", raw_name(a), raw_name(b)),
+            format!(
+                "`{}` and `{}` are joined but fixed to different values",
+                raw_name(first),
+                raw_name(second)
+            ),
             netlist,
         )
+        .label(slot_span(second), format!("`{}` fixed here", raw_name(second)))
+        .label(slot_span(first), format!("`{}` fixed here", raw_name(first)))
         .help("two sources (or grounds at different levels) impose different values on one node")
     };
     let mut node_sums_raw: Vec<(usize, Vec<(usize, f64)>)> = Vec::new();
@@ -1176,7 +1192,8 @@ fn slot_unit(inst: &Inst, k: usize) -> &'static str {
     }
 }
 
-/// Every variable path of a component: own variables, signal ports, `port.across`, `port.through`.
+/// Every variable path of a component: signal ports, `port.across`, `port.through`, own variables,
+/// then the other names of slots it documents ([`kirchhoff_model::View`]).
 pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, &'static str)> {
     let mut out = Vec::new();
     for_each_variable(c, |a, b, k, unit| out.push((dotted(&[a, b]), k, unit)));
@@ -1203,6 +1220,9 @@ fn for_each_variable(
     }
     for (vi, v) in c.model.variables().iter().enumerate() {
         f(v.name, "", c.var_base + vi, v.unit);
+    }
+    for v in c.model.views() {
+        f(v.name, "", v.slot, v.unit);
     }
 }
 
