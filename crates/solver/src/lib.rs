@@ -328,6 +328,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         warned: Vec::new(),
         last_row_t: f64::NEG_INFINITY,
         projection: project::Projection::for_model(&dae.borrow()),
+        progress: (opts.start, 0),
     };
     let result = run.go(ls);
     let _ = run.sink.finish();
@@ -365,6 +366,8 @@ struct Run<'a> {
     last_row_t: f64,
     /// Output points made consistent with the equations ([`project`]), where they need it.
     projection: Option<project::Projection>,
+    /// Time at the last progress check and the steps since.
+    progress: (f64, u64),
 }
 
 type RunResult = Result<Stats, (SolveError, Option<Stats>)>;
@@ -726,6 +729,14 @@ impl Run<'_> {
         } else {
             *stalled = 0;
         }
+        // Many steps without progress: 10^5 steps that together cover less than 1e-9 of the run.
+        self.progress.1 += 1;
+        if self.progress.1 >= PROGRESS_STEPS {
+            if tn - self.progress.0 < 1e-9 * (self.opts.stop - self.opts.start) {
+                *stalled = STALL_STEPS;
+            }
+            self.progress = (tn, 0);
+        }
         if *stalled >= STALL_STEPS {
             let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
             let hint = match (self.surface_at_zero(tn, ida), self.hint(ida)) {
@@ -1051,6 +1062,9 @@ fn check_outputs(dae: &Dae, t: f64, vals: &[f64]) -> Result<(), (SolveError, Opt
 /// restart IDA may begin with a few such steps and doubles them; a hundred in a row is no longer
 /// a start but a collapse.
 const STALL_STEPS: u32 = 100;
+
+/// Steps after which the run must have covered more than 1e-9 of its length.
+const PROGRESS_STEPS: u64 = 100_000;
 
 /// Magnitude beyond which an unknown has left the range of numbers a physical model can mean
 /// (products of two such values overflow `f64`).
