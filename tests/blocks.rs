@@ -1,9 +1,10 @@
 //! Signal blocks through the whole pipeline (RON → compile → IDA), each against a closed form:
 //! values along the run, and for the event-located blocks the event times.
 //!
-//! Models driven by a `LinearTable` ramp use `error_control: "states"`: a ramp is an algebraic
-//! signal that changes with time, and IDA's error test on algebraic unknowns rejects the first
-//! step after the start and after each breakpoint (it starts them from a zero rate).
+//! Models driven by a `LinearTable` ramp use `error_control: "states"`. A ramp into signal blocks
+//! needs no special error control (`tests/closed_form.rs` checks it), but a ramp driving an
+//! algebraic unknown at a tight `atol` fails IDA's error test at a breakpoint, where that unknown's
+//! rate jumps and IDA restarts it from zero.
 
 mod common;
 

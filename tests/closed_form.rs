@@ -249,3 +249,134 @@ fn generated_hydraulic_line_matches_the_sine_series() {
         .fold(0.0, f64::max);
     eprintln!("line: worst over {n} volume pressures {worst:.3e}");
 }
+
+/// The README says a `LinearTable` ramp needs no special error control. The ramp is 0 until 1 s, up
+/// to 2 at 2 s, down to −1 at 4 s, held after; its integral is piecewise quadratic: (t − 1)² on
+/// 1–2 s, 1 + 2(t − 2) − 0.75(t − 2)² on 2–4 s, 2 − (t − 4) after; the current it drives through a
+/// 0.5 Ω resistor is u/R. With the default error control (`"all"`: IDA's error test on every
+/// unknown) the ramp is exact at every output (it is an explicit function of time) and its integral
+/// follows the closed form, at the default tolerances and at tight ones; so does the resistor's
+/// current at the default tolerances. What is not true: with an `atol` of 1e-10 or below, the
+/// current (an algebraic unknown whose rate jumps from 0 to 4 A/s at the first breakpoint) fails
+/// IDA's error test at t = 1 s with h at its minimum (IDA_ERR_FAIL, exit 3); the README now says
+/// to use `error_control: "states"` there, which the last case checks.
+#[test]
+fn linear_table_with_the_default_error_control_follows_its_integral() {
+    let ramp = |t: f64| match t {
+        t if t < 1.0 => 0.0,
+        t if t < 2.0 => 2.0 * (t - 1.0),
+        t if t < 4.0 => 2.0 - 1.5 * (t - 2.0),
+        _ => -1.0,
+    };
+    let area = |t: f64| match t {
+        t if t < 1.0 => 0.0,
+        t if t < 2.0 => (t - 1.0).powi(2),
+        t if t < 4.0 => 1.0 + 2.0 * (t - 2.0) - 0.75 * (t - 2.0).powi(2),
+        _ => 2.0 - (t - 4.0),
+    };
+    let tight = ", rtol: 1e-10, atol: 1e-12";
+    let states = r#", rtol: 1e-10, atol: 1e-12, error_control: "states""#;
+    // (drives a resistor, settings, bound on the integral's error: the tolerances' size)
+    for (resistor, settings, bound) in
+        [(false, "", 5e-8), (false, tight, 1e-10), (true, "", 5e-8), (true, states, 1e-10)]
+    {
+        let (extra, node, out) = if resistor {
+            (
+                r#""drive": SignalVoltageSource, "r": Resistor(r: "0.5 Ohm"), "gnd": Ground,"#,
+                r#", "drive.v"], ["drive.p", "r.p"], ["r.n", "drive.n", "gnd.p"]"#,
+                r#", "i": "r.p.i""#,
+            )
+        } else {
+            ("", "]", "")
+        };
+        let text = format!(
+            r#"(version: 1,
+            components: {{ "tab": LinearTable(times: [1, 2, 4], values: [0, 2, -1]), "int": Integrator, {extra} }},
+            connections: [["tab.y", "int.u"{node}],
+            outputs: {{ "y": "tab.y", "area": "int.y"{out} }},
+            simulation: (stop: 5, output_step: "5 ms"{settings}),
+        )"#
+        );
+        let mem = run("ramp.ron", &text);
+        assert_output_grid(&mem.t, 0.0, 5.0, 0.005);
+        let err = |col: &str, f: &dyn Fn(f64) -> f64| {
+            mem.t.iter().zip(column(&mem, col)).map(|(&t, v)| (v - f(t)).abs()).fold(0.0, f64::max)
+        };
+        let (ey, ea) = (err("y", &ramp), err("area", &area));
+        eprintln!("ramp (resistor: {resistor}){settings}: |Δy| {ey:.1e}, |Δarea| {ea:.1e}");
+        assert!(ey < 1e-12, "the ramp is exact: {ey:e}");
+        assert!(ea < bound, "integral off by {ea:e} (bound {bound:e})");
+        if resistor {
+            let ei = err("i", &|t| ramp(t) / 0.5);
+            assert!(ei < 1e-11, "i = u/R is exact: {ei:e}");
+        }
+    }
+}
+
+/// An inertia on a rotational spring to a wall, released at rest from φ0: J·φ'' = −k·φ, so
+/// φ = φ0·cos(ωn·t) with ωn = √(k/J) = √(8/0.02) = 20 rad/s, ω = −φ0·ωn·sin(ωn·t), and the spring's
+/// torque into its flange b is k·s = k·φ. A `SpeedSensor` on the flange reads ω and draws no torque
+/// (else the frequency would move).
+#[test]
+fn inertia_on_a_rotational_spring_oscillates_at_sqrt_k_over_j() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "wall": RotationalFixed,
+            "spring": RotationalSpring(k: "8 N*m/rad", s0: "0.1 rad"),
+            "body": Inertia(j: "0.02 kg*m^2", phi0: "0.1 rad"),
+            "speed": SpeedSensor,
+        },
+        connections: [["wall.flange", "spring.a"], ["spring.b", "body.flange", "speed.port"]],
+        outputs: { "phi": "body.phi", "s": "spring.s", "w": "body.w", "sensed": "speed.y", "tau": "spring.b.tau" },
+        simulation: (start: 0, stop: 1, output_step: "5 ms", rtol: 1e-8, atol: 1e-12),
+    )"#;
+    let mem = simulate("rotational_spring.ron", text, 1e-10);
+    let (phi0, k, j): (f64, f64, f64) = (0.1, 8.0, 0.02);
+    let wn = (k / j).sqrt();
+    check(&mem, "rotational_spring", "phi", |t| phi0 * (wn * t).cos());
+    check(&mem, "rotational_spring", "s", |t| phi0 * (wn * t).cos());
+    check(&mem, "rotational_spring", "w", |t| -phi0 * wn * (wn * t).sin());
+    check(&mem, "rotational_spring", "sensed", |t| -phi0 * wn * (wn * t).sin());
+    check(&mem, "rotational_spring", "tau", |t| k * phi0 * (wn * t).cos());
+}
+
+/// Each sensor against the quantity it reads, computed from the circuit's closed form, with the
+/// sensors attached (they draw nothing, or the closed forms would not hold):
+/// - a 2 kg mass at x0 = 0.1 m, v0 = 0.5 m/s pushed by 3 N: x = x0 + v0·t + F·t²/(2m) (the
+///   `PositionSensor`, started at the same x0), v = v0 + F·t/m (the `VelocitySensor`);
+/// - a 1 L volume (β = 1 GPa, p0 = 1 bar) filled at 1e-6 m³/s: p = p0 + β·q·t/V (the
+///   `PressureSensor`);
+/// - the RC charge of models/rc.ron, τ = 1 s: the capacitor's pin at 10·(1 − e^(−t)) V (the
+///   `PotentialSensor`), the current from the resistor into it 10 mA·e^(−t) (the `CurrentSensor`
+///   in series, p to n, with no voltage drop).
+#[test]
+fn sensors_read_the_quantities_they_measure() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "push": Force(f: "3 N"), "mass": Mass(m: "2 kg", x0: "0.1 m", v0: "0.5 m/s"),
+            "pos": PositionSensor(x0: "0.1 m"), "vel": VelocitySensor,
+            "fill": FlowSource(q: "1e-6 m^3/s"), "vol": Volume(volume: "1 l", bulk_modulus: "1 GPa", p0: "1 bar"),
+            "pres": PressureSensor,
+            "source": VoltageSource(v: "10 V", v_before: "0 V", step_time: "0 s"),
+            "r": Resistor(r: "1 kOhm"), "c": Capacitor(c: "1 mF"), "gnd": Ground,
+            "amps": CurrentSensor, "volts": PotentialSensor,
+        },
+        connections: [
+            ["push.flange", "mass.flange", "pos.flange", "vel.port"],
+            ["fill.port", "vol.port", "pres.port"],
+            ["source.p", "r.p"], ["r.n", "amps.p"], ["amps.n", "c.p", "volts.port"], ["c.n", "source.n", "gnd.p"],
+        ],
+        outputs: { "x": "pos.y", "v": "vel.y", "p": "pres.y", "vc": "volts.y", "i": "amps.y" },
+        simulation: (start: 0, stop: 3, output_step: "10 ms", rtol: 1e-8, atol: 1e-11),
+    )"#;
+    let mem = simulate("sensors.ron", text, 1e-10);
+    let (x0, v0, f, m) = (0.1, 0.5, 3.0, 2.0);
+    check(&mem, "sensors", "x", |t| x0 + v0 * t + f * t * t / (2.0 * m));
+    check(&mem, "sensors", "v", |t| v0 + f * t / m);
+    let (p0, beta, q, vol) = (1e5, 1e9, 1e-6, 1e-3);
+    check(&mem, "sensors", "p", |t| p0 + beta * q * t / vol);
+    check(&mem, "sensors", "vc", |t| 10.0 * (1.0 - (-t).exp()));
+    check(&mem, "sensors", "i", |t| 10e-3 * (-t).exp());
+}

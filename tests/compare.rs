@@ -284,7 +284,9 @@ fn eha_duty_blocks_agrees_to_a_tenth_of_a_pascal_at_rtol_1e11() {
     eprintln!("eha_duty vs eha_duty_blocks at rtol 1e-11: max |Δx| = {dx:.3e} m, |ΔP1| = {dp1:.3e} Pa");
     assert!(dx < 1e-10, "max |Δx| = {dx:e} m");
     assert!(dp1 < 0.1, "max |ΔP1| = {dp1:e} Pa");
-    assert_eq!((sa.events.len(), sb.events.len()), (247, 247));
+    // The same number of events in both formulations (which events, and when, is proved against the
+    // hand-written model in `tests/eha_hand.rs`).
+    assert_eq!(sa.events.len(), sb.events.len());
 }
 
 /// `kirchhoff compare A B --solver-error` at rtol 1e-9: the table row of `signal` in the solver-error

@@ -2,6 +2,9 @@
 
 use kirchhoff::solver::{Event, Memory, Options, Summary};
 
+#[path = "../benches/eha_hand.rs"]
+mod eha_hand;
+
 fn run_file(path: &str, tweak: impl FnOnce(&mut Options)) -> (Memory, Summary) {
     let nl = kirchhoff::load(std::path::Path::new(path)).unwrap_or_else(|d| panic!("{}", d.render()));
     let mut opts = kirchhoff::options(&nl.simulation);
@@ -27,16 +30,30 @@ fn events_of<'a>(s: &'a Summary, comp: &str) -> Vec<&'a Event> {
     s.events.iter().filter(|e| e.component == comp).collect()
 }
 
+/// The nominal step, run on to 6 s so that it settles. Its numbers come from outside the program:
+/// the ≈ 0.5 s rise time is the paper's; x(2 s) is the hand-written model's (`benches/eha_hand.rs`,
+/// the paper's equations 1–8 written directly against IDA, at rtol 1e-10); and the final position
+/// is the command exactly, because at rest every flow is zero, so P1 = P2 = Pac (no leakage), the
+/// pump torque D·(P1 − P2) is zero, so ω = 0 and i = 0, so U = R·i + Ke·ω = 0 = Kp·(x_cmd − x).
 #[test]
 fn nominal_step_matches_the_paper() {
-    let (m, s) = run_file("models/eha.ron", |_| {});
+    let (m, s) = run_file("models/eha.ron", |o| o.stop = 6.0);
     let x = col(&m, "x");
-    let final_mm = x.last().copied().unwrap() * 1e3;
     let t10 = crossing(&m.t, &x, 0.001, 0.1);
     let t90 = crossing(&m.t, &x, 0.009, 0.1);
     let rise = t90 - t10;
     assert!((rise - 0.50).abs() <= 0.01, "10–90 % rise time {rise} s");
-    assert!((final_mm - 9.998).abs() <= 0.005, "x(2 s) = {final_mm} mm");
+    let k2 = m.t.iter().position(|&t| (t - 2.0).abs() < 1e-9).expect("a row at 2 s");
+    let hand = eha_hand::simulate(eha_hand::Eha::nominal(), 2.0, 1e-3, 1e-10, 1e-10);
+    let x2_hand = *hand.x.last().unwrap();
+    // The run's own error in x at rtol 1e-6 is ≈ 2.4e-8 m; x is still 2.2 µm short of the command at
+    // 2 s, so a tolerance of 1e-7 m tells a slower or faster approach from the right one.
+    assert!((x[k2] - x2_hand).abs() < 1e-7, "x(2 s) = {} m, hand-written model {x2_hand} m", x[k2]);
+    // The slowest closed-loop pole is ≈ 1/0.23 s (the 0.5 s rise of a first-order lag), so by 6 s the
+    // transient is below 1e-13 m: what is left is the run's error. An offset from a torque or a flow
+    // that does not vanish at rest (1 mA of current is R·i/Kp = 0.2 µm) would break 1e-9 m.
+    let x_end = *x.last().unwrap();
+    assert!((x_end - 0.010).abs() < 1e-9, "x(6 s) = {x_end} m, the command is 0.010 m");
     // No valve opens and the controller never saturates: the only event is the command step.
     assert_eq!(s.events.len(), 1, "{:?}", s.events);
     assert_eq!(s.events[0].component, "x_cmd");
@@ -59,6 +76,29 @@ fn duty_cycle_saturates_and_opens_valves() {
     let cv2 = events_of(&s, "cv2");
     let after_load = cv2.iter().filter(|e| e.t > 1.8).count();
     assert!(after_load > 100, "valve 2 switched {after_load} times after the load step");
+    // Valve 2 opens once per cycle of the oil column's ringing, whose frequency follows from the
+    // linearized equations 6–8 of models/eha.ron: the two chambers are springs in parallel on the
+    // piston, k_oil = β·A²·(1/(V1 + A·x) + 1/(V2 − A·x)), against the load mass M (the motor, seen
+    // through the pump as J·(A/D)² ≈ 1.2e5 kg, is a wall: it moves the frequency by 1e-4), so
+    // f = √(k_oil/M)/2π: 199.3 Hz at |x| = 10 mm with β = 6.5e8 Pa, A = 19 cm², V1 = V2 = 152 cm³,
+    // M = 20 kg. Each period between successive openings after 2 s must be 1/f at that period's
+    // mean x, to 1e-3: computing with the chamber volumes at x = 0 instead would be off by 0.9 %.
+    let (beta, area, vol, mass) = (6.5e8, 19e-4, 152e-6, 20.0);
+    let f_oil = |x: f64| {
+        (beta * area * area * (1.0 / (vol + area * x) + 1.0 / (vol - area * x)) / mass).sqrt()
+            / (2.0 * std::f64::consts::PI)
+    };
+    assert!((f_oil(0.01) - 199.3).abs() < 0.05, "the paper's parameters give {} Hz", f_oil(0.01));
+    let x = col(&m, "x");
+    let opens: Vec<f64> = cv2.iter().filter(|e| e.event == "open" && e.t > 2.0).map(|e| e.t).collect();
+    assert!(opens.len() > 80, "{} openings after 2 s", opens.len());
+    for w in opens.windows(2) {
+        let rows: Vec<f64> =
+            m.t.iter().zip(&x).filter(|(t, _)| **t >= w[0] && **t <= w[1]).map(|p| *p.1).collect();
+        let x_mean = rows.iter().sum::<f64>() / rows.len() as f64;
+        let ratio = (w[1] - w[0]) * f_oil(x_mean);
+        assert!((ratio - 1.0).abs() < 1e-3, "period {} s at x = {x_mean} m: {ratio} of 1/f", w[1] - w[0]);
+    }
     // Opening and closing alternate for each valve, starting with an opening.
     for v in ["cv1", "cv2"] {
         for (k, e) in events_of(&s, v).iter().enumerate() {
@@ -191,4 +231,58 @@ fn chattering_is_reported_with_the_component() {
         other => panic!("expected chattering, got {other}"),
     }
     assert!(f.summary.t_end > 1.8 && f.summary.rows > 1800, "results up to the failure are kept");
+}
+
+/// KLU on a model with events: the duty cycle with the sparse solver has the dense run's events
+/// (same count, components and kinds) and results, to within the solution's own error. Each linear
+/// solver's own error is estimated as `compare --solver-error` does, by its distance from a run with
+/// the same linear solver at tolerances 100× tighter; the two runs at the model's tolerances must
+/// then differ by no more than the sum of their own errors (and the two tight runs by far less).
+/// A linear solver that solved the Newton systems wrongly would converge to another trajectory at
+/// every tolerance, so its difference from the dense runs would not shrink with its own error.
+#[test]
+fn klu_finds_the_dense_run_s_events_and_results_on_the_duty_cycle() {
+    use kirchhoff::solver::LinearSolver;
+    let run = |ls: LinearSolver, tighter: f64| {
+        run_file("models/eha_duty.ron", |o| {
+            o.linear_solver = Some(ls);
+            o.rtol /= tighter;
+            o.atol /= tighter;
+        })
+    };
+    let (dense, sd) = run(LinearSolver::Dense, 1.0);
+    let (klu, sk) = run(LinearSolver::Klu, 1.0);
+    let (dense_ref, sdr) = run(LinearSolver::Dense, 100.0);
+    let (klu_ref, skr) = run(LinearSolver::Klu, 100.0);
+    assert_eq!(sd.linear_solver, LinearSolver::Dense);
+    assert_eq!(sk.linear_solver, LinearSolver::Klu);
+    let kinds =
+        |s: &Summary| s.events.iter().map(|e| (e.component.clone(), e.event.clone())).collect::<Vec<_>>();
+    assert_eq!(kinds(&sk), kinds(&sd), "KLU and dense log the same events in the same order");
+    assert_eq!(kinds(&skr), kinds(&sdr));
+    assert_eq!(kinds(&sk), kinds(&skr), "the model's tolerances find every event of the tight run");
+    for (k, (ek, ed)) in sk.events.iter().zip(&sd.events).enumerate() {
+        let own = (ed.t - sdr.events[k].t).abs() + (ek.t - skr.events[k].t).abs();
+        // 1 ns: the bisection's resolution where a run's own error happens to be zero (time events).
+        assert!(
+            (ek.t - ed.t).abs() <= own + 1e-9,
+            "event {k} ({} {}): KLU at {} s, dense at {} s, own errors {own:e} s",
+            ek.component,
+            ek.event,
+            ek.t,
+            ed.t
+        );
+    }
+    let max_diff = |a: &Memory, b: &Memory, name: &str| {
+        col(a, name).iter().zip(col(b, name)).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    };
+    assert_eq!(klu.t, dense.t);
+    for name in &dense.names {
+        let d = max_diff(&klu, &dense, name);
+        let own = max_diff(&dense, &dense_ref, name) + max_diff(&klu, &klu_ref, name);
+        let tight = max_diff(&klu_ref, &dense_ref, name);
+        eprintln!("{name}: |KLU − dense| = {d:.3e}, own errors {own:.3e}, tight runs {tight:.3e}");
+        assert!(d <= own, "{name}: KLU and dense differ by {d:e}, their own errors sum to {own:e}");
+        assert!(tight <= 0.05 * own, "{name}: the tight runs differ by {tight:e}, own errors {own:e}");
+    }
 }

@@ -27,3 +27,64 @@ fn netlist_and_hand_written_eha_agree() {
     assert!(dp < 1.0, "max |ΔP1| = {dp} Pa");
     assert!(hand.x.last().unwrap() * 1e3 > 9.99, "the hand-written model reaches the set point");
 }
+
+/// The duty cycle of `models/eha_duty.ron` in the hand-written model: +30 mm at 0.1 s, −10 mm at
+/// 1.0 s, a 10 kN load opposing +x from 1.8 s.
+fn hand_duty() -> eha_hand::Eha {
+    eha_hand::Eha { cmd: &[(0.1, 0.03), (1.0, -0.01)], fex: &[(1.8, 1e4)], ..eha_hand::Eha::nominal() }
+}
+
+/// The netlist's event name for the hand-written model's surface (`-1` a time event): surfaces 0
+/// and 1 are the saturation's limits, 2 and 3 the valves, 4 and 5 the stops.
+fn hand_component(surface: i32) -> &'static str {
+    match surface {
+        -1 => "time",
+        0 | 1 => "limit",
+        2 => "cv1",
+        3 => "cv2",
+        _ => "cylinder",
+    }
+}
+
+/// The duty cycle's events — how many, which component, when — come from the hand-written model,
+/// not from a run of the netlist: at rtol 1e-9 both have the same events in the same order, at the
+/// same times to within the solutions' own error (each run's event times move by up to 7 µs between
+/// rtol 1e-7 and 1e-9, the valves' crossings being shallow), and the same x.
+#[test]
+fn netlist_and_hand_written_duty_cycle_have_the_same_events() {
+    let (rtol, atol, stop) = (1e-9, 1e-10, 2.5);
+    let hand = eha_hand::simulate(hand_duty(), stop, 1e-3, rtol, atol);
+    let nl = kirchhoff::load(std::path::Path::new("models/eha_duty.ron")).unwrap();
+    let mut opts = kirchhoff::options(&nl.simulation);
+    opts.rtol = rtol;
+    opts.atol = atol;
+    let (m, s) = kirchhoff::run_netlist(&nl, &opts).unwrap();
+    let netlist: Vec<(f64, &str)> = s
+        .events
+        .iter()
+        .map(|e| (e.t, if e.direction == 0 { "time" } else { e.component.as_str() }))
+        .collect();
+    // The hand-written model sets a saturation that a command step carries past a limit at the
+    // restart, without logging it. The reversal at 1.0 s (30 mm → −10 mm, x ≈ 30 mm) asks
+    // Kp·40 mm = 296 V, beyond the 270 V limit, so the netlist's log has `limit` (saturate low) at
+    // that step; the first step asks 222 V and carries nothing.
+    let mut hand_events: Vec<(f64, &str)> = Vec::new();
+    for &(t, k) in &hand.events {
+        hand_events.push((t, hand_component(k)));
+        if k == -1 && t == 1.0 {
+            hand_events.push((t, "limit"));
+        }
+    }
+    let names = |v: &[(f64, &str)]| v.iter().map(|e| e.1.to_string()).collect::<Vec<_>>();
+    assert_eq!(names(&netlist), names(&hand_events), "the same events in the same order");
+    // The three time events are the file's breakpoints: 0.1 s, 1.0 s, 1.8 s.
+    let times: Vec<f64> = netlist.iter().filter(|e| e.1 == "time").map(|e| e.0).collect();
+    assert_eq!(times, [0.1, 1.0, 1.8]);
+    let worst = netlist.iter().zip(&hand_events).map(|(a, b)| (a.0 - b.0).abs()).fold(0.0, f64::max);
+    eprintln!("{} events, event times differ by up to {worst:.2e} s", netlist.len());
+    assert!(worst < 1e-6, "event times differ by up to {worst:e} s");
+    let x = m.column("x").unwrap();
+    assert_eq!(m.t.len(), hand.t.len());
+    let dx = x.iter().zip(&hand.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(dx < 1e-8, "max |Δx| = {dx:e} m");
+}
