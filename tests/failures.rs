@@ -62,7 +62,9 @@ fn read_rows(path: &Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap_or_default();
     text.lines()
         .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap_or_else(|_| panic!("bad field in `{l}`"))).collect())
+        .map(|l| {
+            l.split(',').map(|v| v.parse::<f64>().unwrap_or_else(|_| panic!("bad field in `{l}`"))).collect()
+        })
         .collect()
 }
 

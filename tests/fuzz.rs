@@ -403,13 +403,13 @@ fn model(seed: u64, n: usize) -> String {
         }
     };
     let kind_of = |name: &str| KINDS.iter().find(|k| k.name == name).expect("a kind");
-    for i in 0..nodes.len() {
-        let lonely = nodes[i].1.len() == 1;
-        let ground_missing = nodes[i].0 == Electrical && !comps.iter().any(|c| c.1.name == "Ground");
+    for node in &mut nodes {
+        let lonely = node.1.len() == 1;
+        let ground_missing = node.0 == Electrical && !comps.iter().any(|c| c.1.name == "Ground");
         if (lonely || ground_missing) && g.chance(0.9) {
             let name = format!("c{}", comps.len());
-            let kind = kind_of(reference(nodes[i].0, &mut g));
-            nodes[i].1.push(format!("{name}.{}", kind.ports[0].0));
+            let kind = kind_of(reference(node.0, &mut g));
+            node.1.push(format!("{name}.{}", kind.ports[0].0));
             comps.push((name, kind));
         }
     }

@@ -882,11 +882,11 @@ impl Run<'_> {
             yp.copy_from_slice(ida.yp());
             self.dae.borrow_mut().surface_values(t, &y, &yp, &mut g_after);
             let mut changed = Vec::new();
-            for s in 0..nsurf {
+            for (s, &g) in g_after.iter().enumerate() {
                 if skip.contains(&s) {
                     continue;
                 }
-                let dir = match g_after[s] {
+                let dir = match g {
                     g if g > 0.0 => Direction::Rising,
                     g if g < 0.0 => Direction::Falling,
                     _ => continue,
