@@ -225,3 +225,26 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn regression_a_relay_with_hysteresis_is_an_error_not_a_wrong_result() {
+    // x' = −y, y = sat(x + 1.5·y) with limits ±1: an algebraic loop through the saturation with
+    // three branches (y = −2x inside the band, ±1 outside). From x = 0.3 the inside branch
+    // reaches y = −1 at x = 0.5, t = ln(5/3)/2 = 0.2554 s; beyond it neither the inside nor the
+    // lower branch holds (only a jump to y = +1 would). Before, the run went on with y = −2x
+    // below the lower limit (−1.09 at 0.3 s) and exited 0. Now it stops there with an error.
+    let text = r#"(
+        version: 1,
+        components: { "x": Integrator(k: -1, y0: 0.3), "sum": Sum(signs: [1, 1.5]), "relay": Saturation(max: 1, min: -1) },
+        connections: [["x.y", "sum.u1"], ["relay.y", "sum.u2", "x.u"], ["sum.y", "relay.u"]],
+        outputs: { "y": "relay.y" },
+        simulation: (stop: 2, output_step: 0.05),
+    )"#;
+    let Err(kirchhoff::RunError::Solve(f)) = kirchhoff::run("relay.ron", text) else {
+        panic!("the relay ran to the end")
+    };
+    let msg = f.error.to_string();
+    assert!(msg.contains("Saturation `relay`") && msg.contains("does not settle"), "{msg}");
+    let t1 = (5.0f64 / 3.0).ln() / 2.0;
+    assert!((f.summary.t_end - t1).abs() < 1e-4, "stopped at {} s, the branch ends at {t1} s", f.summary.t_end);
+}

@@ -232,6 +232,19 @@ pub enum SolveError {
         /// The limit.
         surface: String,
     },
+    /// A switching component's mode does not settle: the mode chosen from the values disagrees
+    /// with the values it gives, and so does the one chosen before it.
+    #[error("{type_name} `{component}`: its mode at the {surface} does not settle at t = {t:.9} s (each mode chosen from the values selects the other one); an algebraic loop through the block that has to jump between modes, such as a relay with hysteresis, is not supported")]
+    NoConsistentMode {
+        /// Time.
+        t: f64,
+        /// Component.
+        component: String,
+        /// Its type.
+        type_name: &'static str,
+        /// The surface.
+        surface: String,
+    },
     /// The solver stopped advancing: its step collapsed against the time.
     #[error("the solver stopped advancing at t = {t:.9} s (step {h:e} s){}", hint.as_ref().map(|h| format!("; {h}")).unwrap_or_default())]
     Stalled {
@@ -455,12 +468,21 @@ impl Run<'_> {
         self.consistent_init(&mut ida, tout1, o.start)?;
         // The modes were chosen from the guesses; the consistent values may put a kink on its other
         // side (a dead zone fed by an algebraic signal): choose again from them until they agree.
-        for _ in 0..=nsurf {
+        for pass in 0..=nsurf + 1 {
             let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
             let before = self.dae.borrow().modes.clone();
             self.dae.borrow_mut().init_modes(o.start, &y, &yp);
             if self.dae.borrow().modes == before {
                 break;
+            }
+            if pass == nsurf + 1 {
+                // The choice never settles: each mode's consistent values select another one.
+                let m = self.dae.borrow().modes.iter().zip(&before).position(|(a, b)| a != b).unwrap_or(0);
+                let s = self.dae.borrow().surfaces.iter().position(|si| {
+                    let c = &self.dae.borrow().comps[si.comp];
+                    (c.mode0..c.mode0 + c.nmodes).contains(&m)
+                });
+                return Err(self.no_consistent_mode(s.unwrap_or(0), o.start, &ida));
             }
             let st = ida.stats().map_err(|e| self.fail(&ida, e))?;
             self.acc = add_stats(self.acc, st);
@@ -493,6 +515,9 @@ impl Run<'_> {
         let mut g_from = vec![0.0; nsurf];
         scan.seed(o.start, &g_prev);
         let mut stalled = 0;
+        // The surfaces switched at the last restart and its time, checked after the next step.
+        let mut verify: (f64, Vec<usize>) = (o.start, Vec::new());
+        let flicker = 1e-9 * (o.stop - o.start).abs().max(1.0);
         while t < o.stop {
             if o.interrupt.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed)) {
                 let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
@@ -607,6 +632,7 @@ impl Run<'_> {
                             g_prev = self.surfaces_at(t, ida.y(), ida.yp());
                             scan.reset();
                             scan.seed(t, &g_prev);
+                            verify = (t, switched);
                             restarted = true;
                         }
                         break;
@@ -631,6 +657,42 @@ impl Run<'_> {
             t_last = t;
             std::mem::swap(&mut g_prev, &mut g_end);
             self.emit_upto(&ida, t, false, true)?;
+            // The surfaces that switched at the last restart sat at zero there, up to round-off;
+            // once the solution has moved on (past the flicker window), a mode that disagrees
+            // with the side its surface is on was the wrong choice: switch again here rather than
+            // go on in it. Switching straight back means neither mode holds (an algebraic loop
+            // through a saturation that jumps, a relay with hysteresis): an error, not a result.
+            if !verify.1.is_empty() && t - verify.0 > flicker {
+                let (_, pending) = std::mem::take(&mut verify);
+                let (y, yp) = (ida.y().to_vec(), ida.yp().to_vec());
+                let mut again = Vec::new();
+                for s in pending {
+                    let dir = match g_prev[s] {
+                        g if g > 0.0 => Direction::Rising,
+                        g if g < 0.0 => Direction::Falling,
+                        _ => continue,
+                    };
+                    let back = self.last_switch.get(&s).is_some_and(|&(_, d)| d != dir);
+                    if back && self.would_switch(s, dir, t, &y, &yp) {
+                        return Err(self.no_consistent_mode(s, t, &ida));
+                    }
+                    if self.surface_event(s, dir, t, &y, &yp, &mut recent, &ida)? {
+                        again.push(s);
+                    }
+                }
+                if !again.is_empty() {
+                    if step.kind == StepKind::StopTime {
+                        end_fired.extend(again);
+                    } else if t < o.stop {
+                        self.restart(&mut ida, t, &y, &yp, target, &again)?;
+                        g_prev = self.surfaces_at(t, ida.y(), ida.yp());
+                        scan.reset();
+                        scan.seed(t, &g_prev);
+                        verify = (t, again);
+                        continue;
+                    }
+                }
+            }
             if step.kind == StepKind::StopTime {
                 let mut changed = !end_fired.is_empty();
                 while next_te < time_events.len() && time_events[next_te] <= t {
@@ -654,6 +716,7 @@ impl Run<'_> {
                     g_prev = self.surfaces_at(t, ida.y(), ida.yp());
                     scan.reset();
                     scan.seed(t, &g_prev);
+                    verify = (t, end_fired.clone());
                 }
             }
         }
@@ -810,6 +873,33 @@ impl Run<'_> {
         }
         self.log(Event { t, component, event: what.to_string(), direction: d.sign() })?;
         Ok(true)
+    }
+
+    /// Whether crossing surface `s` in direction `dir` would switch its component's modes (asked
+    /// on a copy: the modes are restored).
+    fn would_switch(&self, s: usize, dir: Direction, t: f64, y: &[f64], yp: &[f64]) -> bool {
+        let mut dae = self.dae.borrow_mut();
+        let (comp, local) = (dae.surfaces[s].comp, dae.surfaces[s].local);
+        let saved = dae.modes.clone();
+        let switched = dae.on_surface(comp, local, dir, t, y, yp).is_some();
+        dae.modes = saved;
+        switched
+    }
+
+    fn no_consistent_mode(&self, s: usize, t: f64, ida: &Ida) -> (SolveError, Option<Stats>) {
+        let dae = self.dae.borrow();
+        let si = &dae.surfaces[s];
+        let c = &dae.comps[si.comp];
+        let stats = ida.stats().ok().map(|st| add_stats(self.acc, st));
+        (
+            SolveError::NoConsistentMode {
+                t,
+                component: c.name.clone(),
+                type_name: c.type_name,
+                surface: si.name.to_string(),
+            },
+            stats,
+        )
     }
 
     /// Limit surface `s` is below zero at `t`: an error, or for a pressure that the run allows
