@@ -280,3 +280,33 @@ fn a_killed_run_keeps_what_was_flushed() {
     let text = std::fs::read_to_string(d.join("m.csv.partial")).unwrap();
     assert!(text.lines().count() > 2, "nothing flushed in 2.5 s:\n{text}");
 }
+
+const DRAINED: &str = r#"(version: 1,
+    components: { "src": FlowSource(q: "-1 ml/s"), "vol": Volume(volume: "1 l", bulk_modulus: "1 GPa", p0: "1 bar") },
+    connections: [["src.port", "vol.port"]],
+    outputs: { "p": "vol.port.p" },
+    simulation: (stop: 0.2, output_step: "1 ms"NEGATIVE))"#;
+
+#[test]
+fn a_negative_absolute_pressure_ends_the_run_unless_allowed() {
+    // 1 ml/s drawn from 1 L at β = 1 GPa: dp/dt = β·q/V = −1e6 Pa/s, so p = 1e5 − 1e6·t reaches
+    // zero at t = 0.1 s.
+    let r = simulate("negative_pressure", &DRAINED.replace("NEGATIVE", ""));
+    assert_failed_at(
+        "negative_pressure",
+        &r,
+        &["Volume `vol`", "pressure (absolute)"],
+        Some((0.1, 1e-9)),
+        1e-3,
+    );
+    // Allowed: a warning, once, and the run goes on to p(0.2 s) = −1e5 Pa.
+    let r =
+        simulate("negative_pressure_warn", &DRAINED.replace("NEGATIVE", r#", negative_pressure: "warn""#));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_eq!(r.stderr.matches("warning:").count(), 1, "{}", r.stderr);
+    assert!(r.stderr.contains("went negative at t = 0.1"), "{}", r.stderr);
+    let rows = read_rows(&dir("negative_pressure_warn").join("m.csv"));
+    let last = rows.last().unwrap();
+    assert_eq!(last[0], 0.2);
+    assert!((last[1] + 1e5).abs() < 1e-3, "p(0.2 s) = {}", last[1]);
+}

@@ -246,5 +246,9 @@ fn regression_a_relay_with_hysteresis_is_an_error_not_a_wrong_result() {
     let msg = f.error.to_string();
     assert!(msg.contains("Saturation `relay`") && msg.contains("does not settle"), "{msg}");
     let t1 = (5.0f64 / 3.0).ln() / 2.0;
-    assert!((f.summary.t_end - t1).abs() < 1e-4, "stopped at {} s, the branch ends at {t1} s", f.summary.t_end);
+    assert!(
+        (f.summary.t_end - t1).abs() < 1e-4,
+        "stopped at {} s, the branch ends at {t1} s",
+        f.summary.t_end
+    );
 }
