@@ -1,9 +1,11 @@
 //! The user data block handed to IDA, and the `extern "C"` trampolines that
 //! turn IDA's callbacks into calls of Rust closures.
 //!
-//! Every trampoline is generic over the closure type, so the closure call is
-//! statically dispatched. The closure lives in its own heap allocation
-//! ([`Erased`]); [`UserData`] lives in another one whose address is given to
+//! Every trampoline is generic over the closure type and the problem type, so
+//! the closure call is statically dispatched. The closure lives in its own
+//! heap allocation ([`Erased`]), the problem value the closures work on
+//! (`P` of [`crate::Ida`]) in another; [`UserData`] lives in a third one
+//! whose address is given to
 //! `IDASetUserData` and to the error handler (`IDASetErrHandlerFn` in
 //! SUNDIALS 6, `SUNContext_PushErrHandler` in 7) and never changes while IDA
 //! lives.
@@ -28,7 +30,7 @@ use crate::{CallbackError, CallbackResult, DenseMatrixMut, JacArgs};
 
 /// A boxed value whose type is erased, freed with the right destructor.
 pub(crate) struct Erased {
-    ptr: *mut c_void,
+    pub(crate) ptr: *mut c_void,
     drop_fn: unsafe fn(*mut c_void),
 }
 
@@ -69,6 +71,9 @@ pub(crate) struct SparseIndex {
 /// Everything the callbacks need. Lives in a `Box` at a stable address.
 pub(crate) struct UserData {
     pub(crate) n: usize,
+    /// The problem value (`P` of [`crate::Ida`]), handed as `&mut P` to every
+    /// callback and, between IDA calls, to the owner of the `Ida`.
+    pub(crate) problem: Erased,
     pub(crate) residual: Erased,
     pub(crate) nroots: usize,
     pub(crate) roots: Option<Erased>,
@@ -168,7 +173,7 @@ unsafe fn slice_mut<'a>(v: sys::N_Vector, n: usize) -> &'a mut [f64] {
 /// Called by IDA only, with `user_data` = the solver's `UserData` whose
 /// `residual` was built from an `F`; `yy`, `yp`, `rr` are distinct serial
 /// vectors of length `n`.
-pub(crate) unsafe extern "C" fn residual_trampoline<F>(
+pub(crate) unsafe extern "C" fn residual_trampoline<F, P>(
     t: sys::sunrealtype,
     yy: sys::N_Vector,
     yp: sys::N_Vector,
@@ -176,20 +181,24 @@ pub(crate) unsafe extern "C" fn residual_trampoline<F>(
     user_data: *mut c_void,
 ) -> c_int
 where
-    F: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    F: FnMut(&mut P, f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    P: 'static,
 {
     let ud = user_data.cast::<UserData>();
     // SAFETY: see the function contract. IDA passes three different vectors
     // (the residual output is never one of the inputs), so the shared and the
-    // mutable slices do not alias; the closure lives in its own allocation,
-    // disjoint from `UserData`, and IDA does not re-enter the residual.
+    // mutable slices do not alias; the closure and the problem live in their
+    // own allocations, disjoint from `UserData` and from each other, and IDA
+    // does not re-enter the residual. No other reference to the problem is
+    // alive: the IDA call that runs this callback borrows the `Ida` mutably.
     unsafe {
         let n = (*ud).n;
         let f = &mut *(*ud).residual.ptr.cast::<F>();
+        let p = &mut *(*ud).problem.ptr.cast::<P>();
         let y = slice(yy, n);
         let ypv = slice(yp, n);
         let r = slice_mut(rr, n);
-        guarded(ud, "residual", t, true, || f(t, y, ypv, r))
+        guarded(ud, "residual", t, true, || f(p, t, y, ypv, r))
     }
 }
 
@@ -197,8 +206,9 @@ where
 ///
 /// # Safety
 /// Called by IDA only, with `user_data` = the solver's `UserData` whose
-/// `roots` was built from a `G`; `gout` has `nroots` entries.
-pub(crate) unsafe extern "C" fn root_trampoline<G>(
+/// `roots` was built from a `G` and `problem` from a `P`; `gout` has `nroots`
+/// entries.
+pub(crate) unsafe extern "C" fn root_trampoline<G, P>(
     t: sys::sunrealtype,
     yy: sys::N_Vector,
     yp: sys::N_Vector,
@@ -206,11 +216,13 @@ pub(crate) unsafe extern "C" fn root_trampoline<G>(
     user_data: *mut c_void,
 ) -> c_int
 where
-    G: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    G: FnMut(&mut P, f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    P: 'static,
 {
     let ud = user_data.cast::<UserData>();
     // SAFETY: see the function contract; `gout` is IDA's own array of
-    // `nrtfn` doubles, disjoint from the vectors' data.
+    // `nrtfn` doubles, disjoint from the vectors' data; the problem is
+    // borrowed as in `residual_trampoline`.
     unsafe {
         let n = (*ud).n;
         let nroots = (*ud).nroots;
@@ -218,11 +230,12 @@ where
             return -1;
         };
         let g = &mut *erased.ptr.cast::<G>();
+        let p = &mut *(*ud).problem.ptr.cast::<P>();
         let y = slice(yy, n);
         let ypv = slice(yp, n);
         let out: &mut [f64] =
             if nroots == 0 { &mut [] } else { std::slice::from_raw_parts_mut(gout, nroots) };
-        guarded(ud, "roots", t, false, || g(t, y, ypv, out))
+        guarded(ud, "roots", t, false, || g(p, t, y, ypv, out))
     }
 }
 
@@ -230,9 +243,10 @@ where
 ///
 /// # Safety
 /// Called by IDA only, with `user_data` = the solver's `UserData` whose `jac`
-/// was built from a `J`; `jac` is the `n x n` dense matrix attached to IDA.
+/// was built from a `J` and `problem` from a `P`; `jac` is the `n x n` dense
+/// matrix attached to IDA.
 #[allow(clippy::too_many_arguments)]
-pub(crate) unsafe extern "C" fn dense_jac_trampoline<J>(
+pub(crate) unsafe extern "C" fn dense_jac_trampoline<J, P>(
     t: sys::sunrealtype,
     cj: sys::sunrealtype,
     yy: sys::N_Vector,
@@ -245,12 +259,14 @@ pub(crate) unsafe extern "C" fn dense_jac_trampoline<J>(
     _tmp3: sys::N_Vector,
 ) -> c_int
 where
-    J: FnMut(&JacArgs, &mut DenseMatrixMut) -> CallbackResult + 'static,
+    J: FnMut(&mut P, &JacArgs, &mut DenseMatrixMut) -> CallbackResult + 'static,
+    P: 'static,
 {
     let ud = user_data.cast::<UserData>();
     // SAFETY: see the function contract. A dense `n x n` SUNMatrix stores
     // its entries contiguously, column-major, in `n*n` doubles that are
-    // disjoint from the vectors' data.
+    // disjoint from the vectors' data; the problem is borrowed as in
+    // `residual_trampoline`.
     unsafe {
         let n = (*ud).n;
         let Some(erased) = (*ud).jac.as_ref() else {
@@ -265,7 +281,8 @@ where
         data.fill(0.0);
         let args = JacArgs { t, cj, y: slice(yy, n), yp: slice(yp, n), r: slice(rr, n) };
         let mut m = DenseMatrixMut { data, n };
-        guarded(ud, "jacobian", t, true, || f(&args, &mut m))
+        let p = &mut *(*ud).problem.ptr.cast::<P>();
+        guarded(ud, "jacobian", t, true, || f(p, &args, &mut m))
     }
 }
 
@@ -273,10 +290,11 @@ where
 ///
 /// # Safety
 /// Called by IDA only, with `user_data` = the solver's `UserData` whose `jac`
-/// was built from a `J` and whose `sparse` holds the pattern the `jac`
-/// matrix was allocated for (`n+1` pointers, `nnz` indices and values).
+/// was built from a `J`, whose `problem` was built from a `P` and whose
+/// `sparse` holds the pattern the `jac` matrix was allocated for (`n+1`
+/// pointers, `nnz` indices and values).
 #[allow(clippy::too_many_arguments)]
-pub(crate) unsafe extern "C" fn sparse_jac_trampoline<J>(
+pub(crate) unsafe extern "C" fn sparse_jac_trampoline<J, P>(
     t: sys::sunrealtype,
     cj: sys::sunrealtype,
     yy: sys::N_Vector,
@@ -289,12 +307,14 @@ pub(crate) unsafe extern "C" fn sparse_jac_trampoline<J>(
     _tmp3: sys::N_Vector,
 ) -> c_int
 where
-    J: FnMut(&JacArgs, &mut [f64]) -> CallbackResult + 'static,
+    J: FnMut(&mut P, &JacArgs, &mut [f64]) -> CallbackResult + 'static,
+    P: 'static,
 {
     let ud = user_data.cast::<UserData>();
     // SAFETY: see the function contract. The matrix was created with
     // exactly `nnz = idx.len()` entries and `n+1 = ptrs.len()` pointers, so
     // the copies stay in bounds; its arrays are disjoint from everything else.
+    // The problem is borrowed as in `residual_trampoline`.
     unsafe {
         let n = (*ud).n;
         let (Some(erased), Some(sp)) = ((*ud).jac.as_ref(), (*ud).sparse.as_ref()) else {
@@ -315,7 +335,8 @@ where
         };
         values.fill(0.0);
         let args = JacArgs { t, cj, y: slice(yy, n), yp: slice(yp, n), r: slice(rr, n) };
-        guarded(ud, "jacobian", t, true, || f(&args, values))
+        let p = &mut *(*ud).problem.ptr.cast::<P>();
+        guarded(ud, "jacobian", t, true, || f(p, &args, values))
     }
 }
 

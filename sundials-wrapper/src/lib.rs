@@ -20,7 +20,8 @@
 //! [`Ida`] owns every C object it creates, each through its own RAII owner,
 //! and frees them in this order (the field order of [`Ida`]): IDA memory
 //! (`IDAFree`), then the linear solver, then its matrix, then the vectors,
-//! then the boxed user data (closures), then the `SUNContext` last.
+//! then the boxed user data (closures and the problem `P` of an
+//! [`Ida<P>`](Ida)), then the `SUNContext` last.
 //!
 //! # Callbacks
 //! Closures are called through generic `extern "C"` trampolines that never let
@@ -59,6 +60,7 @@ mod error;
 mod handles;
 
 use std::ffi::{c_char, c_int, c_long, CStr};
+use std::marker::PhantomData;
 use std::ptr;
 
 use sundials_sys as sys;
@@ -381,12 +383,21 @@ enum StopTime {
     Cleared { applied: Option<f64> },
 }
 
-/// An IDA integrator with its vectors, linear solver and callbacks.
+/// An IDA integrator with its vectors, linear solver and callbacks, and the
+/// problem value `P` they work on.
+///
+/// The integrator owns its problem ([`Ida::with_problem`]): every callback
+/// gets it as `&mut P`, and between IDA calls its owner reaches it through
+/// [`Ida::problem`], [`Ida::problem_mut`] and [`Ida::solution_mut`]. The
+/// borrow checker then proves what a shared `Rc<RefCell<P>>` could only check
+/// at run time: IDA's callbacks (which run only inside `&mut self` calls such
+/// as [`Ida::solve`]) and the owner never use the problem at the same time.
+/// [`Ida::new`] makes an `Ida<()>` whose closures capture what they need.
 ///
 /// Fields are dropped in declaration order, which is the order the C objects
 /// must be freed in: IDA memory first, then linear solver and matrix, then
-/// vectors, then the closures, then the context last.
-pub struct Ida {
+/// vectors, then the closures and the problem, then the context last.
+pub struct Ida<P = ()> {
     mem: IdaMem,
     linear: Option<LinearSystem>,
     yy: NVector,
@@ -404,9 +415,11 @@ pub struct Ida {
     /// `started`: IDA would use them without their setup, so `solve` and
     /// `calc_ic` refuse until `reinit`.
     restart_required: Option<&'static str>,
+    /// The type of the problem boxed in `user_data.problem`.
+    problem: PhantomData<P>,
 }
 
-impl std::fmt::Debug for Ida {
+impl<P> std::fmt::Debug for Ida<P> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Ida")
             .field("n", &self.n)
@@ -453,9 +466,94 @@ impl Ida {
     /// Tolerances ([`Ida::set_tolerances`]) and a linear solver
     /// ([`Ida::set_dense_solver`] or [`Ida::set_klu_solver`]) must be set
     /// before [`Ida::solve`].
-    pub fn new<F>(t0: f64, y0: &[f64], yp0: &[f64], residual: F) -> Result<Ida, Error>
+    pub fn new<F>(t0: f64, y0: &[f64], yp0: &[f64], mut residual: F) -> Result<Ida, Error>
     where
         F: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    {
+        Ida::with_problem(t0, y0, yp0, (), move |_: &mut (), t, y, yp, r| residual(t, y, yp, r))
+    }
+
+    /// Dense direct solver; `None` = IDA's internal difference-quotient
+    /// Jacobian. Replaces (and frees) any previous linear solver.
+    ///
+    /// IDA initialises its linear solver only once, before the first step
+    /// after `IDAInit`/`IDAReInit`; a solver replaced after `calc_ic`/`solve`
+    /// would be used uninitialised, so `solve`/`calc_ic` then return
+    /// [`Error::Invalid`] until [`Ida::reinit`] is called.
+    pub fn set_dense_solver(&mut self, jac: Option<DenseJacFn>) -> Result<(), Error> {
+        match jac {
+            Some(mut j) => self.set_problem_dense_solver(move |_: &mut (), a, m| j(a, m)),
+            None => {
+                self.clear_slots();
+                let system = self.new_dense_system()?;
+                self.attach_linear_system(system)
+            }
+        }
+    }
+
+    /// Dense direct solver with a statically dispatched Jacobian closure
+    /// (same as `set_dense_solver(Some(Box::new(jac)))` without the box).
+    pub fn set_dense_solver_with<J>(&mut self, mut jac: J) -> Result<(), Error>
+    where
+        J: FnMut(&JacArgs, &mut DenseMatrixMut) -> CallbackResult + 'static,
+    {
+        self.set_problem_dense_solver(move |_: &mut (), a, m| jac(a, m))
+    }
+
+    /// KLU sparse solver (CSC) with a user Jacobian that fills `values`
+    /// (len nnz, zeroed before the call) in the pattern's order. Replaces (and
+    /// frees) any previous linear solver.
+    pub fn set_klu_solver<J>(&mut self, pattern: SparsePattern, jac: J) -> Result<(), Error>
+    where
+        J: FnMut(&JacArgs, &mut [f64]) -> CallbackResult + 'static,
+    {
+        self.set_klu_solver_with_format(pattern, SparseFormat::Csc, jac)
+    }
+
+    /// KLU sparse solver with an explicit storage format. With
+    /// [`SparseFormat::Csr`] the pattern describes rows (`col_ptr` = row
+    /// pointers, `row_idx` = column indices) and `values` is in row order;
+    /// KLU then solves with the transposed factorisation, like SUNDIALS'
+    /// `idaRoberts_klu.c` example does.
+    pub fn set_klu_solver_with_format<J>(
+        &mut self,
+        pattern: SparsePattern,
+        format: SparseFormat,
+        mut jac: J,
+    ) -> Result<(), Error>
+    where
+        J: FnMut(&JacArgs, &mut [f64]) -> CallbackResult + 'static,
+    {
+        self.set_problem_klu_solver(pattern, format, move |_: &mut (), a, v| jac(a, v))
+    }
+
+    /// `IDARootInit`: find roots of the `nroots` functions g(t, y, yp, gout).
+    /// `nroots = 0` disables root finding. Root functions cannot ask for a
+    /// retry: [`CallbackError::Recoverable`] ends the integration with
+    /// [`Error::Callback`], like `Fatal`. Changing the number of root
+    /// functions resets the directions to "both". Changing the root functions
+    /// after `calc_ic`/`solve` requires [`Ida::reinit`] before solving again
+    /// (IDA only initialises root finding on its first step).
+    pub fn set_roots<G>(&mut self, nroots: usize, mut g: G) -> Result<(), Error>
+    where
+        G: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+    {
+        self.set_problem_roots(nroots, move |_: &mut (), t, y, yp, out| g(t, y, yp, out))
+    }
+}
+
+impl<P: 'static> Ida<P> {
+    /// Create the integrator (`IDACreate` + `IDAInit`) for F(t, y, y') = 0
+    /// that owns `problem`: the residual closure `residual(problem, t, y, yp,
+    /// r)` fills `r`, and the Jacobian closures
+    /// ([`Ida::set_problem_dense_solver`], [`Ida::set_problem_klu_solver`])
+    /// get the problem too.
+    ///
+    /// Tolerances ([`Ida::set_tolerances`]) and a linear solver must be set
+    /// before [`Ida::solve`].
+    pub fn with_problem<F>(t0: f64, y0: &[f64], yp0: &[f64], problem: P, residual: F) -> Result<Ida<P>, Error>
+    where
+        F: FnMut(&mut P, f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
     {
         let n = y0.len();
         if n == 0 {
@@ -470,6 +568,7 @@ impl Ida {
         yp.as_mut_slice().copy_from_slice(yp0);
         let user_data = UserDataOwner::new(UserData {
             n,
+            problem: Erased::new(problem),
             residual: Erased::new(residual),
             nroots: 0,
             roots: None,
@@ -492,17 +591,19 @@ impl Ida {
             stop: StopTime::Unset,
             started: false,
             restart_required: None,
+            problem: PhantomData,
         };
         let ud = ida.user_data.ptr().cast();
         ida.capture_errors(ud)?;
         // SAFETY: `mem` is live; the residual trampoline is instantiated with
-        // the closure type stored in `user_data.residual`, whose boxed block
+        // the closure type stored in `user_data.residual` and the problem type
+        // stored in `user_data.problem`, whose boxed blocks
         // outlives the IDA memory (field order), and the vectors are live
         // serial vectors of length n (IDA copies them).
         let flag = unsafe {
             sys::IDAInit(
                 ida.mem.raw(),
-                Some(callbacks::residual_trampoline::<F>),
+                Some(callbacks::residual_trampoline::<F, P>),
                 t0,
                 ida.yy.raw(),
                 ida.yp.raw(),
@@ -557,6 +658,32 @@ impl Ida {
     /// Number of unknowns.
     pub fn n(&self) -> usize {
         self.n
+    }
+
+    /// The problem the callbacks work on.
+    pub fn problem(&self) -> &P {
+        // SAFETY: `user_data.problem` was built from a `P` in `with_problem`
+        // and is never replaced; callbacks, the only other users, run
+        // inside calls that borrow `self` mutably, so none runs while this
+        // shared borrow lives. The problem's allocation is disjoint from
+        // `UserData`, which `&self` methods may still write (`clear_slots`).
+        unsafe { &*(*self.ud()).problem.ptr.cast::<P>() }
+    }
+
+    /// The problem, mutably, between IDA calls.
+    pub fn problem_mut(&mut self) -> &mut P {
+        // SAFETY: as in `problem`; `&mut self` excludes every other borrow of
+        // the problem (through `problem`, `solution_mut` or a callback).
+        unsafe { &mut *(*self.ud()).problem.ptr.cast::<P>() }
+    }
+
+    /// The problem, mutably, with the current `y()` and `yp()`: for
+    /// evaluating the problem at IDA's current solution.
+    pub fn solution_mut(&mut self) -> (&mut P, &[f64], &[f64]) {
+        // SAFETY: as in `problem_mut`; the vectors' data are separate
+        // allocations owned by `yy` and `yp`, disjoint from the problem's.
+        let p = unsafe { &mut *(*self.ud()).problem.ptr.cast::<P>() };
+        (p, self.yy.as_slice(), self.yp.as_slice())
     }
 
     fn ud(&self) -> *mut UserData {
@@ -700,73 +827,41 @@ impl Ida {
         Ok(LinearSystem { solver, matrix })
     }
 
-    /// Dense direct solver; `None` = IDA's internal difference-quotient
-    /// Jacobian. Replaces (and frees) any previous linear solver.
-    ///
-    /// IDA initialises its linear solver only once, before the first step
-    /// after `IDAInit`/`IDAReInit`; a solver replaced after `calc_ic`/`solve`
-    /// would be used uninitialised, so `solve`/`calc_ic` then return
-    /// [`Error::Invalid`] until [`Ida::reinit`] is called.
-    pub fn set_dense_solver(&mut self, jac: Option<DenseJacFn>) -> Result<(), Error> {
-        self.clear_slots();
-        let system = self.new_dense_system()?;
-        self.attach_linear_system(system)?;
-        match jac {
-            Some(j) => self.register_dense_jac(j),
-            None => Ok(()),
-        }
-    }
-
-    /// Dense direct solver with a statically dispatched Jacobian closure
-    /// (same as `set_dense_solver(Some(Box::new(jac)))` without the box).
-    pub fn set_dense_solver_with<J>(&mut self, jac: J) -> Result<(), Error>
+    /// Dense direct solver with a Jacobian closure `jac(problem, args,
+    /// matrix)`. Replaces (and frees) any previous linear solver; see
+    /// [`Ida::set_dense_solver`] for replacing it after the start.
+    pub fn set_problem_dense_solver<J>(&mut self, jac: J) -> Result<(), Error>
     where
-        J: FnMut(&JacArgs, &mut DenseMatrixMut) -> CallbackResult + 'static,
+        J: FnMut(&mut P, &JacArgs, &mut DenseMatrixMut) -> CallbackResult + 'static,
     {
         self.clear_slots();
         let system = self.new_dense_system()?;
         self.attach_linear_system(system)?;
-        self.register_dense_jac(jac)
-    }
-
-    fn register_dense_jac<J>(&mut self, jac: J) -> Result<(), Error>
-    where
-        J: FnMut(&JacArgs, &mut DenseMatrixMut) -> CallbackResult + 'static,
-    {
         // SAFETY: `mem` is live with a dense n x n matrix attached; the
-        // trampoline is instantiated with `J`, and the slot is empty (reset by
+        // trampoline is instantiated with `J` and with `P`, the type of the
+        // boxed problem (fixed by `Ida<P>`), and the slot is empty (reset by
         // `attach_linear_system`) until the registration succeeded, so IDA
         // never calls the trampoline with a closure of another type.
-        let flag = unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::dense_jac_trampoline::<J>)) };
+        let flag = unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::dense_jac_trampoline::<J, P>)) };
         self.check_ls("IDASetJacFn", flag)?;
         // SAFETY: no callback runs here.
         unsafe { (*self.ud()).jac = Some(Erased::new(jac)) };
         Ok(())
     }
 
-    /// KLU sparse solver (CSC) with a user Jacobian that fills `values`
-    /// (len nnz, zeroed before the call) in the pattern's order. Replaces (and
-    /// frees) any previous linear solver.
-    pub fn set_klu_solver<J>(&mut self, pattern: SparsePattern, jac: J) -> Result<(), Error>
-    where
-        J: FnMut(&JacArgs, &mut [f64]) -> CallbackResult + 'static,
-    {
-        self.set_klu_solver_with_format(pattern, SparseFormat::Csc, jac)
-    }
-
-    /// KLU sparse solver with an explicit storage format. With
-    /// [`SparseFormat::Csr`] the pattern describes rows (`col_ptr` = row
-    /// pointers, `row_idx` = column indices) and `values` is in row order;
-    /// KLU then solves with the transposed factorisation, like SUNDIALS'
-    /// `idaRoberts_klu.c` example does.
-    pub fn set_klu_solver_with_format<J>(
+    /// KLU sparse solver with a Jacobian closure `jac(problem, args,
+    /// values)` that fills `values` (len nnz, zeroed before the call) in the
+    /// pattern's order, stored as `format` says (see
+    /// [`Ida::set_klu_solver_with_format`]). Replaces (and frees) any
+    /// previous linear solver.
+    pub fn set_problem_klu_solver<J>(
         &mut self,
         pattern: SparsePattern,
         format: SparseFormat,
         jac: J,
     ) -> Result<(), Error>
     where
-        J: FnMut(&JacArgs, &mut [f64]) -> CallbackResult + 'static,
+        J: FnMut(&mut P, &JacArgs, &mut [f64]) -> CallbackResult + 'static,
     {
         self.clear_slots();
         check_len("sparse pattern size n", pattern.n, self.n)?;
@@ -815,9 +910,11 @@ impl Ida {
         // the trampoline can be called.
         unsafe { (*self.ud()).sparse = Some(index) };
         // SAFETY: `mem` is live with the sparse matrix attached; the
-        // trampoline is instantiated with `J`, and the Jacobian slot stays
+        // trampoline is instantiated with `J` and with `P`, the type of the
+        // boxed problem, and the Jacobian slot stays
         // empty until the registration succeeded.
-        let flag = unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::sparse_jac_trampoline::<J>)) };
+        let flag =
+            unsafe { sys::IDASetJacFn(self.mem.raw(), Some(callbacks::sparse_jac_trampoline::<J, P>)) };
         self.check_ls("IDASetJacFn", flag)?;
         // SAFETY: no callback runs here.
         unsafe { (*self.ud()).jac = Some(Erased::new(jac)) };
@@ -853,16 +950,10 @@ impl Ida {
         self.check("IDASetLineSearchOffIC", flag)
     }
 
-    /// `IDARootInit`: find roots of the `nroots` functions g(t, y, yp, gout).
-    /// `nroots = 0` disables root finding. Root functions cannot ask for a
-    /// retry: [`CallbackError::Recoverable`] ends the integration with
-    /// [`Error::Callback`], like `Fatal`. Changing the number of root
-    /// functions resets the directions to "both". Changing the root functions
-    /// after `calc_ic`/`solve` requires [`Ida::reinit`] before solving again
-    /// (IDA only initialises root finding on its first step).
-    pub fn set_roots<G>(&mut self, nroots: usize, g: G) -> Result<(), Error>
+    /// [`Ida::set_roots`] with root functions `g(problem, t, y, yp, gout)`.
+    pub fn set_problem_roots<G>(&mut self, nroots: usize, g: G) -> Result<(), Error>
     where
-        G: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
+        G: FnMut(&mut P, f64, &[f64], &[f64], &mut [f64]) -> CallbackResult + 'static,
     {
         self.clear_slots();
         let nrt = c_int::try_from(nroots)
@@ -874,8 +965,9 @@ impl Ida {
             (*self.ud()).roots = None;
             (*self.ud()).nroots = 0;
         }
-        let g_fn: sys::IDARootFn = if nroots == 0 { None } else { Some(callbacks::root_trampoline::<G>) };
-        // SAFETY: `mem` is live; the trampoline matches `G`.
+        let g_fn: sys::IDARootFn = if nroots == 0 { None } else { Some(callbacks::root_trampoline::<G, P>) };
+        // SAFETY: `mem` is live; the trampoline matches `G` and the boxed
+        // problem's type `P`.
         let flag = unsafe { sys::IDARootInit(self.mem.raw(), nrt, g_fn) };
         if self.started {
             self.restart_required = Some("the root functions were changed");

@@ -365,3 +365,55 @@ fn linked_sundials_is_the_one_the_headers_came_from() {
     let major = if cfg!(feature = "vendored") { "7." } else { "6." };
     assert!(v.starts_with(major), "linked SUNDIALS {v}, expected {major}x");
 }
+
+/// The integrator owns its problem: the callbacks and the owner (between calls) share it without
+/// `Rc<RefCell>`. y' = -k y with `k` read from the problem, which the owner changes halfway, and
+/// the calls counted in it; dense and KLU.
+#[test]
+fn owned_problem_is_shared_by_callbacks_and_owner() {
+    struct Decay {
+        k: f64,
+        residuals: usize,
+        jacobians: usize,
+    }
+    for klu in [false, true] {
+        let problem = Decay { k: 1.0, residuals: 0, jacobians: 0 };
+        let mut ida = Ida::with_problem(0.0, &[1.0], &[-1.0], problem, |p: &mut Decay, _t, y, yp, r| {
+            p.residuals += 1;
+            r[0] = yp[0] + p.k * y[0];
+            Ok(())
+        })
+        .unwrap();
+        ida.set_tolerances(1e-10, Atol::Scalar(1e-12)).unwrap();
+        if klu {
+            let jac = |p: &mut Decay, a: &JacArgs, v: &mut [f64]| {
+                p.jacobians += 1;
+                v[0] = p.k + a.cj;
+                Ok(())
+            };
+            ida.set_problem_klu_solver(SparsePattern::dense(1), sundials_wrapper::SparseFormat::Csc, jac)
+                .unwrap();
+        } else {
+            ida.set_problem_dense_solver(|p: &mut Decay, a: &JacArgs, m: &mut DenseMatrixMut| {
+                p.jacobians += 1;
+                m.set(0, 0, p.k + a.cj);
+                Ok(())
+            })
+            .unwrap();
+        }
+        ida.solve(1.0, Task::Normal).unwrap();
+        let y1 = ida.y()[0];
+        assert!(rel_err(y1, (-1.0f64).exp()) < 1e-7, "y(1) = {y1}");
+        let st = ida.stats().unwrap();
+        assert_eq!(ida.problem().residuals as i64, st.residual_evals);
+        assert_eq!(ida.problem().jacobians as i64, st.jacobian_evals);
+        // The owner changes the rate between calls; the callbacks see it.
+        ida.problem_mut().k = 2.0;
+        let (p, y, _) = ida.solution_mut();
+        assert_eq!((p.k, y[0]), (2.0, y1));
+        ida.reinit(1.0, &[y1], &[-2.0 * y1]).unwrap();
+        ida.solve(2.0, Task::Normal).unwrap();
+        let exact = (-1.0f64 - 2.0).exp();
+        assert!(rel_err(ida.y()[0], exact) < 1e-6, "y(2) = {} vs {exact}", ida.y()[0]);
+    }
+}

@@ -1,0 +1,129 @@
+//! Events: a surface offered to its component (a switch, a limit of its physics, chattering),
+//! the time events at a step's end, and the log.
+
+use kirchhoff_model::{Direction, Limit};
+
+use crate::error::Fail;
+use crate::run::Run;
+use crate::{Event, SolveError};
+
+impl Run<'_> {
+    /// A surface crossed: let its component switch; log; watch for chattering with the surface's
+    /// `recent` switching times.
+    pub(crate) fn surface_event(
+        &mut self,
+        s: usize,
+        d: Direction,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        recent: &mut Vec<f64>,
+    ) -> Result<bool, Fail> {
+        let (comp, local, sname, limit) = {
+            let si = &self.ida.problem().dae.surfaces[s];
+            (si.comp, si.local, si.name, si.limit)
+        };
+        if let Some(limit) = limit {
+            if d == Direction::Falling {
+                self.limit_crossed(s, limit, t)?;
+            }
+            return Ok(false);
+        }
+        // A reversal within a few nanoseconds of the surface's last switch is round-off at the
+        // restart point (|g| ~ 1e-7 of its scale after re-initialisation), not physics: ignore it.
+        // The mode stays as switched; the next genuine crossing is found as usual.
+        let flicker = 1e-9 * (self.opts.stop - self.opts.start).abs().max(1.0);
+        if let Some(&(tl, dl)) = self.last_switch.get(&s) {
+            if dl != d && t - tl < flicker {
+                self.summary.flickers_ignored += 1;
+                return Ok(false);
+            }
+        }
+        let what = self.ida.problem_mut().dae.on_surface(comp, local, d, t, y, yp);
+        let Some(what) = what else { return Ok(false) };
+        self.last_switch.insert(s, (t, d));
+        let component = self.ida.problem().dae.comps[comp].name.clone();
+        recent.push(t);
+        let w = self.opts.chatter_window;
+        recent.retain(|&x| t - x <= w);
+        if recent.len() > self.opts.chatter_count {
+            let surface = sname.to_string();
+            let e = SolveError::Chattering { t, component, surface, count: recent.len(), window: w };
+            return Err((e, self.stats_so_far()));
+        }
+        self.log(Event { t, component, event: what.to_string(), direction: d.sign() })?;
+        Ok(true)
+    }
+
+    /// Limit surface `s` is below zero at `t`: an error, or for a pressure that the run allows
+    /// to go negative, a warning the first time.
+    pub(crate) fn limit_crossed(&mut self, s: usize, limit: Limit, t: f64) -> Result<(), Fail> {
+        let (component, type_name, surface) = {
+            let dae = &self.ida.problem().dae;
+            let si = &dae.surfaces[s];
+            let c = &dae.comps[si.comp];
+            (c.name.clone(), c.type_name, si.name.to_string())
+        };
+        if limit == Limit::Pressure && self.opts.allow_negative_pressure {
+            if !self.warned.contains(&s) {
+                self.warned.push(s);
+                self.summary.warnings.push(format!(
+                    "{type_name} `{component}`: {surface} went negative at t = {t:.9} s (allowed by the run's settings)"
+                ));
+            }
+            return Ok(());
+        }
+        Err((SolveError::Domain { t, component, type_name, surface }, self.stats_so_far()))
+    }
+
+    /// At a step that ended on a time event: the events of this instant, then one restart with
+    /// them and with the surfaces that switched at the step's end (`end_fired`).
+    pub(crate) fn time_events_at_stop(&mut self, end_fired: &[usize]) -> Result<(), Fail> {
+        let t = self.t;
+        let mut changed = !end_fired.is_empty();
+        while self.next_te < self.time_events.len() && self.time_events[self.next_te] <= t {
+            let (what, component) = {
+                let dae = &mut self.ida.problem_mut().dae;
+                let what = dae.on_time_event(self.next_te);
+                (what, dae.comps[dae.time_events[self.next_te].comp].name.clone())
+            };
+            self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
+            self.next_te += 1;
+            changed = true;
+            // A time event changes the inputs' law (a table's breakpoint): a surface may turn back
+            // at this instant (a ramp touching a limit and leaving it), which is physics, not the
+            // round-off flicker of a restart.
+            self.last_switch.clear();
+        }
+        if changed && t < self.opts.stop {
+            let next = self.next_target();
+            let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
+            self.restart(t, &y, &yp, next, end_fired)?;
+            self.restarted_at(t);
+        }
+        Ok(())
+    }
+
+    /// Logs an event to the sink and the summary.
+    pub(crate) fn log(&mut self, e: Event) -> Result<(), Fail> {
+        self.sink.event(&e).map_err(|er| (er.into(), None))?;
+        self.summary.events.push(e);
+        Ok(())
+    }
+
+    /// Surface values at `(t, y, yp)` in the current modes (taken before a switch, to compare with).
+    pub(crate) fn surfaces_at(&mut self, t: f64, y: &[f64], yp: &[f64]) -> Vec<f64> {
+        let dae = &mut self.ida.problem_mut().dae;
+        let mut g = vec![0.0; dae.surfaces.len()];
+        dae.surface_values(t, y, yp, &mut g);
+        g
+    }
+
+    /// Surface values at IDA's current point, time `t`.
+    pub(crate) fn surfaces_at_solution(&mut self, t: f64) -> Vec<f64> {
+        let (p, y, yp) = self.ida.solution_mut();
+        let mut g = vec![0.0; p.dae.surfaces.len()];
+        p.dae.surface_values(t, y, yp, &mut g);
+        g
+    }
+}

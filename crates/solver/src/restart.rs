@@ -1,0 +1,131 @@
+//! Consistent values and modes: at the start of the run and after every switch.
+
+use kirchhoff_model::Direction;
+use sundials_wrapper::IcMode;
+
+use crate::error::Fail;
+use crate::run::Run;
+use crate::summary::add_stats;
+use crate::SolveError;
+
+impl Run<'_> {
+    /// At the start: consistent initial values, modes that agree with them, the limits the start
+    /// is already past, and the first row.
+    pub(crate) fn initialise(&mut self) -> Result<(), Fail> {
+        let o = self.opts;
+        let nsurf = self.g_prev.len();
+        let first_target = self.next_target();
+        let tout1 = o.start + (first_target - o.start).min(o.output_step.unwrap_or(f64::INFINITY));
+        self.consistent_init(tout1, o.start)?;
+        // The modes were chosen from the guesses; the consistent values may put a kink on its other
+        // side (a dead zone fed by an algebraic signal): choose again from them until they agree.
+        for _ in 0..=nsurf {
+            let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
+            let dae = &mut self.ida.problem_mut().dae;
+            let before = dae.modes.clone();
+            dae.init_modes(o.start, &y, &yp);
+            if dae.modes == before {
+                break;
+            }
+            let st = self.ida.stats().map_err(|e| self.fail(e))?;
+            self.acc = add_stats(self.acc, st);
+            self.ida.reinit(o.start, &y, &yp).map_err(|e| self.fail(e))?;
+            self.consistent_init(tout1, o.start)?;
+        }
+        // A limit already below zero at the start (a chamber that begins with no volume).
+        let g0 = self.surfaces_at_solution(o.start);
+        let limits: Vec<(usize, kirchhoff_model::Limit)> = {
+            let d = &self.ida.problem().dae;
+            (0..nsurf).filter_map(|s| d.surfaces[s].limit.filter(|_| g0[s] < 0.0).map(|l| (s, l))).collect()
+        };
+        for (s, l) in limits {
+            self.limit_crossed(s, l, o.start)?;
+        }
+        self.emit_upto(o.start, true, true)?;
+        self.restarted_at(o.start);
+        Ok(())
+    }
+
+    /// The loop's surfaces and the scan's history start again at `t`, IDA's current point.
+    pub(crate) fn restarted_at(&mut self, t: f64) {
+        self.g_prev = self.surfaces_at_solution(t);
+        self.scan.seed(t, &self.g_prev);
+    }
+
+    /// After a mode switch at `t`: re-initialise IDA from `(y, yp)`, recompute consistent algebraic
+    /// variables and derivatives, and choose the modes again from the new values: every surface
+    /// (but those that just fired, which sit at zero up to round-off) is offered to its component
+    /// with the side it is on, and a component whose mode disagrees with that side switches
+    /// ([`kirchhoff_model::Component::on_surface`]). Repeat while a switch changes the values
+    /// (a jump through a kink, or across a whole band: a saturation hit by a step command).
+    pub(crate) fn restart(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        next: f64,
+        just_fired: &[usize],
+    ) -> Result<(), Fail> {
+        let nsurf = self.g_prev.len();
+        let mut g_after = vec![0.0; nsurf];
+        let h = (next - t).min(self.opts.output_step.unwrap_or(f64::INFINITY)).max(1e-12 * t.abs().max(1.0));
+        let mut skip: Vec<usize> = just_fired.to_vec();
+        let (mut y, mut yp) = (y.to_vec(), yp.to_vec());
+        for _ in 0..=nsurf.max(1) {
+            let st = self.ida.stats().map_err(|e| self.fail(e))?;
+            self.acc = add_stats(self.acc, st);
+            self.ida.reinit(t, &y, &yp).map_err(|e| self.fail(e))?;
+            self.consistent_init(t + h, t)?;
+            y.copy_from_slice(self.ida.y());
+            yp.copy_from_slice(self.ida.yp());
+            self.ida.problem_mut().dae.surface_values(t, &y, &yp, &mut g_after);
+            let mut changed = Vec::new();
+            for (s, &g) in g_after.iter().enumerate() {
+                if skip.contains(&s) {
+                    continue;
+                }
+                let dir = match g {
+                    g if g > 0.0 => Direction::Rising,
+                    g if g < 0.0 => Direction::Falling,
+                    _ => continue,
+                };
+                // Switches chosen from the side a surface is on are not crossings: they do not
+                // count towards its chattering.
+                if self.surface_event(s, dir, t, &y, &yp, &mut Vec::new())? {
+                    changed.push(s);
+                }
+            }
+            if changed.is_empty() {
+                return Ok(());
+            }
+            skip.extend(changed);
+        }
+        Ok(())
+    }
+
+    /// `IDACalcIC` at `t` towards `tout1`: algebraic unknowns and the states' derivatives from
+    /// the states.
+    pub(crate) fn consistent_init(&mut self, tout1: f64, t: f64) -> Result<(), Fail> {
+        // IDACalcIC's line search can stall on round-off when the tolerances are tight and a jump
+        // (a load step) is large; a plain Newton iteration from the same guess then converges.
+        let first = self.ida.calc_ic(IcMode::YaYdp, tout1);
+        let result = match first {
+            Ok(()) => Ok(()),
+            Err(e) => {
+                let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
+                let retried = self
+                    .ida
+                    .set_line_search_off_ic(true)
+                    .and_then(|()| self.ida.reinit(t, &y, &yp))
+                    .and_then(|()| self.ida.calc_ic(IcMode::YaYdp, tout1));
+                let _ = self.ida.set_line_search_off_ic(false);
+                retried.map_err(|_| e)
+            }
+        };
+        result.map_err(|e| {
+            let hint =
+                self.hint().unwrap_or_else(|| "no consistent initial conditions were found".to_string());
+            (SolveError::Ida { t, source: e, hint: Some(hint) }, self.ida.stats().ok())
+        })
+    }
+}

@@ -1,0 +1,385 @@
+//! Event location: which surfaces crossed zero in the last step, and where.
+//!
+//! A surface crosses at a sign change between the step's ends ([`crossed`]), when it leaves an
+//! exact zero ([`left_zero`]), or inside the step and back ([`Scan::screen`], [`Scan::find`]).
+//! Every crossing is located by one bisection on IDA's interpolant ([`Scan::bisect`]).
+
+use kirchhoff_model::Direction;
+use sundials_wrapper::Ida;
+
+use crate::ida::Problem;
+
+/// Whether a surface at `a` has crossed zero when it is at `g`: a sign change. A surface that
+/// only reaches zero has not crossed yet: if it goes on, it leaves zero on the other side at the
+/// start of the next interval ([`left_zero`]); if it turns back (a signal touching a limit at a
+/// breakpoint), nothing switches.
+pub(crate) fn crossed(a: f64, g: f64) -> bool {
+    (a < 0.0 && g > 0.0) || (a > 0.0 && g < 0.0)
+}
+
+/// Whether a surface that was exactly zero at `a` has left zero by `g`: it moves into the
+/// region on that side, and a mode chosen on the boundary (a ramp starting at a dead zone's
+/// edge, `max(ramp, 0)` from 0) must follow it from the boundary on.
+pub(crate) fn left_zero(a: f64, g: f64) -> bool {
+    a == 0.0 && g != 0.0
+}
+
+/// Looks for surface crossings inside the last step, on IDA's interpolating polynomial.
+///
+/// Signs compared at the ends of a step miss a surface that crosses zero and comes back within
+/// it. When the screen ([`Scan::screen`]) suspects one, the interval `[t_lo, t_hi]` is sampled at
+/// [`Scan::SAMPLES`] points; a surface with a sign change between samples — or with an interior
+/// extremum that a golden-section search on the interpolant pushes across zero — crossed inside
+/// the step. The first such crossing is located by bisection on the interpolant.
+pub(crate) struct Scan {
+    /// The last step ends since the last restart, oldest first (at most [`Scan::HISTORY`]), and
+    /// the surfaces there.
+    hist_t: Vec<f64>,
+    hist_g: Vec<Vec<f64>>,
+    /// Each surface's rate at the last step end (from the polynomial through the history).
+    rate: Vec<f64>,
+    /// Steps that the screen sent to the full scan, and steps screened.
+    pub(crate) scanned: usize,
+    pub(crate) screened: usize,
+    /// The state at the last point evaluated (a located crossing).
+    pub(crate) y: Vec<f64>,
+    pub(crate) yp: Vec<f64>,
+    g: Vec<Vec<f64>>,
+    ts: Vec<f64>,
+    gtmp: Vec<f64>,
+}
+
+impl Scan {
+    const SAMPLES: usize = 8;
+    const HISTORY: usize = 4;
+
+    pub(crate) fn new(n: usize, nsurf: usize) -> Self {
+        Scan {
+            hist_t: Vec::with_capacity(Self::HISTORY),
+            hist_g: Vec::with_capacity(Self::HISTORY),
+            rate: vec![0.0; nsurf],
+            scanned: 0,
+            screened: 0,
+            y: vec![0.0; n],
+            yp: vec![0.0; n],
+            g: vec![vec![0.0; nsurf]; Self::SAMPLES + 1],
+            ts: vec![0.0; Self::SAMPLES + 1],
+            gtmp: vec![0.0; nsurf],
+        }
+    }
+
+    /// Forgets the past step ends (after a restart).
+    pub(crate) fn reset(&mut self) {
+        self.hist_t.clear();
+        self.hist_g.clear();
+    }
+
+    /// Starts the history at a restart point.
+    pub(crate) fn seed(&mut self, t: f64, g: &[f64]) {
+        self.reset();
+        self.hist_t.push(t);
+        self.hist_g.push(g.to_vec());
+    }
+
+    /// The first crossing in `(t_lo, t_hi]` of the surfaces `crossing`, whose signs at the ends
+    /// (`g_lo`, `g_hi`) differ: bisection on IDA's interpolant to a few ulps of `t`, for the
+    /// earliest time by which any of them has crossed. Returns that time and every surface that
+    /// has crossed by then, with its direction; the state there is in `self.y`, `self.yp`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn locate(
+        &mut self,
+        ida: &mut Ida<Problem>,
+        t_lo: f64,
+        t_hi: f64,
+        g_lo: &[f64],
+        g_hi: &[f64],
+        crossing: &[usize],
+    ) -> Result<(f64, Vec<(usize, Direction)>), sundials_wrapper::Error> {
+        let (b, moved) =
+            self.bisect(ida, t_lo, t_hi, 80, |g| !crossing.iter().any(|&s| crossed(g_lo[s], g[s])))?;
+        // The state (and the surfaces) at `b`.
+        if !moved {
+            self.gtmp.copy_from_slice(g_hi);
+        } else {
+            self.eval(ida, b)?;
+        }
+        ida.dky(b, 0, &mut self.y)?;
+        ida.dky(b, 1, &mut self.yp)?;
+        let mut fired: Vec<(usize, Direction)> = crossing
+            .iter()
+            .filter(|&&s| crossed(g_lo[s], self.gtmp[s]))
+            .map(|&s| (s, if g_lo[s] < 0.0 { Direction::Rising } else { Direction::Falling }))
+            .collect();
+        if fired.is_empty() {
+            // Round-off between the interpolant and the step's own solution at `t_hi`.
+            fired = crossing
+                .iter()
+                .map(|&s| (s, if g_lo[s] < 0.0 { Direction::Rising } else { Direction::Falling }))
+                .collect();
+        }
+        Ok((b, fired))
+    }
+
+    /// Cheap screen of the step `[t_lo, t_hi]` whose end has the surfaces `g_end`. Each surface
+    /// with the same sign at both ends gets the polynomial through its values at the last three or
+    /// four step ends (computed for the sign test anyway: no extra evaluation). Only when that
+    /// curve, as a cubic Hermite over the step, turns towards zero by at least half of the nearer
+    /// end's distance is the step scanned on IDA's interpolant ([`Scan::find`]). The first two
+    /// steps after a restart, which have no such history, are always scanned.
+    pub(crate) fn screen(
+        &mut self,
+        ida: &mut Ida<Problem>,
+        t_lo: f64,
+        t_hi: f64,
+        g_end: &[f64],
+    ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
+        let h = t_hi - t_lo;
+        // The previous step's end is this step's start (up to the rounding of tn − h).
+        let continues = self.hist_t.last().is_some_and(|&t0| (t0 - t_lo).abs() <= 1e-9 * h);
+        if !continues {
+            self.reset();
+        }
+        let mut g = if self.hist_g.len() == Self::HISTORY {
+            self.hist_t.remove(0);
+            self.hist_g.remove(0)
+        } else {
+            vec![0.0; self.gtmp.len()]
+        };
+        g.copy_from_slice(g_end);
+        self.hist_t.push(t_hi);
+        self.hist_g.push(g);
+        self.screened += 1;
+        let k = self.hist_t.len();
+        let suspicious = k < 3 || {
+            let ts = &self.hist_t;
+            // The rate at node `j` of the polynomial through all `k` nodes (Lagrange form):
+            // ṗ(t_j) = Σ_i g_i·L_i'(t_j), with weights computed once for all surfaces.
+            let weights = |j: usize| {
+                let mut w = [0.0f64; Self::HISTORY];
+                for (i, wi) in w.iter_mut().enumerate().take(k) {
+                    *wi = if i == j {
+                        (0..k).filter(|&m| m != j).map(|m| 1.0 / (ts[j] - ts[m])).sum::<f64>()
+                    } else {
+                        let mut c = 1.0 / (ts[i] - ts[j]);
+                        for m in (0..k).filter(|&m| m != i && m != j) {
+                            c *= (ts[j] - ts[m]) / (ts[i] - ts[m]);
+                        }
+                        c
+                    };
+                }
+                w
+            };
+            let rate_at = |w: &[f64; Self::HISTORY], s: usize| -> f64 {
+                w.iter().zip(&self.hist_g).map(|(wi, g)| wi * g[s]).sum()
+            };
+            // The start's rate is the one computed when it was the end of the previous step
+            // (from the nodes up to it); right after the history has grown to three, from those.
+            let w_end = weights(k - 1);
+            if k == 3 {
+                let w_start = weights(k - 2);
+                for s in 0..self.rate.len() {
+                    self.rate[s] = rate_at(&w_start, s);
+                }
+            }
+            let (g0, g1) = (&self.hist_g[k - 2], &self.hist_g[k - 1]);
+            let mut any = false;
+            for s in 0..g1.len() {
+                let (a, b) = (g0[s], g1[s]);
+                let r1 = rate_at(&w_end, s);
+                let r0 = std::mem::replace(&mut self.rate[s], r1);
+                if any || a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
+                    continue; // IDA itself reports sign changes at the step ends.
+                }
+                let side = a.signum();
+                let (da, db) = (r0 * h * side, r1 * h * side);
+                let (a, b) = (a * side, b * side);
+                // The Hermite basis functions of the slopes stay within ±4/27 on [0, 1], so the
+                // curve cannot come nearer to zero than min(a, b) − 4/27·(|da| + |db|).
+                if 4.0 / 27.0 * (da.abs() + db.abs()) < 0.5 * a.min(b) {
+                    continue;
+                }
+                // Hermite cubic p(u) on [0, 1]; its minimum over the interior extrema.
+                let c3 = 2.0 * a - 2.0 * b + da + db;
+                let c2 = -3.0 * a + 3.0 * b - 2.0 * da - db;
+                let p = |u: f64| ((c3 * u + c2) * u + da) * u + a;
+                let (qa, qb, qc) = (3.0 * c3, 2.0 * c2, da);
+                let mut lowest = a.min(b);
+                let mut consider = |u: f64| {
+                    if u > 0.0 && u < 1.0 {
+                        lowest = lowest.min(p(u));
+                    }
+                };
+                if qa.abs() < 1e-300 {
+                    if qb != 0.0 {
+                        consider(-qc / qb);
+                    }
+                } else {
+                    let disc = qb * qb - 4.0 * qa * qc;
+                    if disc >= 0.0 {
+                        let r = disc.sqrt();
+                        consider((-qb + r) / (2.0 * qa));
+                        consider((-qb - r) / (2.0 * qa));
+                    }
+                }
+                any = lowest <= 0.5 * a.min(b);
+            }
+            any
+        };
+        if !suspicious {
+            return Ok(None);
+        }
+        self.scanned += 1;
+        self.find(ida, t_lo, t_hi)
+    }
+
+    /// Surfaces at time `t` on the interpolant, into `self.gtmp` (state into `self.y`, `self.yp`).
+    fn eval(&mut self, ida: &mut Ida<Problem>, t: f64) -> Result<(), sundials_wrapper::Error> {
+        // Surfaces may read derivatives (through substituted unknowns such as a capacitor's
+        // current C·v̇): interpolate both.
+        ida.dky(t, 0, &mut self.y)?;
+        ida.dky(t, 1, &mut self.yp)?;
+        ida.problem_mut().dae.surface_values(t, &self.y, &self.yp, &mut self.gtmp);
+        Ok(())
+    }
+
+    fn g_at(&mut self, ida: &mut Ida<Problem>, t: f64, s: usize) -> Result<f64, sundials_wrapper::Error> {
+        self.eval(ida, t)?;
+        Ok(self.gtmp[s])
+    }
+
+    /// The earliest time in `(a, b]` at which the surfaces on IDA's interpolant have crossed:
+    /// `before(g)` says they have not yet (true at `a`, false at `b`). Bisection to a few ulps of the time
+    /// or at most `rounds` halvings (which decide alone when the bracket starts at t = 0, where
+    /// the relative criterion never holds). Returns that time and whether it is a bisection point
+    /// rather than `b` itself. `self.y`, `self.yp`, `self.gtmp` hold the last point evaluated,
+    /// which need not be the one returned.
+    fn bisect(
+        &mut self,
+        ida: &mut Ida<Problem>,
+        mut a: f64,
+        mut b: f64,
+        rounds: usize,
+        before: impl Fn(&[f64]) -> bool,
+    ) -> Result<(f64, bool), sundials_wrapper::Error> {
+        let mut moved = false;
+        for _ in 0..rounds {
+            if b - a <= 4.0 * f64::EPSILON * b.abs().max(1e-300) {
+                break;
+            }
+            let c = 0.5 * (a + b);
+            self.eval(ida, c)?;
+            if before(&self.gtmp) {
+                a = c;
+            } else {
+                b = c;
+                moved = true;
+            }
+        }
+        Ok((b, moved))
+    }
+
+    /// The first crossing strictly inside `(t_lo, t_hi)` of a surface whose signs at both ends
+    /// agree: `(t, surface, direction)`, with `self.y`, `self.yp` the state there.
+    pub(crate) fn find(
+        &mut self,
+        ida: &mut Ida<Problem>,
+        t_lo: f64,
+        t_hi: f64,
+    ) -> Result<Option<(f64, usize, Direction)>, sundials_wrapper::Error> {
+        let m = Self::SAMPLES;
+        if t_hi <= t_lo {
+            return Ok(None);
+        }
+        for k in 0..=m {
+            let t = t_lo + (t_hi - t_lo) * k as f64 / m as f64;
+            self.ts[k] = t;
+            self.eval(ida, t)?;
+            self.g[k].copy_from_slice(&self.gtmp);
+        }
+        let nsurf = self.gtmp.len();
+        let mut best: Option<(f64, f64, usize)> = None; // (a, b, surface): sign change in [a, b]
+        for s in 0..nsurf {
+            let g0 = self.g[0][s];
+            let gm = self.g[m][s];
+            if g0 == 0.0 || (g0 > 0.0) != (gm > 0.0) || gm == 0.0 {
+                continue; // IDA reports (or just reported) this one.
+            }
+            let side = g0.signum();
+            // Sign change between samples.
+            let mut bracket =
+                (1..=m).find(|&k| self.g[k][s] * side <= 0.0).map(|k| (self.ts[k - 1], self.ts[k]));
+            if bracket.is_none() {
+                bracket = self.hidden_crossing(ida, s, side, t_hi)?;
+            }
+            if let Some((a, b)) = bracket {
+                if best.is_none_or(|(ba, _, _)| a < ba) {
+                    best = Some((a, b, s));
+                }
+            }
+        }
+        let Some((a, b, s)) = best else { return Ok(None) };
+        let side = self.g[0][s].signum();
+        // Keep `a` on the original side.
+        let (b, _) = self.bisect(ida, a, b, 60, |g| g[s] * side > 0.0)?;
+        self.eval(ida, b)?;
+        ida.dky(b, 1, &mut self.yp)?;
+        let dir = if side < 0.0 { Direction::Rising } else { Direction::Falling };
+        Ok(Some((b, s, dir)))
+    }
+
+    /// For surface `s` on the `side` of zero at every sample of the step: the sample closest to
+    /// zero may sit next to a hidden crossing. Refines the extremum between its neighbours
+    /// (clipped to the step) by golden-section search on the interpolant and returns a bracket
+    /// `(sample before, point past zero)` if the extremum crosses.
+    fn hidden_crossing(
+        &mut self,
+        ida: &mut Ida<Problem>,
+        s: usize,
+        side: f64,
+        t_hi: f64,
+    ) -> Result<Option<(f64, f64)>, sundials_wrapper::Error> {
+        let m = Self::SAMPLES;
+        let k = (0..=m).min_by(|&a, &b| (self.g[a][s] * side).total_cmp(&(self.g[b][s] * side)));
+        // Only worth it when that sample is within about one sample-to-sample change of zero:
+        // a smooth surface cannot overshoot its samples by more within one step.
+        let near = k.is_some_and(|k| {
+            let gk = self.g[k][s] * side;
+            let dl = if k > 0 { (self.g[k - 1][s] - self.g[k][s]).abs() } else { 0.0 };
+            let dr = if k < m { (self.g[k + 1][s] - self.g[k][s]).abs() } else { 0.0 };
+            gk <= 2.0 * dl.max(dr)
+        });
+        let (Some(k), true) = (k, near) else { return Ok(None) };
+        let (mut a, mut b) = (self.ts[k.saturating_sub(1)], self.ts[(k + 1).min(m)]);
+        let phi = 0.5 * (5f64.sqrt() - 1.0);
+        let mut c = b - phi * (b - a);
+        let mut d = a + phi * (b - a);
+        let mut fc = self.g_at(ida, c, s)? * side;
+        let mut fd = self.g_at(ida, d, s)? * side;
+        for _ in 0..40 {
+            if fc.min(fd) <= 0.0 || (b - a) <= 1e-13 * t_hi.abs().max(1.0) {
+                break;
+            }
+            if fc < fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - phi * (b - a);
+                fc = self.g_at(ida, c, s)? * side;
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + phi * (b - a);
+                fd = self.g_at(ida, d, s)? * side;
+            }
+        }
+        let from = self.ts[k.saturating_sub(1)];
+        Ok(if fc <= 0.0 {
+            Some((from, c))
+        } else if fd <= 0.0 {
+            Some((from, d))
+        } else {
+            None
+        })
+    }
+}

@@ -1,0 +1,77 @@
+//! What a run did: its events and its [`Summary`].
+
+use std::time::Duration;
+
+use sundials_wrapper::Stats;
+
+use crate::LinearSolver;
+
+/// A logged event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Time [s].
+    pub t: f64,
+    /// Component name.
+    pub component: String,
+    /// What happened (`open`, `close`, `step`, `saturate_high`...).
+    pub event: String,
+    /// Surface direction (+1 rising, −1 falling), 0 for time events.
+    pub direction: i32,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// IDA's counters (summed over restarts by IDA itself; IDAReInit keeps them).
+    pub stats: Stats,
+    /// Events in order.
+    pub events: Vec<Event>,
+    /// Wall time of the solve.
+    pub wall: Duration,
+    /// Linear solver used.
+    pub linear_solver: LinearSolver,
+    /// Number of unknowns.
+    pub n: usize,
+    /// Last time reached.
+    pub t_end: f64,
+    /// Time of the last output row written (`-inf` before the first).
+    pub t_last_row: f64,
+    /// Output rows written.
+    pub rows: usize,
+    /// Crossings found inside a step (both ends on the same side) rather than by IDA.
+    pub interior_events: usize,
+    /// Reversals of a surface within nanoseconds of its last switch, ignored as round-off.
+    pub flickers_ignored: usize,
+    /// Steps whose cubic screen sent them to the full interior scan.
+    pub steps_scanned: usize,
+    /// Warnings (a negative pressure that the run allows), in order.
+    pub warnings: Vec<String>,
+}
+
+impl Summary {
+    /// Events counted by `component.event`, sorted by name.
+    pub fn event_counts(&self) -> Vec<(String, usize)> {
+        let mut m: std::collections::BTreeMap<String, usize> = Default::default();
+        for e in &self.events {
+            *m.entry(format!("{}.{}", e.component, e.event)).or_default() += 1;
+        }
+        m.into_iter().collect()
+    }
+}
+
+/// Counters of two IDA runs added; step information from the later one.
+pub(crate) fn add_stats(a: Stats, b: Stats) -> Stats {
+    Stats {
+        steps: a.steps + b.steps,
+        residual_evals: a.residual_evals + b.residual_evals,
+        jacobian_evals: a.jacobian_evals + b.jacobian_evals,
+        residual_evals_for_fd_jacobian: a.residual_evals_for_fd_jacobian + b.residual_evals_for_fd_jacobian,
+        linear_setups: a.linear_setups + b.linear_setups,
+        nonlinear_iters: a.nonlinear_iters + b.nonlinear_iters,
+        nonlinear_conv_fails: a.nonlinear_conv_fails + b.nonlinear_conv_fails,
+        error_test_fails: a.error_test_fails + b.error_test_fails,
+        root_evals: a.root_evals + b.root_evals,
+        step_solve_fails: a.step_solve_fails + b.step_solve_fails,
+        ..b
+    }
+}
