@@ -12,7 +12,7 @@ mod fleet;
 fn nominal(c: &mut Criterion) {
     let text = std::fs::read_to_string("models/eha.ron").expect("run from the repository root");
     let nl = kirchhoff::parse("eha.ron", &text).unwrap();
-    let opts = kirchhoff::options(&nl.simulation);
+    let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
     let mut g = c.benchmark_group("eha_nominal");
     g.sample_size(10);
     g.bench_function("parse", |b| b.iter(|| kirchhoff::parse("eha.ron", &text).unwrap()));
@@ -40,7 +40,7 @@ fn scaling(c: &mut Criterion) {
                 continue; // 3000² dense LU per Jacobian: minutes per solve
             }
             let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet(n, 0.15, ls)).unwrap();
-            let opts = kirchhoff::options(&nl.simulation);
+            let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
             g.bench_with_input(BenchmarkId::new(ls, n), &n, |b, _| {
                 b.iter(|| kirchhoff::run_netlist(&nl, &opts).unwrap());
             });
@@ -52,7 +52,7 @@ fn scaling(c: &mut Criterion) {
         let mut g = c.benchmark_group("eha_fleet_0.15s");
         g.sample_size(10);
         let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet(1000, 0.15, "klu")).unwrap();
-        let opts = kirchhoff::options(&nl.simulation);
+        let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
         g.bench_with_input(BenchmarkId::new("klu", 1000), &1000, |b, _| {
             b.iter(|| kirchhoff::run_netlist(&nl, &opts).unwrap());
         });

@@ -27,7 +27,7 @@ fn main() {
         "netlist" => {
             let text = std::fs::read_to_string("models/eha.ron").expect("run from the repository root");
             let nl = kirchhoff::parse("eha.ron", &text).unwrap();
-            let opts = kirchhoff::options(&nl.simulation);
+            let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
             let (mem, summary) = kirchhoff::run_netlist(&nl, &opts).unwrap();
             let x = mem.column("x").unwrap();
             println!("netlist: {} steps, x(2 s) = {:.6} mm", summary.stats.steps, x.last().unwrap() * 1e3);
@@ -36,7 +36,7 @@ fn main() {
             let n: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(30);
             let text = std::fs::read_to_string("models/eha.ron").expect("run from the repository root");
             let nl = kirchhoff::parse("eha.ron", &text).unwrap();
-            let opts = kirchhoff::options(&nl.simulation);
+            let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
             let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
             for _ in 0..n {
                 let t = std::time::Instant::now();
@@ -65,7 +65,7 @@ fn main() {
             let n: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(10);
             let ls = std::env::args().nth(3).unwrap_or_else(|| "klu".into());
             let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet(n, 0.15, &ls)).unwrap();
-            let opts = kirchhoff::options(&nl.simulation);
+            let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
             let t0 = std::time::Instant::now();
             let dae = kirchhoff::compiler::compile(&nl).unwrap();
             let unknowns = dae.n;

@@ -40,17 +40,6 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// Linear solver choice on the command line.
-#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
-pub enum LinearSolverArg {
-    /// By size.
-    Auto,
-    /// Dense LU.
-    Dense,
-    /// Sparse KLU.
-    Klu,
-}
-
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
@@ -75,7 +64,7 @@ pub enum Command {
         set: Vec<String>,
         /// Linear solver.
         #[arg(long, value_enum)]
-        linear_solver: Option<LinearSolverArg>,
+        linear_solver: Option<solver::LinearSolver>,
         /// Write the event log as CSV (`t,component,event,direction`).
         #[arg(long)]
         events: Option<PathBuf>,
@@ -127,9 +116,8 @@ pub fn main(cli: Cli) -> ExitCode {
             simulate(SimulateArgs {
                 model,
                 output,
-                overrides: RunOverrides { stop, rtol, atol },
+                overrides: RunOverrides { stop, rtol, atol, linear_solver },
                 set,
-                linear_solver,
                 events,
                 plot,
                 quiet,
@@ -190,12 +178,14 @@ fn load_model(path: &Path) -> Result<crate::netlist::Netlist, ExitCode> {
     })
 }
 
-/// Run settings given on the command line, over the model file's.
+/// Run settings given on the command line, over the model file's: the one place where the
+/// command line changes a run's [`crate::netlist::Settings`].
 #[derive(Clone, Copy, Debug, Default)]
 struct RunOverrides {
     stop: Option<f64>,
     rtol: Option<f64>,
     atol: Option<f64>,
+    linear_solver: Option<solver::LinearSolver>,
 }
 
 impl RunOverrides {
@@ -210,6 +200,7 @@ impl RunOverrides {
         s.stop = self.stop.unwrap_or(s.stop);
         s.rtol = self.rtol.unwrap_or(s.rtol);
         s.atol = self.atol.unwrap_or(s.atol);
+        s.linear_solver = self.linear_solver.unwrap_or(s.linear_solver);
         s.check().map_err(|b| {
             let named: Vec<String> = options
                 .iter()
@@ -233,7 +224,6 @@ struct SimulateArgs {
     output: Option<PathBuf>,
     overrides: RunOverrides,
     set: Vec<String>,
-    linear_solver: Option<LinearSolverArg>,
     events: Option<PathBuf>,
     plot: Option<PathBuf>,
     quiet: bool,
@@ -331,13 +321,7 @@ fn simulate(a: SimulateArgs) -> ExitCode {
         print_warnings(&dae);
     }
     let t_compile = t0.elapsed() - t_parse;
-    let mut opts = crate::options(&nl.simulation);
-    match a.linear_solver {
-        Some(LinearSolverArg::Dense) => opts.linear_solver = Some(solver::LinearSolver::Dense),
-        Some(LinearSolverArg::Klu) => opts.linear_solver = Some(solver::LinearSolver::Klu),
-        Some(LinearSolverArg::Auto) => opts.linear_solver = None,
-        None => {}
-    }
+    let mut opts = solver::Options::new(nl.simulation.clone());
     let out = a.output.clone().unwrap_or_else(|| {
         PathBuf::from(
             a.model.file_stem().map_or("results".into(), |s| s.to_string_lossy().into_owned()) + ".csv",
@@ -792,7 +776,7 @@ fn simulate_side(
     settings: &crate::netlist::Settings,
 ) -> Result<(crate::analysis::Results, solver::Summary), (u8, String)> {
     let mut mem = solver::Memory::default();
-    let summary = solver::simulate(dae, &crate::options(settings), &mut mem)
+    let summary = solver::simulate(dae, &solver::Options::new(settings.clone()), &mut mem)
         .map_err(|f| (EXIT_SOLVER, f.error.to_string()))?;
     let results = crate::results(&mem).map_err(|e| (EXIT_MODEL, e))?;
     Ok((results, summary))
@@ -832,7 +816,7 @@ fn compare_options(a: &CompareArgs) -> Result<crate::analysis::Options, String> 
         opts.tolerances.push((name.to_string(), v));
     }
     // The tolerances apply to model files only, but are refused even when both sides are CSV.
-    RunOverrides { stop: None, rtol: a.rtol, atol: a.atol }.apply(&mut Default::default())?;
+    RunOverrides { rtol: a.rtol, atol: a.atol, ..Default::default() }.apply(&mut Default::default())?;
     if let Some(Err(e)) = a.plot.as_deref().map(crate::analysis::plot::check_path) {
         return Err(format!("--plot: {e}"));
     }
@@ -844,7 +828,7 @@ fn compare(args: &CompareArgs) -> ExitCode {
         Ok(o) => o,
         Err(m) => return usage_error(m),
     };
-    let overrides = RunOverrides { stop: None, rtol: args.rtol, atol: args.atol };
+    let overrides = RunOverrides { rtol: args.rtol, atol: args.atol, ..Default::default() };
     let a = match load_side(&args.a, overrides, args.solver_error) {
         Ok(s) => s,
         Err(code) => return code,

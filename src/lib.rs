@@ -16,7 +16,7 @@ pub use kirchhoff_solver as solver;
 pub mod cli;
 pub mod generate;
 
-use netlist::{Diagnostic, LinearSolverChoice, Netlist, Settings};
+use netlist::{Diagnostic, Netlist};
 
 /// Parses model text (`name` is the path shown in diagnostics).
 pub fn parse(name: &str, text: &str) -> Result<Netlist, Diagnostic> {
@@ -32,26 +32,6 @@ pub fn load(path: &std::path::Path) -> Result<Netlist, Diagnostic> {
         Diagnostic::new(IO_ERROR, format!("cannot read model file `{}`: {e}", path.display()))
     })?;
     parse(&path.display().to_string(), &text)
-}
-
-/// Solver options from a model's settings.
-pub fn options(s: &Settings) -> solver::Options {
-    solver::Options {
-        start: s.start,
-        stop: s.stop,
-        rtol: s.rtol,
-        atol: s.atol,
-        output_step: s.output_step,
-        max_step: s.max_step,
-        linear_solver: match s.linear_solver {
-            LinearSolverChoice::Auto => None,
-            LinearSolverChoice::Dense => Some(solver::LinearSolver::Dense),
-            LinearSolverChoice::Klu => Some(solver::LinearSolver::Klu),
-        },
-        suppress_alg: s.error_control == netlist::ErrorControl::States,
-        allow_negative_pressure: s.allow_negative_pressure,
-        ..solver::Options::default()
-    }
 }
 
 /// Error of [`run`]: the model is wrong, or the solver failed part-way.
@@ -77,7 +57,7 @@ impl std::error::Error for RunError {}
 /// Parses, compiles and simulates model text into memory.
 pub fn run(name: &str, text: &str) -> Result<(solver::Memory, solver::Summary), RunError> {
     let nl = parse(name, text).map_err(|d| RunError::Model(Box::new(d)))?;
-    run_netlist(&nl, &options(&nl.simulation))
+    run_netlist(&nl, &solver::Options::new(nl.simulation.clone()))
 }
 
 /// Compiles and simulates a parsed netlist into memory with the given options.

@@ -15,7 +15,7 @@ fn simulate(rel: &str, rtol: f64, atol: f64) -> (Results, Summary) {
     let mut nl = kirchhoff::load(&repo_path(rel)).unwrap_or_else(|d| panic!("{}", d.render()));
     nl.simulation.rtol = rtol;
     nl.simulation.atol = atol;
-    let (mem, summary) = kirchhoff::run_netlist(&nl, &kirchhoff::options(&nl.simulation))
+    let (mem, summary) = kirchhoff::run_netlist(&nl, &kirchhoff::solver::Options::new(nl.simulation.clone()))
         .unwrap_or_else(|e| panic!("{rel}: {e}"));
     (kirchhoff::results(&mem).expect("valid results"), summary)
 }

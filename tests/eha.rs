@@ -7,7 +7,7 @@ mod eha_hand;
 
 fn run_file(path: &str, tweak: impl FnOnce(&mut Options)) -> (Memory, Summary) {
     let nl = kirchhoff::load(std::path::Path::new(path)).unwrap_or_else(|d| panic!("{}", d.render()));
-    let mut opts = kirchhoff::options(&nl.simulation);
+    let mut opts = kirchhoff::solver::Options::new(nl.simulation.clone());
     tweak(&mut opts);
     kirchhoff::run_netlist(&nl, &opts).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -37,7 +37,7 @@ fn events_of<'a>(s: &'a Summary, comp: &str) -> Vec<&'a Event> {
 /// pump torque D·(P1 − P2) is zero, so ω = 0 and i = 0, so U = R·i + Ke·ω = 0 = Kp·(x_cmd − x).
 #[test]
 fn nominal_step_matches_the_paper() {
-    let (m, s) = run_file("models/eha.ron", |o| o.stop = 6.0);
+    let (m, s) = run_file("models/eha.ron", |o| o.settings.stop = 6.0);
     let x = col(&m, "x");
     let t10 = crossing(&m.t, &x, 0.001, 0.1);
     let t90 = crossing(&m.t, &x, 0.009, 0.1);
@@ -120,10 +120,10 @@ fn duty_cycle_finds_every_well_conditioned_valve_opening() {
         ev.chunks(2).filter(|p| p.len() == 2).map(|p| (p[0].t, p[1].t)).collect()
     };
     let (_, reference) = run_file("models/eha_duty.ron", |o| {
-        o.stop = stop;
-        o.max_step = Some(2e-6);
+        o.settings.stop = stop;
+        o.settings.max_step = Some(2e-6);
     });
-    let (_, run) = run_file("models/eha_duty.ron", |o| o.stop = stop);
+    let (_, run) = run_file("models/eha_duty.ron", |o| o.settings.stop = stop);
     let (r, s) = (openings(&reference), openings(&run));
     assert!(r.len() >= 15, "reference has {} openings after the load step", r.len());
     let short = r.iter().filter(|(a, b)| b - a < 40e-6).count();
@@ -159,7 +159,7 @@ fn interior_scan_finds_crossings_within_one_step() {
         xm = frac * amp
     );
     let nl = kirchhoff::parse("osc.ron", &text).unwrap_or_else(|d| panic!("{}", d.render()));
-    let mut opts = kirchhoff::options(&nl.simulation);
+    let mut opts = kirchhoff::solver::Options::new(nl.simulation.clone());
     let (_, scanned) = kirchhoff::run_netlist(&nl, &opts).unwrap();
     opts.interior_scan = false;
     let (_, blind) = kirchhoff::run_netlist(&nl, &opts).unwrap();
@@ -217,7 +217,7 @@ fn end_stop_holds_without_chatter() {
 #[test]
 fn chattering_is_reported_with_the_component() {
     let nl = kirchhoff::load(std::path::Path::new("models/eha_duty.ron")).unwrap();
-    let mut opts = kirchhoff::options(&nl.simulation);
+    let mut opts = kirchhoff::solver::Options::new(nl.simulation.clone());
     opts.chatter_count = 3;
     opts.chatter_window = 0.02;
     let err = kirchhoff::run_netlist(&nl, &opts).expect_err("chattering must stop the run");
@@ -245,9 +245,9 @@ fn klu_finds_the_dense_run_s_events_and_results_on_the_duty_cycle() {
     use kirchhoff::solver::LinearSolver;
     let run = |ls: LinearSolver, tighter: f64| {
         run_file("models/eha_duty.ron", |o| {
-            o.linear_solver = Some(ls);
-            o.rtol /= tighter;
-            o.atol /= tighter;
+            o.settings.linear_solver = ls;
+            o.settings.rtol /= tighter;
+            o.settings.atol /= tighter;
         })
     };
     let (dense, sd) = run(LinearSolver::Dense, 1.0);

@@ -9,9 +9,9 @@ fn netlist_and_hand_written_eha_agree() {
     let rtol = 1e-10;
     let hand = eha_hand::simulate(eha_hand::Eha::nominal(), 2.0, 1e-3, rtol, 1e-10);
     let nl = kirchhoff::load(std::path::Path::new("models/eha.ron")).unwrap();
-    let mut opts = kirchhoff::options(&nl.simulation);
-    opts.rtol = rtol;
-    opts.atol = 1e-10;
+    let mut opts = kirchhoff::solver::Options::new(nl.simulation.clone());
+    opts.settings.rtol = rtol;
+    opts.settings.atol = 1e-10;
     let (m, _) = kirchhoff::run_netlist(&nl, &opts).unwrap();
     let (x, p1) = (m.column("x").unwrap(), m.column("P1").unwrap());
     assert_eq!(m.t.len(), hand.t.len());
@@ -55,9 +55,9 @@ fn netlist_and_hand_written_duty_cycle_have_the_same_events() {
     let (rtol, atol, stop) = (1e-9, 1e-10, 2.5);
     let hand = eha_hand::simulate(hand_duty(), stop, 1e-3, rtol, atol);
     let nl = kirchhoff::load(std::path::Path::new("models/eha_duty.ron")).unwrap();
-    let mut opts = kirchhoff::options(&nl.simulation);
-    opts.rtol = rtol;
-    opts.atol = atol;
+    let mut opts = kirchhoff::solver::Options::new(nl.simulation.clone());
+    opts.settings.rtol = rtol;
+    opts.settings.atol = atol;
     let (m, s) = kirchhoff::run_netlist(&nl, &opts).unwrap();
     let netlist: Vec<(f64, &str)> = s
         .events

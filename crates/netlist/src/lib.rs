@@ -91,19 +91,30 @@ pub struct OutputDecl {
     pub span: Span,
 }
 
-/// Which linear solver to use.
+/// Which linear solver IDA uses: `linear_solver` in a model's `simulation` block, `--linear-solver`
+/// on the command line (with the feature `clap`, which derives its parser here), and in a run's
+/// summary the one used (`Dense` or `Klu`, never `Auto`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
-pub enum LinearSolverChoice {
-    /// Dense LU below a size threshold, KLU above.
+pub enum LinearSolver {
+    /// By size.
+    ///
+    /// Dense LU below the solver's size threshold, KLU from it on.
     Auto,
     /// Dense LU.
+    ///
+    /// With the exact dense Jacobian.
     Dense,
     /// Sparse KLU.
+    ///
+    /// KLU sparse LU with the exact sparse Jacobian.
     Klu,
 }
 
-/// Simulation settings.
+/// The settings of a run: read from a model file's `simulation` block ([`parse`]), overridden by
+/// the command line, checked by [`Settings::check`], and handed to the solver (which wraps them in
+/// its options with what only a running process has: the interrupt flag, the chatter guard).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// Start time [s].
@@ -119,7 +130,7 @@ pub struct Settings {
     /// Largest step IDA may take [s].
     pub max_step: Option<f64>,
     /// Linear solver.
-    pub linear_solver: LinearSolverChoice,
+    pub linear_solver: LinearSolver,
     /// Which unknowns IDA's local error test covers.
     pub error_control: ErrorControl,
     /// Whether an absolute pressure below zero is allowed (a warning, once per pressure) rather
@@ -147,7 +158,7 @@ impl Default for Settings {
             atol: 1e-8,
             output_step: None,
             max_step: None,
-            linear_solver: LinearSolverChoice::Auto,
+            linear_solver: LinearSolver::Auto,
             error_control: ErrorControl::All,
             allow_negative_pressure: false,
         }

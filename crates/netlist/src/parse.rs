@@ -17,7 +17,7 @@ use crate::diagnostic::{did_you_mean, Diagnostic, SourceFile, Span};
 use crate::tokens::{
     field_tokens, outline, outline_feeding, token_before, tokenize, Outline, Tok, Token, ValueKind,
 };
-use crate::{ComponentDecl, Connection, LinearSolverChoice, Netlist, OutputDecl, PortRef, Settings};
+use crate::{ComponentDecl, Connection, LinearSolver, Netlist, OutputDecl, PortRef, Settings};
 
 /// A semantic error raised inside a visitor; ron adds the position.
 struct Pending {
@@ -906,9 +906,9 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
                 }
                 "linear_solver" => {
                     s.linear_solver = match map.next_value::<String>()?.as_str() {
-                        "auto" => LinearSolverChoice::Auto,
-                        "dense" => LinearSolverChoice::Dense,
-                        "klu" => LinearSolverChoice::Klu,
+                        "auto" => LinearSolver::Auto,
+                        "dense" => LinearSolver::Dense,
+                        "klu" => LinearSolver::Klu,
                         other => {
                             return Err(ctx.fail(
                                 "kirchhoff::bad_setting",

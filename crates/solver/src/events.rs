@@ -32,7 +32,7 @@ impl Run<'_> {
         // A reversal within a few nanoseconds of the surface's last switch is round-off at the
         // restart point (|g| ~ 1e-7 of its scale after re-initialisation), not physics: ignore it.
         // The mode stays as switched; the next genuine crossing is found as usual.
-        let flicker = 1e-9 * (self.opts.stop - self.opts.start).abs().max(1.0);
+        let flicker = 1e-9 * (self.opts.settings.stop - self.opts.settings.start).abs().max(1.0);
         if let Some(&(tl, dl)) = self.last_switch.get(&s) {
             if dl != d && t - tl < flicker {
                 self.summary.flickers_ignored += 1;
@@ -64,7 +64,7 @@ impl Run<'_> {
             let c = &dae.comps[si.comp];
             (c.name.clone(), c.type_name, si.name.to_string())
         };
-        if limit == Limit::Pressure && self.opts.allow_negative_pressure {
+        if limit == Limit::Pressure && self.opts.settings.allow_negative_pressure {
             if !self.warned.contains(&s) {
                 self.warned.push(s);
                 self.summary.warnings.push(format!(
@@ -95,7 +95,7 @@ impl Run<'_> {
             // round-off flicker of a restart.
             self.last_switch.clear();
         }
-        if changed && t < self.opts.stop {
+        if changed && t < self.opts.settings.stop {
             let next = self.next_target();
             let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
             self.restart(t, &y, &yp, next, end_fired)?;

@@ -5,7 +5,7 @@ use kirchhoff_compiler::Dae;
 use sundials_wrapper::{Atol, CallbackError, Ida, SparseFormat, SparsePattern};
 
 use crate::error::Fail;
-use crate::{LinearSolver, Options, SolveError};
+use crate::{ErrorControl, LinearSolver, Settings, SolveError};
 
 /// What IDA's callbacks work on.
 pub(crate) struct Problem {
@@ -16,12 +16,12 @@ pub(crate) struct Problem {
 }
 
 /// The integrator of `dae` from `(start, y0, 0)`, with the linear solver `ls` and the options'
-/// tolerances and step limits. Surfaces are not given to IDA's root finding: IDA would
+/// tolerances and step limits ([`Settings`]). Surfaces are not given to IDA's root finding: IDA would
 /// interpolate the solution at every step's end to evaluate them (IDAGetSolution) although the
 /// step's own solution is at hand. Sign changes at the step ends are found by the run loop and
 /// located by bisection on IDA's interpolant ([`crate::scan`]), together with the crossings inside
 /// a step that IDA could not see.
-pub(crate) fn integrator(dae: Dae, ls: LinearSolver, o: &Options) -> Result<Ida<Problem>, Fail> {
+pub(crate) fn integrator(dae: Dae, ls: LinearSolver, o: &Settings) -> Result<Ida<Problem>, Fail> {
     let n = dae.n;
     let (y0, differential) = (dae.y0.clone(), dae.differential.clone());
     let pattern = (ls == LinearSolver::Klu).then(|| SparsePattern {
@@ -57,7 +57,7 @@ pub(crate) fn integrator(dae: Dae, ls: LinearSolver, o: &Options) -> Result<Ida<
     ida.set_id(&differential).map_err(ida_err)?;
     // Algebraic unknowns (port flows, torques, signals) follow the states exactly through the
     // algebraic equations; testing their local error only shrinks steps (index-1 DAE).
-    ida.set_suppress_alg(o.suppress_alg).map_err(ida_err)?;
+    ida.set_suppress_alg(o.error_control == ErrorControl::States).map_err(ida_err)?;
     ida.set_max_num_steps(1_000_000).map_err(ida_err)?;
     if let Some(h) = o.max_step {
         ida.set_max_step(h).map_err(ida_err)?;

@@ -5,7 +5,7 @@
 //!
 //! | module | what it holds |
 //! |---|---|
-//! | `options` | [`Options`], [`LinearSolver`] and its automatic choice |
+//! | `options` | [`Options`]: the model's [`Settings`] with the run's guards; the choice of [`LinearSolver`] |
 //! | `sink`, `summary` | where the results go ([`Sink`], [`Memory`]) and what the run did ([`Summary`], [`Event`]) |
 //! | `error` | why a run stopped early ([`SolveError`], [`Failure`]) and the hints naming the model's part |
 //! | `ida` | the integrator, which owns the model its callbacks evaluate |
@@ -37,7 +37,7 @@ mod sink;
 mod summary;
 
 pub use error::{Failure, SolveError};
-pub use options::{LinearSolver, Options, KLU_THRESHOLD};
+pub use options::{ErrorControl, LinearSolver, Options, Settings, KLU_THRESHOLD};
 pub use sink::{Memory, Sink};
 pub use summary::{Event, Summary};
 
@@ -45,18 +45,14 @@ pub use summary::{Event, Summary};
 pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary, Box<Failure>> {
     let wall0 = Instant::now();
     let n = dae.n;
-    let ls = opts.linear_solver.unwrap_or(if n >= KLU_THRESHOLD {
-        LinearSolver::Klu
-    } else {
-        LinearSolver::Dense
-    });
+    let ls = opts.linear_solver_for(n);
     let mut summary = Summary {
         stats: Stats::default(),
         events: Vec::new(),
         wall: Duration::ZERO,
         linear_solver: ls,
         n,
-        t_end: opts.start,
+        t_end: opts.settings.start,
         t_last_row: f64::NEG_INFINITY,
         rows: 0,
         interior_events: 0,

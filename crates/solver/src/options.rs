@@ -1,13 +1,14 @@
-//! The run's settings and the choice of linear solver.
+//! The run's options: the model's [`Settings`] (read from its `simulation` block, overridden by
+//! the command line) with what only a running process has, and the choice of linear solver.
+//!
+//! The settings type lives in the netlist crate, where the `simulation` block is parsed and
+//! checked ([`Settings::check`]); the solver depends on it as the compiler does, so the crate
+//! graph stays netlist → compiler → solver → CLI with no arrow running back.
 
-/// Which linear solver IDA uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum LinearSolver {
-    /// Dense LU with the exact dense Jacobian.
-    Dense,
-    /// KLU sparse LU with the exact sparse Jacobian.
-    Klu,
-}
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+pub use kirchhoff_netlist::{ErrorControl, LinearSolver, Settings};
 
 /// Systems with at least this many unknowns use KLU when the choice is automatic. Measured with
 /// callgrind on RC ladders and the EHA against Debian's SUNDIALS 6.4.1 (docs/PERFORMANCE.md):
@@ -15,23 +16,12 @@ pub enum LinearSolver {
 /// EHA's 30 and 64 % at 81 (Debian's dense LU is unblocked, without BLAS).
 pub const KLU_THRESHOLD: usize = 8;
 
-/// Run settings.
+/// Run options: the settings, and the guards of the run loop.
 #[derive(Clone, Debug)]
 pub struct Options {
-    /// Start time [s].
-    pub start: f64,
-    /// Stop time [s].
-    pub stop: f64,
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance.
-    pub atol: f64,
-    /// Output interval [s]; `None` outputs every internal step.
-    pub output_step: Option<f64>,
-    /// Largest step [s].
-    pub max_step: Option<f64>,
-    /// `None` chooses by size ([`KLU_THRESHOLD`]).
-    pub linear_solver: Option<LinearSolver>,
+    /// Times, tolerances, output and maximal steps, linear solver, error control, negative
+    /// pressures.
+    pub settings: Settings,
     /// A surface crossing more than this many times within [`Options::chatter_window`] is chattering.
     pub chatter_count: usize,
     /// Time window for chattering detection [s].
@@ -39,32 +29,35 @@ pub struct Options {
     /// Scan each step for surfaces that cross zero and come back within it (on by default; off
     /// only to measure what it finds).
     pub interior_scan: bool,
-    /// Leave algebraic unknowns out of IDA's local error test (`IDASetSuppressAlg`). Faster when the
-    /// algebraic unknowns are smooth functions of the states, but their interpolated outputs between
-    /// steps are then not error-controlled; off by default.
-    pub suppress_alg: bool,
-    /// A negative absolute pressure is a warning (once per surface) instead of an error.
-    pub allow_negative_pressure: bool,
     /// Set from outside (a signal handler) to end the run cleanly at the next step.
-    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+impl Options {
+    /// The options of a run with `settings`, the guards at their defaults.
+    pub fn new(settings: Settings) -> Self {
+        Options { settings, chatter_count: 50, chatter_window: 1e-6, interior_scan: true, interrupt: None }
+    }
+
+    /// The linear solver for a system of `n` unknowns: the one asked for, or by size
+    /// ([`KLU_THRESHOLD`]).
+    pub fn linear_solver_for(&self, n: usize) -> LinearSolver {
+        match self.settings.linear_solver {
+            LinearSolver::Auto if n >= KLU_THRESHOLD => LinearSolver::Klu,
+            LinearSolver::Auto => LinearSolver::Dense,
+            chosen => chosen,
+        }
+    }
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options {
-            start: 0.0,
-            stop: 1.0,
-            rtol: 1e-6,
-            atol: 1e-8,
-            output_step: None,
-            max_step: None,
-            linear_solver: None,
-            chatter_count: 50,
-            chatter_window: 1e-6,
-            interior_scan: true,
-            suppress_alg: false,
-            allow_negative_pressure: false,
-            interrupt: None,
-        }
+        Options::new(Settings::default())
+    }
+}
+
+impl From<Settings> for Options {
+    fn from(settings: Settings) -> Self {
+        Options::new(settings)
     }
 }

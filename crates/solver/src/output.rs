@@ -35,7 +35,7 @@ impl Run<'_> {
         row.yp.resize(dae.n, 0.0);
         // The projection starts from the interpolated derivatives.
         let need_yp = dae.outputs_need_derivatives() || self.projection.is_some();
-        match self.opts.output_step {
+        match self.opts.settings.output_step {
             None => self.emit_at(t, first, at_solution, &mut row)?,
             Some(h) => self.emit_samples(h, t, at_solution, need_yp, &mut row)?,
         }
@@ -71,12 +71,12 @@ impl Run<'_> {
         row: &mut RowBuffers,
     ) -> Result<(), Fail> {
         loop {
-            let raw = self.opts.start + self.out_k as f64 * h;
-            if raw > self.opts.stop + 1e-9 * h {
+            let raw = self.opts.settings.start + self.out_k as f64 * h;
+            if raw > self.opts.settings.stop + 1e-9 * h {
                 break;
             }
             // The last sample may fall a rounding error past the stop time: put it at the stop.
-            let tk = raw.min(self.opts.stop);
+            let tk = raw.min(self.opts.settings.stop);
             if tk > t + 1e-12 * t.abs().max(1.0) {
                 break;
             }
@@ -121,8 +121,8 @@ impl Run<'_> {
     /// The last row is always at the stop time, also when the output step does not divide the
     /// run (or is longer than it).
     pub(crate) fn last_row(&mut self) -> Result<(), Fail> {
-        let stop = self.opts.stop;
-        if self.opts.output_step.is_none() || self.t < stop || self.last_row_t >= stop {
+        let stop = self.opts.settings.stop;
+        if self.opts.settings.output_step.is_none() || self.t < stop || self.last_row_t >= stop {
             return Ok(());
         }
         let mut vals = vec![0.0; self.ida.problem().dae.outputs.len()];

@@ -12,7 +12,7 @@ impl Run<'_> {
     /// At the start: consistent initial values, modes that agree with them, the limits the start
     /// is already past, and the first row.
     pub(crate) fn initialise(&mut self) -> Result<(), Fail> {
-        let o = self.opts;
+        let o = &self.opts.settings;
         let nsurf = self.g_prev.len();
         let first_target = self.next_target();
         let tout1 = o.start + (first_target - o.start).min(o.output_step.unwrap_or(f64::INFINITY));
@@ -68,7 +68,9 @@ impl Run<'_> {
     ) -> Result<(), Fail> {
         let nsurf = self.g_prev.len();
         let mut g_after = vec![0.0; nsurf];
-        let h = (next - t).min(self.opts.output_step.unwrap_or(f64::INFINITY)).max(1e-12 * t.abs().max(1.0));
+        let h = (next - t)
+            .min(self.opts.settings.output_step.unwrap_or(f64::INFINITY))
+            .max(1e-12 * t.abs().max(1.0));
         let mut skip: Vec<usize> = just_fired.to_vec();
         let (mut y, mut yp) = (y.to_vec(), yp.to_vec());
         for _ in 0..=nsurf.max(1) {

@@ -120,10 +120,10 @@ pub(crate) fn solve(
     sink.header(&names, &units).map_err(|e| (e.into(), None))?;
     // Modes at the start: time events at or before the start have happened.
     let (n, nsurf, y0) = (dae.n, dae.surfaces.len(), dae.y0.clone());
-    dae.init_modes(opts.start, &y0, &vec![0.0; n]);
+    dae.init_modes(opts.settings.start, &y0, &vec![0.0; n]);
     let time_events: Vec<f64> = dae.time_events.iter().map(|e| e.t).collect();
-    let next_te = time_events.partition_point(|&t| t <= opts.start);
-    let ida = integrator(dae, ls, opts)?;
+    let next_te = time_events.partition_point(|&t| t <= opts.settings.start);
+    let ida = integrator(dae, ls, &opts.settings)?;
     let mut run = Run {
         ida,
         opts,
@@ -139,14 +139,14 @@ pub(crate) fn solve(
         recent: vec![Vec::new(); nsurf],
         time_events,
         next_te,
-        t: opts.start,
-        t_last: opts.start,
+        t: opts.settings.start,
+        t_last: opts.settings.start,
         scan: Scan::new(n, nsurf),
         g_prev: vec![0.0; nsurf],
         g_end: vec![0.0; nsurf],
         g_from: vec![0.0; nsurf],
         stalled: 0,
-        progress: (opts.start, 0),
+        progress: (opts.settings.start, 0),
     };
     run.go()
 }
@@ -154,7 +154,7 @@ pub(crate) fn solve(
 impl Run<'_> {
     fn go(&mut self) -> RunResult {
         self.initialise()?;
-        while self.t < self.opts.stop {
+        while self.t < self.opts.settings.stop {
             self.check_interrupt()?;
             let target = self.next_target();
             self.ida.set_stop_time(target).map_err(|e| self.fail(e))?;
@@ -180,7 +180,7 @@ impl Run<'_> {
 
     /// The next time the integration must stop at: a time event or the stop time.
     pub(crate) fn next_target(&self) -> f64 {
-        let stop = self.opts.stop;
+        let stop = self.opts.settings.stop;
         self.time_events.get(self.next_te).copied().unwrap_or(stop).min(stop)
     }
 
@@ -206,7 +206,7 @@ impl Run<'_> {
         // Many steps without progress: 10^5 steps that together cover less than 1e-9 of the run.
         self.progress.1 += 1;
         if self.progress.1 >= PROGRESS_STEPS {
-            if tn - self.progress.0 < 1e-9 * (self.opts.stop - self.opts.start) {
+            if tn - self.progress.0 < 1e-9 * (self.opts.settings.stop - self.opts.settings.start) {
                 self.stalled = STALL_STEPS;
             }
             self.progress = (tn, 0);

@@ -28,7 +28,7 @@ pub struct Summary {
     pub events: Vec<Event>,
     /// Wall time of the solve.
     pub wall: Duration,
-    /// Linear solver used.
+    /// Linear solver used (`Dense` or `Klu`).
     pub linear_solver: LinearSolver,
     /// Number of unknowns.
     pub n: usize,
