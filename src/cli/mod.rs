@@ -1,0 +1,195 @@
+//! The command line: arguments parsed into a validated configuration in one place, each command a
+//! function, errors printed once with their location and a non-zero exit code.
+//!
+//! Each command has its module (`simulate`, `compare`, `check`, `components`; `generate` is
+//! here); `overrides` is where the command line's run settings are laid over a model file's and
+//! checked with the same validator as the file's.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::netlist::Diagnostic;
+use crate::solver;
+
+mod check;
+mod compare;
+mod components;
+mod overrides;
+mod simulate;
+
+pub use compare::CompareArgs;
+use overrides::RunOverrides;
+use simulate::SimulateArgs;
+
+// The exit codes, as the README's table lists them.
+/// Exit code for a model (or a results file) that does not parse or compile, including a bad
+/// value in its `simulation` block.
+pub const EXIT_MODEL: u8 = 1;
+/// Exit code for command-line arguments that cannot be used, in every command: a bad `--stop`,
+/// `--rtol`, `--atol`, `--set`, `--map` or `--tol`, a `--plot` name that is neither `.png` nor
+/// `.svg`, an unknown component type, an unknown signal.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit code for a solver failure (results up to the failure are kept in a `.partial` file).
+pub const EXIT_SOLVER: u8 = 3;
+/// Exit code for a run ended by SIGINT or SIGTERM (results up to then kept in the `.partial` file).
+pub const EXIT_INTERRUPTED: u8 = 130;
+/// Exit code for a file that cannot be read or written (a model, a results CSV, `-o`, `--events`,
+/// a plot).
+pub const EXIT_IO: u8 = 4;
+/// Exit code of `compare` when a `--tol` is exceeded.
+pub const EXIT_TOLERANCE: u8 = 5;
+
+/// Acausal multi-domain physical modelling, solved with SUNDIALS IDA.
+#[derive(Parser, Debug)]
+#[command(name = "kirchhoff", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Simulate a model and write its outputs as CSV.
+    Simulate {
+        /// Model file (RON).
+        model: PathBuf,
+        /// Results file [default: the model's name with `.csv`, in the current directory].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Stop time [s], overriding the model's.
+        #[arg(long)]
+        stop: Option<f64>,
+        /// Relative tolerance, overriding the model's.
+        #[arg(long)]
+        rtol: Option<f64>,
+        /// Absolute tolerance, overriding the model's.
+        #[arg(long)]
+        atol: Option<f64>,
+        /// Set a parameter: `component.parameter=value`, value in SI or with a unit ("2 kOhm").
+        #[arg(long = "set", value_name = "COMPONENT.PARAMETER=VALUE")]
+        set: Vec<String>,
+        /// Linear solver.
+        #[arg(long, value_enum)]
+        linear_solver: Option<solver::LinearSolver>,
+        /// Write the event log as CSV (`t,component,event,direction`).
+        #[arg(long)]
+        events: Option<PathBuf>,
+        /// Plot the outputs, one panel per output (`.png` or `.svg`).
+        #[arg(long, value_name = "FILE")]
+        plot: Option<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Compare two runs signal by signal; each is a model (simulated now) or a results CSV.
+    Compare(CompareArgs),
+    /// Compile a model without solving and print its structure.
+    Check {
+        /// Model file (RON).
+        model: PathBuf,
+    },
+    /// Document the component library (all types, or one in detail).
+    Components {
+        /// A component type name.
+        name: Option<String>,
+    },
+    /// Write a generated model (for scaling tests): an RC ladder or a hydraulic line.
+    Generate {
+        /// Which model.
+        #[arg(value_enum)]
+        kind: GenerateKind,
+        /// Number of ladder sections or line segments (about half the component count).
+        n: usize,
+        /// Output file [default: standard output].
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+}
+
+/// A generated model (see [`crate::generate`]).
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum GenerateKind {
+    /// RC ladder: a voltage source, N resistors in series, a capacitor to ground after each.
+    Ladder,
+    /// N volumes and orifices in series, from a flow source to a tank.
+    HydraulicLine,
+}
+
+/// Runs the parsed command line.
+pub fn main(cli: Cli) -> ExitCode {
+    match cli.command {
+        Command::Simulate { model, output, stop, rtol, atol, set, linear_solver, events, plot, quiet } => {
+            simulate::simulate(SimulateArgs {
+                model,
+                output,
+                overrides: RunOverrides { stop, rtol, atol, linear_solver },
+                set,
+                events,
+                plot,
+                quiet,
+            })
+        }
+        Command::Compare(args) => compare::compare(&args),
+        Command::Check { model } => check::check(&model),
+        Command::Components { name } => components::components(name.as_deref()),
+        Command::Generate { kind, n, output } => generate(kind, n, output.as_deref()),
+    }
+}
+
+fn generate(kind: GenerateKind, n: usize, output: Option<&Path>) -> ExitCode {
+    if n == 0 {
+        return usage_error("N must be at least 1".into());
+    }
+    let text = match kind {
+        GenerateKind::Ladder => crate::generate::rc_ladder(n),
+        GenerateKind::HydraulicLine => crate::generate::hydraulic_line(n, Default::default()),
+    };
+    let written = match output {
+        Some(p) => std::fs::write(p, text).map_err(|e| format!("cannot write `{}`: {e}", p.display())),
+        None => std::io::stdout().lock().write_all(text.as_bytes()).map_err(|e| e.to_string()),
+    };
+    match written {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_IO)
+        }
+    }
+}
+
+/// The compiler's warnings, on standard error.
+fn print_warnings(dae: &crate::compiler::Dae) {
+    for w in &dae.warnings {
+        eprint!("{}", w.render());
+    }
+}
+
+fn model_error(d: &Diagnostic) -> ExitCode {
+    eprint!("{}", d.render());
+    ExitCode::from(EXIT_MODEL)
+}
+
+/// A command-line argument that cannot be used, reported as a diagnostic (a `--set`).
+fn usage_diagnostic(d: &Diagnostic) -> ExitCode {
+    eprint!("{}", d.render());
+    ExitCode::from(EXIT_USAGE)
+}
+
+/// Reads and parses a model file: `Err` is the exit code after the error was printed (I/O for a
+/// file that cannot be read, model otherwise).
+fn load_model(path: &Path) -> Result<crate::netlist::Netlist, ExitCode> {
+    crate::load(path).map_err(|d| {
+        eprint!("{}", d.render());
+        ExitCode::from(if d.code == crate::IO_ERROR { EXIT_IO } else { EXIT_MODEL })
+    })
+}
+
+fn usage_error(message: String) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(EXIT_USAGE)
+}

@@ -1,0 +1,288 @@
+//! `kirchhoff simulate`: a model's run streamed to CSV (and a plot), with its summary.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use super::{load_model, model_error, print_warnings, usage_diagnostic, usage_error, RunOverrides};
+use super::{EXIT_INTERRUPTED, EXIT_IO, EXIT_MODEL, EXIT_SOLVER};
+use crate::solver::{self, Event, Sink};
+
+pub(super) struct SimulateArgs {
+    pub(super) model: PathBuf,
+    pub(super) output: Option<PathBuf>,
+    pub(super) overrides: RunOverrides,
+    pub(super) set: Vec<String>,
+    pub(super) events: Option<PathBuf>,
+    pub(super) plot: Option<PathBuf>,
+    pub(super) quiet: bool,
+}
+
+/// Streams rows to a CSV file and events to another.
+struct CsvSink {
+    out: csv::Writer<BufWriter<File>>,
+    events: Option<csv::Writer<BufWriter<File>>>,
+    row: Vec<String>,
+    /// Rows are flushed to the file at least once a second, so that what was computed survives a
+    /// crash or a kill.
+    last_flush: Instant,
+}
+
+impl CsvSink {
+    fn new(out: csv::Writer<BufWriter<File>>, events: Option<csv::Writer<BufWriter<File>>>) -> Self {
+        CsvSink { out, events, row: Vec::new(), last_flush: Instant::now() }
+    }
+    fn flush_now(&mut self) -> std::io::Result<()> {
+        self.out.flush()?;
+        if let Some(e) = &mut self.events {
+            e.flush()?;
+        }
+        self.last_flush = Instant::now();
+        Ok(())
+    }
+}
+
+impl Sink for CsvSink {
+    fn header(&mut self, names: &[String], _units: &[String]) -> std::io::Result<()> {
+        let mut h = vec!["t".to_string()];
+        h.extend(names.iter().cloned());
+        self.out.write_record(&h)?;
+        if let Some(e) = &mut self.events {
+            e.write_record(["t", "component", "event", "direction"])?;
+        }
+        Ok(())
+    }
+    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.row.clear();
+        self.row.push(format!("{t:.9}"));
+        self.row.extend(values.iter().map(|v| format!("{v:.12e}")));
+        self.out.write_record(&self.row)?;
+        if self.last_flush.elapsed() >= std::time::Duration::from_secs(1) {
+            self.flush_now()?;
+        }
+        Ok(())
+    }
+    fn event(&mut self, e: &Event) -> std::io::Result<()> {
+        if let Some(w) = &mut self.events {
+            let dir = match e.direction {
+                1 => "rising",
+                -1 => "falling",
+                _ => "time",
+            };
+            w.write_record([format!("{:.12}", e.t), e.component.clone(), e.event.clone(), dir.to_string()])?;
+        }
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.flush_now()
+    }
+}
+
+fn partial_path(p: &Path) -> PathBuf {
+    let mut s = p.as_os_str().to_owned();
+    s.push(".partial");
+    PathBuf::from(s)
+}
+
+pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
+    let t0 = Instant::now();
+    let mut nl = match load_model(&a.model) {
+        Ok(n) => n,
+        Err(code) => return code,
+    };
+    for s in &a.set {
+        if let Err(d) = nl.set_parameter(s) {
+            return usage_diagnostic(&d);
+        }
+    }
+    if let Err(m) = a.overrides.apply(&mut nl.simulation) {
+        return usage_error(m);
+    }
+    if let Some(Err(e)) = a.plot.as_deref().map(crate::analysis::plot::check_path) {
+        return usage_error(format!("--plot: {e}"));
+    }
+    let t_parse = t0.elapsed();
+    let dae = match crate::compiler::compile(&nl) {
+        Ok(d) => d,
+        Err(d) => return model_error(&d),
+    };
+    if !a.quiet {
+        print_warnings(&dae);
+    }
+    let t_compile = t0.elapsed() - t_parse;
+    let mut opts = solver::Options::new(nl.simulation.clone());
+    let out = a.output.clone().unwrap_or_else(|| {
+        PathBuf::from(
+            a.model.file_stem().map_or("results".into(), |s| s.to_string_lossy().into_owned()) + ".csv",
+        )
+    });
+    let partial = partial_path(&out);
+    let open = |p: &Path| -> Result<csv::Writer<BufWriter<File>>, String> {
+        File::create(p)
+            .map(|f| csv::Writer::from_writer(BufWriter::new(f)))
+            .map_err(|e| format!("cannot write `{}`: {e}", p.display()))
+    };
+    let mut sink = match (open(&partial), a.events.as_deref().map(open).transpose()) {
+        (Ok(out), Ok(events)) => CsvSink::new(out, events),
+        (Err(e), _) | (_, Err(e)) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_IO);
+        }
+    };
+    // SIGINT and SIGTERM end the run cleanly at the next step: the partial file is complete up
+    // to the last output time and the exit code is 130.
+    let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let flag = interrupt.clone();
+        // A handler that cannot be installed (one is already there) only loses the clean stop.
+        let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    }
+    opts.interrupt = Some(interrupt);
+    let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
+    let result = match memory.as_mut() {
+        Some(mem) => solver::simulate(dae, &opts, &mut Tee { first: &mut sink, second: mem }),
+        None => solver::simulate(dae, &opts, &mut sink),
+    };
+    drop(sink);
+    match result {
+        Ok(s) => {
+            if !a.quiet {
+                for w in &s.warnings {
+                    eprintln!("warning: {}: {w}", a.model.display());
+                }
+            }
+            if let Err(e) = std::fs::rename(&partial, &out) {
+                eprintln!("error: cannot move results to `{}`: {e}", out.display());
+                return ExitCode::from(EXIT_IO);
+            }
+            if !a.quiet {
+                print_summary(&a.model, &out, &s, t_parse, t_compile, t0.elapsed());
+            }
+            if let (Some(path), Some(mem)) = (&a.plot, &memory) {
+                return plot_outputs(path, &a.model, mem, a.quiet);
+            }
+            ExitCode::SUCCESS
+        }
+        Err(f) => {
+            eprintln!("error: {}: {}", a.model.display(), f.error);
+            if f.summary.rows == 0 {
+                eprintln!("  no results rows were written; `{}` holds the header", partial.display());
+            } else {
+                eprintln!(
+                    "  results up to t = {:.9} s ({} rows) are in `{}` (incomplete run)",
+                    f.summary.t_last_row,
+                    f.summary.rows,
+                    partial.display()
+                );
+            }
+            if !a.quiet {
+                let s = f.summary;
+                eprintln!(
+                    "  {} steps, {} residual and {} Jacobian evaluations, {} events before the failure",
+                    s.stats.steps,
+                    s.stats.residual_evals,
+                    s.stats.jacobian_evals,
+                    s.events.len()
+                );
+            }
+            if matches!(f.error, solver::SolveError::Interrupted { .. }) {
+                return ExitCode::from(EXIT_INTERRUPTED);
+            }
+            ExitCode::from(EXIT_SOLVER)
+        }
+    }
+}
+
+fn print_summary(
+    model: &Path,
+    out: &Path,
+    s: &solver::Summary,
+    parse: std::time::Duration,
+    compile: std::time::Duration,
+    total: std::time::Duration,
+) {
+    let st = &s.stats;
+    println!("{}: t = {} s reached; {} rows written to {}", model.display(), s.t_end, s.rows, out.display());
+    println!(
+        "  {} unknowns, {:?} linear solver; {} steps (last h = {:.3e} s, order {}), {} residual and {} Jacobian evaluations, {} nonlinear iterations ({} failures), {} error-test failures",
+        s.n, s.linear_solver, st.steps, st.last_step, st.last_order, st.residual_evals, st.jacobian_evals, st.nonlinear_iters, st.nonlinear_conv_fails, st.error_test_fails
+    );
+    let mut counts = s.event_counts();
+    if counts.len() > 12 {
+        // Many components: count by kind of event instead.
+        let mut by_kind: std::collections::BTreeMap<String, usize> = Default::default();
+        for e in &s.events {
+            *by_kind.entry(e.event.clone()).or_default() += 1;
+        }
+        counts = by_kind.into_iter().collect();
+    }
+    if counts.is_empty() {
+        println!("  no events");
+    } else {
+        let list: Vec<String> = counts.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
+        println!(
+            "  {} events ({} found inside a step by the interior scan, which examined {} of the steps): {}",
+            s.events.len(),
+            s.interior_events,
+            s.steps_scanned,
+            list.join(", ")
+        );
+    }
+    println!(
+        "  wall time {:.1} ms (parse {:.1} ms, compile {:.1} ms, solve {:.1} ms)",
+        total.as_secs_f64() * 1e3,
+        parse.as_secs_f64() * 1e3,
+        compile.as_secs_f64() * 1e3,
+        s.wall.as_secs_f64() * 1e3
+    );
+}
+
+/// Sends the run to two sinks: the CSV file and memory (for the plot).
+struct Tee<'a> {
+    first: &'a mut dyn Sink,
+    second: &'a mut dyn Sink,
+}
+
+impl Sink for Tee<'_> {
+    fn header(&mut self, names: &[String], units: &[String]) -> std::io::Result<()> {
+        self.first.header(names, units)?;
+        self.second.header(names, units)
+    }
+    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        self.first.row(t, values)?;
+        self.second.row(t, values)
+    }
+    fn event(&mut self, e: &Event) -> std::io::Result<()> {
+        self.first.event(e)?;
+        self.second.event(e)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        self.first.finish()?;
+        self.second.finish()
+    }
+}
+
+fn plot_outputs(path: &Path, model: &Path, mem: &solver::Memory, quiet: bool) -> ExitCode {
+    let results = match crate::results(mem) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {}: {e}", model.display());
+            return ExitCode::from(EXIT_MODEL);
+        }
+    };
+    let title = model.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    match crate::analysis::plot::plot_results(path, &results, &title) {
+        Ok(()) => {
+            if !quiet {
+                println!("  plot of {} outputs written to {}", results.signals.len(), path.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(EXIT_IO)
+        }
+    }
+}
