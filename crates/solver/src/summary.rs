@@ -22,7 +22,7 @@ pub struct Event {
 /// What a run did.
 #[derive(Clone, Debug)]
 pub struct Summary {
-    /// IDA's counters (summed over restarts by IDA itself; IDAReInit keeps them).
+    /// IDA's counters, summed over the run's restarts (IDAReInit resets IDA's own).
     pub stats: Stats,
     /// Events in order.
     pub events: Vec<Event>,
