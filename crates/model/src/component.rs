@@ -385,10 +385,11 @@ pub trait Component: Send + Sync {
     /// A surface crossed zero: update the modes. Returns a short name of what happened (`"open"`),
     /// or `None` if the crossing changes nothing in the current modes.
     ///
-    /// The solver also calls it after every re-initialisation with the side each surface is on
-    /// (`Rising` for a positive value, `Falling` for a negative one), to choose the modes from the
-    /// consistent values: a component whose mode already agrees with that side must return
-    /// `None`, one whose mode disagrees switches (a step that jumps across a whole band).
+    /// Unless [`Component::modes_follow_sides`] says otherwise, the solver also calls it after
+    /// every re-initialisation with the side each surface is on (`Rising` for a positive value,
+    /// `Falling` for a negative one), to choose the modes from the consistent values: a component
+    /// whose mode already agrees with that side must return `None`, one whose mode disagrees
+    /// switches (a step that jumps across a whole band).
     fn on_surface(
         &self,
         _surface: usize,
@@ -397,6 +398,15 @@ pub trait Component: Send + Sync {
         _modes: &mut [i32],
     ) -> Option<&'static str> {
         None
+    }
+    /// Whether the modes are a function of the sides the surfaces are on, so that the solver may
+    /// choose them from the values (after a restart, and to check a switch one step later; see
+    /// [`Component::on_surface`]). Not so for a component whose modes remember how they were
+    /// entered (an end stop: contact begins when the penetration rises through zero and ends when
+    /// the contact force falls through zero, so just after release the penetration is still
+    /// positive): such a component switches only at crossings. Default: true.
+    fn modes_follow_sides(&self) -> bool {
+        true
     }
     /// Whether surface `surface` is a limit of the component's physics rather than a mode switch
     /// (a chamber's volume, an absolute pressure, the base of a fractional power): it must stay

@@ -108,6 +108,11 @@ impl Component for Cylinder {
             "chamber 2 pressure (b.p)",
         ]
     }
+    fn modes_follow_sides(&self) -> bool {
+        // In contact the stop's surface is its force, free it is the penetration: right after a
+        // release the penetration is still positive, which is no reason to touch again.
+        false
+    }
     fn limit(&self, s: usize) -> Option<Limit> {
         match s {
             2 | 3 => Some(Limit::Hard),
