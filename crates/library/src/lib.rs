@@ -5,6 +5,7 @@
 pub mod electrical;
 pub mod hydraulic;
 pub mod mechanical;
+pub mod partial;
 pub mod sensors;
 pub mod signal;
 

@@ -2,6 +2,7 @@
 //! (or angular velocity) as across and force (or torque) into the component as through.
 //! Each component here is written once and registered for both domains.
 
+use crate::partial::two_port::{self, A, B};
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
     UnitRule, Var,
@@ -55,14 +56,27 @@ pub const ROTATIONAL: Mech = Mech {
     },
 };
 
-// Two-flange slots: a.v, a.f, b.v, b.f, then own variables.
-const A: usize = 0;
-const B: usize = 1;
-const AF: usize = 1;
-const BF: usize = 3;
-
+/// Flanges `a` and `b` of a two-flange element ([`two_port`], MSL's `PartialTwoFlange`).
 fn two_flanges(m: Mech) -> Vec<Port> {
-    vec![Port::physical("a", m.domain, "flange a"), Port::physical("b", m.domain, "flange b")]
+    two_port::ports(m.domain, ("a", "flange a"), ("b", "flange b"))
+}
+
+/// `a.f = −b.f` (rotational: `a.tau = −b.tau`): what pushes on `b` pushes back on `a`.
+fn force_through() -> Alias {
+    Alias::opposite(A.through(), B.through())
+}
+
+kirchhoff_model::slots! {
+    physical FLANGE;
+    var POS, VEL;
+}
+kirchhoff_model::slots! {
+    after B;
+    var S;
+}
+kirchhoff_model::slots! {
+    after FLANGE;
+    signal DRIVE;
 }
 
 /// A fixed point (translational) or mount (rotational): the flange neither moves nor turns.
@@ -78,7 +92,7 @@ impl Component for Fixed {
         Vec::new()
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: 0, value: 0.0 }]
+        vec![Alias::constant(FLANGE.across(), 0.0)]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
 }
@@ -106,14 +120,14 @@ impl Component for Body {
         vec!["Newton's second law", "kinematics"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: 3, b: 0, sign: 1.0 }]
+        vec![Alias::equal(VEL, FLANGE.across())]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 2, value: self.x0, fixed: true }, Start { slot: 3, value: self.v0, fixed: true }]
+        vec![Start::fixed(POS, self.x0), Start::fixed(VEL, self.v0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.der(1) * self.mass - e.through(0);
-        r[1] = e.der(0) - e.var(1);
+        r[0] = e.der(VEL) * self.mass - e.through(FLANGE);
+        r[1] = e.der(POS) - e.var(VEL);
     }
 }
 
@@ -142,14 +156,14 @@ impl Component for Spring {
         vec!["Hooke's law", "elongation rate"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: AF, b: BF, sign: -1.0 }]
+        vec![force_through()]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 4, value: self.s0, fixed: true }]
+        vec![Start::fixed(S, self.s0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.through(B) - e.var(0) * self.k;
-        r[1] = e.der(0) - (e.across(B) - e.across(A));
+        r[0] = e.through(B) - e.var(S) * self.k;
+        r[1] = e.der(S) - (e.across(B) - e.across(A));
     }
 }
 
@@ -167,7 +181,7 @@ impl Component for Damper {
         vec!["viscous law"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: AF, b: BF, sign: -1.0 }]
+        vec![force_through()]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.through(B) - (e.across(B) - e.across(A)) * self.d;
@@ -196,11 +210,11 @@ impl Component for Source {
         }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.through(0) + e.signal(1);
+        r[0] = e.through(FLANGE) + e.signal(DRIVE);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
         let through = self.m.domain.through().map_or("1", |t| t.1);
-        vec![UnitRule::is(1, UnitRule::dim_of(through))]
+        vec![UnitRule::is(DRIVE.port(), UnitRule::dim_of(through))]
     }
 }
 

@@ -1,5 +1,6 @@
 //! Sensors: ideal, powerless measurements that turn physical variables into signals.
 
+use crate::partial::two_port::{self, A as P, B as N};
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
     UnitRule,
@@ -8,6 +9,11 @@ use kirchhoff_model::{
 /// Position of a translational flange: `dy/dt = flange.v`, `y(0) = x0`; draws no force.
 pub struct PositionSensor {
     x0: f64,
+}
+
+kirchhoff_model::slots! {
+    physical FLANGE;
+    signal POSITION;
 }
 
 impl Component for PositionSensor {
@@ -21,22 +27,27 @@ impl Component for PositionSensor {
         vec!["position integrates velocity"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: 1, value: 0.0 }]
+        vec![Alias::constant(FLANGE.through(), 0.0)]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 2, value: self.x0, fixed: true }]
+        vec![Start::fixed(POSITION, self.x0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.dsignal(1) - e.across(0);
+        r[0] = e.dsignal(POSITION) - e.across(FLANGE);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(1, UnitRule::dim_of("m"))]
+        vec![UnitRule::is(POSITION.port(), UnitRule::dim_of("m"))]
     }
 }
 
 /// A sensor that reads its port's across variable and draws no through variable.
 pub struct AcrossSensor {
     domain: Domain,
+}
+
+kirchhoff_model::slots! {
+    physical PORT;
+    signal Y;
 }
 
 impl Component for AcrossSensor {
@@ -50,16 +61,21 @@ impl Component for AcrossSensor {
         Vec::new()
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: 1, value: 0.0 }, Alias::Slots { a: 2, b: 0, sign: 1.0 }]
+        vec![Alias::constant(PORT.through(), 0.0), Alias::equal(Y, PORT.across())]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(1, UnitRule::dim_of(self.domain.across().1))]
+        vec![UnitRule::is(Y.port(), UnitRule::dim_of(self.domain.across().1))]
     }
 }
 
 /// Current through the sensor, p → n; zero voltage drop.
 pub struct CurrentSensor;
+
+kirchhoff_model::slots! {
+    after N;
+    signal CURRENT;
+}
 
 impl Component for CurrentSensor {
     fn ports(&self) -> Vec<Port> {
@@ -74,14 +90,14 @@ impl Component for CurrentSensor {
     }
     fn aliases(&self) -> Vec<Alias> {
         vec![
-            Alias::Slots { a: 2, b: 0, sign: 1.0 },
-            Alias::Slots { a: 3, b: 1, sign: -1.0 },
-            Alias::Slots { a: 4, b: 1, sign: 1.0 },
+            Alias::equal(N.across(), P.across()),
+            two_port::flow_through(),
+            Alias::equal(CURRENT, P.through()),
         ]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(2, UnitRule::dim_of("A"))]
+        vec![UnitRule::is(CURRENT.port(), UnitRule::dim_of("A"))]
     }
 }
 

@@ -2,9 +2,11 @@
 //!
 //! A component has *local slots*, numbered in this order: for each port in declaration order, a
 //! physical port takes two slots (across, then through), a signal port one slot (its value); then
-//! the component's own variables. Its residual equations read slots through an [`Eval`], which maps
-//! port and variable indices to slots once, so the hot path does no name lookup.
+//! the component's own variables. A component names its slots with the typed handles of
+//! [`crate::handle`] (declared with [`crate::slots!`]), which are the slot indices themselves, fixed
+//! at compile time: its residuals read them through an [`Eval`] with no lookup in the hot path.
 
+use crate::handle::{OwnVar, PhysicalPort, SignalPort, Slot};
 use crate::param::Params;
 use crate::scalar::{Dual, DualV, Pattern, Scalar};
 use crate::units::{Dimension, Unit};
@@ -146,8 +148,8 @@ pub struct View {
 
 impl View {
     /// Names local slot `slot`.
-    pub fn new(name: &'static str, unit: &'static str, doc: &'static str, slot: usize) -> Self {
-        View { name, unit, doc, slot }
+    pub fn new(name: &'static str, unit: &'static str, doc: &'static str, slot: impl Into<Slot>) -> Self {
+        View { name, unit, doc, slot: slot.into().index() }
     }
 }
 
@@ -161,6 +163,17 @@ pub struct Start {
     pub value: f64,
     /// Whether this is a required initial condition rather than a guess.
     pub fixed: bool,
+}
+
+impl Start {
+    /// The initial condition `slot(t0) = value`.
+    pub fn fixed(slot: impl Into<Slot>, value: f64) -> Self {
+        Start { slot: slot.into().index(), value, fixed: true }
+    }
+    /// A guess `value` for `slot`, for the consistent-initialisation solve.
+    pub fn guess(slot: impl Into<Slot>, value: f64) -> Self {
+        Start { slot: slot.into().index(), value, fixed: false }
+    }
 }
 
 /// An equation the compiler eliminates instead of solving: `slot = sign·other` or `slot = value`.
@@ -184,7 +197,23 @@ pub enum Alias {
     },
 }
 
-/// Read access to a component's local slots during residual evaluation.
+impl Alias {
+    /// `a = b`.
+    pub fn equal(a: impl Into<Slot>, b: impl Into<Slot>) -> Self {
+        Alias::Slots { a: a.into().index(), b: b.into().index(), sign: 1.0 }
+    }
+    /// `a = −b`.
+    pub fn opposite(a: impl Into<Slot>, b: impl Into<Slot>) -> Self {
+        Alias::Slots { a: a.into().index(), b: b.into().index(), sign: -1.0 }
+    }
+    /// `a = value`.
+    pub fn constant(a: impl Into<Slot>, value: f64) -> Self {
+        Alias::Const { a: a.into().index(), value }
+    }
+}
+
+/// Read access to a component's local slots during residual evaluation, through the handles of
+/// [`crate::handle`]: each handle is a local slot index, so a read is one indexed load.
 pub struct Eval<'a, S> {
     /// Time [s].
     pub t: f64,
@@ -208,45 +237,63 @@ impl<'a, S: Scalar> Eval<'a, S> {
     ) -> Self {
         Eval { t, x, dx, port_slot, var_base, modes }
     }
+    /// Value of local slot `s`.
+    #[inline]
+    pub fn value(&self, s: Slot) -> S {
+        self.x[s.index()]
+    }
+    /// Time derivative of local slot `s`.
+    #[inline]
+    pub fn rate(&self, s: Slot) -> S {
+        self.dx[s.index()]
+    }
     /// Across variable of physical port `p`.
     #[inline]
-    pub fn across(&self, p: usize) -> S {
-        self.x[self.port_slot[p] as usize]
+    pub fn across(&self, p: PhysicalPort) -> S {
+        debug_assert_eq!(
+            self.port_slot[p.port()] as usize,
+            p.across().index(),
+            "handle of port {}",
+            p.port()
+        );
+        self.x[p.across().index()]
     }
     /// Time derivative of the across variable of port `p`.
     #[inline]
-    pub fn der_across(&self, p: usize) -> S {
-        self.dx[self.port_slot[p] as usize]
+    pub fn der_across(&self, p: PhysicalPort) -> S {
+        self.dx[p.across().index()]
     }
     /// Through variable of physical port `p`, positive into the component.
     #[inline]
-    pub fn through(&self, p: usize) -> S {
-        self.x[self.port_slot[p] as usize + 1]
+    pub fn through(&self, p: PhysicalPort) -> S {
+        self.x[p.through().index()]
     }
     /// Time derivative of the through variable of port `p`.
     #[inline]
-    pub fn der_through(&self, p: usize) -> S {
-        self.dx[self.port_slot[p] as usize + 1]
+    pub fn der_through(&self, p: PhysicalPort) -> S {
+        self.dx[p.through().index()]
     }
     /// Value of signal port `p` (input or output).
     #[inline]
-    pub fn signal(&self, p: usize) -> S {
-        self.x[self.port_slot[p] as usize]
+    pub fn signal(&self, p: SignalPort) -> S {
+        debug_assert_eq!(self.port_slot[p.port()] as usize, p.slot().index(), "handle of port {}", p.port());
+        self.x[p.slot().index()]
     }
     /// Time derivative of signal port `p` (for a block whose output is a state).
     #[inline]
-    pub fn dsignal(&self, p: usize) -> S {
-        self.dx[self.port_slot[p] as usize]
+    pub fn dsignal(&self, p: SignalPort) -> S {
+        self.dx[p.slot().index()]
     }
     /// Own variable `v`.
     #[inline]
-    pub fn var(&self, v: usize) -> S {
-        self.x[self.var_base + v]
+    pub fn var(&self, v: OwnVar) -> S {
+        debug_assert!(v.slot().index() >= self.var_base, "handle of an own variable in a port slot");
+        self.x[v.slot().index()]
     }
     /// Time derivative of own variable `v`.
     #[inline]
-    pub fn der(&self, v: usize) -> S {
-        self.dx[self.var_base + v]
+    pub fn der(&self, v: OwnVar) -> S {
+        self.dx[v.slot().index()]
     }
     /// Discrete mode `k` (set by events).
     #[inline]

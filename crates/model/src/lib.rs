@@ -4,7 +4,9 @@
 #![warn(missing_docs)]
 
 pub mod component;
+pub mod handle;
 pub mod param;
+pub mod registry;
 pub mod scalar;
 pub mod units;
 
@@ -12,5 +14,7 @@ pub use component::{
     Alias, Causality, Component, Direction, Domain, Eval, Limit, Model, Port, Residuals, Start, UnitRule,
     Var, View,
 };
-pub use param::{Check, ComponentType, Kind, ParamSpec, Params, Registry, Value};
+pub use handle::{OwnVar, PhysicalPort, SignalPort, Slot};
+pub use param::{Check, Kind, ParamSpec, Params, Value};
+pub use registry::{ComponentType, Registry};
 pub use scalar::{Dual, DualV, Pattern, Scalar};

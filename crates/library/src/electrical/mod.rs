@@ -3,33 +3,36 @@
 pub mod motor;
 pub mod signal_voltage;
 
+use crate::partial::two_port::{self, A as P, B as N};
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start, Var,
     View,
 };
 
-// Slots of a two-pin component: p.v, p.i, n.v, n.i.
-const PV: usize = 0;
-const PI: usize = 1;
-const NI: usize = 3;
-const P: usize = 0;
-const N: usize = 1;
-
+/// The two pins `p` and `n` of a two-pin component ([`two_port`]).
 fn two_pins() -> Vec<Port> {
-    vec![
-        Port::physical("p", Domain::Electrical, "positive pin"),
-        Port::physical("n", Domain::Electrical, "negative pin"),
-    ]
-}
-
-/// The current entering `p` leaves through `n`.
-fn current_through() -> Vec<Alias> {
-    vec![Alias::Slots { a: NI, b: PI, sign: -1.0 }]
+    two_port::ports(Domain::Electrical, ("p", "positive pin"), ("n", "negative pin"))
 }
 
 /// `i`, the current from `p` to `n` through a two-pin component: another name for `p.i`.
-fn current_view() -> Vec<View> {
-    vec![View::new("i", "A", "current from p to n through the component (= p.i = −n.i)", PI)]
+fn current_view() -> View {
+    View::new("i", "A", "current from p to n through the component (= p.i = −n.i)", P.through())
+}
+
+/// The two-pin plumbing (the electrical `OnePort`): pins `p` and `n`, the current entering `p`
+/// leaves through `n`, and `i` names it.
+macro_rules! two_pin {
+    () => {
+        fn ports(&self) -> Vec<Port> {
+            two_pins()
+        }
+        fn aliases(&self) -> Vec<Alias> {
+            vec![two_port::flow_through()]
+        }
+        fn views(&self) -> Vec<View> {
+            vec![current_view()]
+        }
+    };
 }
 
 /// Ground: `p.v = 0`. Every circuit needs one.
@@ -43,7 +46,7 @@ impl Component for Ground {
         Vec::new()
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: PV, value: 0.0 }]
+        vec![Alias::constant(P.across(), 0.0)]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
 }
@@ -64,20 +67,12 @@ pub struct Resistor {
 }
 
 impl Component for Resistor {
-    fn ports(&self) -> Vec<Port> {
-        two_pins()
-    }
+    two_pin!();
     fn equations(&self) -> Vec<&'static str> {
         vec!["Ohm's law"]
     }
-    fn aliases(&self) -> Vec<Alias> {
-        current_through()
-    }
-    fn views(&self) -> Vec<View> {
-        current_view()
-    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.across(P) - e.across(N) - e.through(P) * self.r;
+        r[0] = two_port::drop(e) - e.through(P) * self.r;
     }
 }
 
@@ -97,28 +92,25 @@ pub struct Capacitor {
     v0: f64,
 }
 
+kirchhoff_model::slots! {
+    after N;
+    var V;
+}
+
 impl Component for Capacitor {
-    fn ports(&self) -> Vec<Port> {
-        two_pins()
-    }
+    two_pin!();
     fn variables(&self) -> Vec<Var> {
         vec![Var::new("v", "V", "voltage p.v − n.v")]
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["voltage across", "charge balance"]
     }
-    fn aliases(&self) -> Vec<Alias> {
-        current_through()
-    }
-    fn views(&self) -> Vec<View> {
-        current_view()
-    }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 4, value: self.v0, fixed: true }]
+        vec![Start::fixed(V, self.v0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.var(0) - (e.across(P) - e.across(N));
-        r[1] = e.der(0) * self.c - e.through(P);
+        r[0] = e.var(V) - two_port::drop(e);
+        r[1] = e.der(V) * self.c - e.through(P);
     }
 }
 
@@ -142,23 +134,15 @@ pub struct Inductor {
 }
 
 impl Component for Inductor {
-    fn ports(&self) -> Vec<Port> {
-        two_pins()
-    }
+    two_pin!();
     fn equations(&self) -> Vec<&'static str> {
         vec!["flux balance"]
     }
-    fn aliases(&self) -> Vec<Alias> {
-        current_through()
-    }
-    fn views(&self) -> Vec<View> {
-        current_view()
-    }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: PI, value: self.i0, fixed: true }]
+        vec![Start::fixed(P.through(), self.i0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.der_through(P) * self.l - (e.across(P) - e.across(N));
+        r[0] = e.der_through(P) * self.l - two_port::drop(e);
     }
 }
 
@@ -224,20 +208,12 @@ pub struct VoltageSource {
 }
 
 impl Component for VoltageSource {
-    fn ports(&self) -> Vec<Port> {
-        two_pins()
-    }
+    two_pin!();
     fn equations(&self) -> Vec<&'static str> {
         vec!["source voltage"]
     }
-    fn aliases(&self) -> Vec<Alias> {
-        current_through()
-    }
-    fn views(&self) -> Vec<View> {
-        current_view()
-    }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.across(P) - e.across(N) - self.step.value::<S>(e.mode(0));
+        r[0] = two_port::drop(e) - self.step.value::<S>(e.mode(0));
     }
     step_modes!();
 }
@@ -270,17 +246,9 @@ pub struct CurrentSource {
 }
 
 impl Component for CurrentSource {
-    fn ports(&self) -> Vec<Port> {
-        two_pins()
-    }
+    two_pin!();
     fn equations(&self) -> Vec<&'static str> {
         vec!["source current"]
-    }
-    fn aliases(&self) -> Vec<Alias> {
-        current_through()
-    }
-    fn views(&self) -> Vec<View> {
-        current_view()
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = e.through(P) - self.step.value::<S>(e.mode(0));

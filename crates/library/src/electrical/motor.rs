@@ -18,12 +18,13 @@ pub struct DcMotor {
     w0: f64,
 }
 
-// Slots: p.v 0, p.i 1, n.v 2, n.i 3, shaft.w 4, shaft.tau 5, i 6, w 7.
-const P: usize = 0;
-const N: usize = 1;
-const SHAFT: usize = 2;
-const I: usize = 0;
-const W: usize = 1;
+use crate::partial::two_port::{self, A as P, B as N};
+
+kirchhoff_model::slots! {
+    after N;
+    physical SHAFT;
+    var I, W;
+}
 
 impl Component for DcMotor {
     fn ports(&self) -> Vec<Port> {
@@ -43,18 +44,14 @@ impl Component for DcMotor {
         vec!["armature voltage balance", "shaft torque balance"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![
-            Alias::Slots { a: 3, b: 1, sign: -1.0 },
-            Alias::Slots { a: 6, b: 1, sign: 1.0 },
-            Alias::Slots { a: 7, b: 4, sign: 1.0 },
-        ]
+        vec![two_port::flow_through(), Alias::equal(I, P.through()), Alias::equal(W, SHAFT.across())]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 6, value: self.i0, fixed: true }, Start { slot: 7, value: self.w0, fixed: true }]
+        vec![Start::fixed(I, self.i0), Start::fixed(W, self.w0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let (i, w) = (e.var(I), e.var(W));
-        let u = e.across(P) - e.across(N);
+        let u = two_port::drop(e);
         r[0] = e.der(I) * self.l - (u - i * self.r - w * self.ke);
         r[1] = e.der(W) * self.j - (i * self.kt - w * self.friction + e.through(SHAFT));
     }

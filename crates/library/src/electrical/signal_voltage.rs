@@ -1,11 +1,17 @@
 //! Voltage source driven by a signal (a power amplifier, an ideal drive).
 
+use crate::partial::two_port::{self, A as P, B as N};
 use kirchhoff_model::{
     Alias, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, UnitRule, View,
 };
 
 /// `p.v − n.v = v` for the input signal `v`.
 pub struct SignalVoltageSource;
+
+kirchhoff_model::slots! {
+    after N;
+    signal V;
+}
 
 impl Component for SignalVoltageSource {
     fn ports(&self) -> Vec<Port> {
@@ -19,16 +25,16 @@ impl Component for SignalVoltageSource {
         vec!["commanded voltage"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+        vec![two_port::flow_through()]
     }
     fn views(&self) -> Vec<View> {
-        vec![View::new("i", "A", "current from p to n through the source (= p.i = −n.i)", 1)]
+        vec![View::new("i", "A", "current from p to n through the source (= p.i = −n.i)", P.through())]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.across(0) - e.across(1) - e.signal(2);
+        r[0] = two_port::drop(e) - e.signal(V);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(2, UnitRule::dim_of("V"))]
+        vec![UnitRule::is(V.port(), UnitRule::dim_of("V"))]
     }
 }
 

@@ -13,6 +13,11 @@ pub struct GasAccumulator {
     v0: f64,
 }
 
+kirchhoff_model::slots! {
+    physical PORT;
+    var V;
+}
+
 impl Component for GasAccumulator {
     fn ports(&self) -> Vec<Port> {
         vec![Port::physical("port", Domain::Hydraulic, "liquid port")]
@@ -25,13 +30,13 @@ impl Component for GasAccumulator {
     }
     fn starts(&self) -> Vec<Start> {
         let p = self.p0 * (self.v_gas / (self.v_gas - self.v0)).powf(self.k);
-        vec![Start { slot: 2, value: self.v0, fixed: true }, Start { slot: 0, value: p, fixed: false }]
+        vec![Start::fixed(V, self.v0), Start::guess(PORT.across(), p)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        let v = e.var(0);
-        r[0] = e.der(0) - e.through(0);
+        let v = e.var(V);
+        r[0] = e.der(V) - e.through(PORT);
         // p·(V_gas − V)^k = p0·V_gas^k, written as a ratio so that Dual and f64 agree exactly.
-        r[1] = e.across(0) - ((-v + self.v_gas).recip() * self.v_gas).powf(self.k) * self.p0;
+        r[1] = e.across(PORT) - ((-v + self.v_gas).recip() * self.v_gas).powf(self.k) * self.p0;
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["gas volume (v_gas − v)"]
@@ -41,7 +46,7 @@ impl Component for GasAccumulator {
         Some(Limit::Hard)
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        g[0] = -e.var(0) + self.v_gas;
+        g[0] = -e.var(V) + self.v_gas;
     }
 }
 

@@ -1,5 +1,7 @@
 //! Check valve with a cracking pressure: an event-located kink.
 
+use crate::partial::two_port::{self, A};
+use crate::partial::Toggle;
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Direction, Domain, Eval, Model, ParamSpec, Port, Scalar,
 };
@@ -11,39 +13,38 @@ pub struct CheckValve {
     crack: f64,
 }
 
+/// Closed (0) below the cracking pressure, open (1) above.
+const VALVE: Toggle = Toggle::on_off("open", "close");
 const OPEN: i32 = 1;
 
 impl Component for CheckValve {
     fn ports(&self) -> Vec<Port> {
-        vec![
-            Port::physical("a", Domain::Hydraulic, "inlet (flow a → b when open)"),
-            Port::physical("b", Domain::Hydraulic, "outlet"),
-        ]
+        two_port::ports(Domain::Hydraulic, ("a", "inlet (flow a → b when open)"), ("b", "outlet"))
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["valve flow law"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+        vec![two_port::flow_through()]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = if e.mode(0) == OPEN {
-            e.through(0) - (e.across(0) - e.across(1) - self.crack) * self.k
+            e.through(A) - (two_port::drop(e) - self.crack) * self.k
         } else {
-            e.through(0)
+            e.through(A)
         };
     }
     fn n_modes(&self) -> usize {
         1
     }
     fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = i32::from(e.across(0) - e.across(1) - self.crack > 0.0);
+        modes[0] = VALVE.mode_of(two_port::drop(e) - self.crack);
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["cracking"]
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        g[0] = e.across(0) - e.across(1) - self.crack;
+        g[0] = two_port::drop(e) - self.crack;
     }
     fn on_surface(
         &self,
@@ -52,17 +53,7 @@ impl Component for CheckValve {
         _e: &Eval<f64>,
         modes: &mut [i32],
     ) -> Option<&'static str> {
-        match (dir, modes[0]) {
-            (Direction::Rising, 0) => {
-                modes[0] = OPEN;
-                Some("open")
-            }
-            (Direction::Falling, OPEN) => {
-                modes[0] = 0;
-                Some("close")
-            }
-            _ => None,
-        }
+        VALVE.switch(dir, &mut modes[0])
     }
 }
 

@@ -1,6 +1,7 @@
 //! Symmetric double-acting cylinder with compressible chambers, cross-piston leakage and elastic
 //! end stops.
 
+use crate::partial::Toggle;
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Direction, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar,
     Start, Var,
@@ -30,14 +31,16 @@ pub struct Cylinder {
     p2_0: f64,
 }
 
-// Slots: a.p 0, a.q 1, b.p 2, b.q 3, rod.v 4, rod.f 5, x 6, v 7.
-const A: usize = 0;
-const B: usize = 1;
-const ROD: usize = 2;
-const X: usize = 0;
-const V: usize = 1;
+kirchhoff_model::slots! {
+    physical A, B, ROD;
+    var X, V;
+}
+/// Mode and surface of the upper stop.
 const UPPER: usize = 0;
+/// Mode and surface of the lower stop.
 const LOWER: usize = 1;
+const UPPER_STOP: Toggle = Toggle::on_off("upper stop contact", "upper stop release");
+const LOWER_STOP: Toggle = Toggle::on_off("lower stop contact", "lower stop release");
 
 impl Cylinder {
     /// Stop force pushing the rod towards −x (upper stop) or +x (lower stop), as in the current modes.
@@ -69,13 +72,13 @@ impl Component for Cylinder {
         vec!["chamber 1 volume balance", "chamber 2 volume balance", "rod force", "kinematics"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: 7, b: 4, sign: 1.0 }]
+        vec![Alias::equal(V, ROD.across())]
     }
     fn starts(&self) -> Vec<Start> {
         vec![
-            Start { slot: 0, value: self.p1_0, fixed: true },
-            Start { slot: 2, value: self.p2_0, fixed: true },
-            Start { slot: 6, value: self.x0, fixed: true },
+            Start::fixed(A.across(), self.p1_0),
+            Start::fixed(B.across(), self.p2_0),
+            Start::fixed(X, self.x0),
         ]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
@@ -137,23 +140,9 @@ impl Component for Cylinder {
         _e: &Eval<f64>,
         modes: &mut [i32],
     ) -> Option<&'static str> {
-        match (s, dir, modes[s]) {
-            (UPPER, Direction::Rising, 0) => {
-                modes[s] = 1;
-                Some("upper stop contact")
-            }
-            (UPPER, Direction::Falling, 1) => {
-                modes[s] = 0;
-                Some("upper stop release")
-            }
-            (LOWER, Direction::Rising, 0) => {
-                modes[s] = 1;
-                Some("lower stop contact")
-            }
-            (LOWER, Direction::Falling, 1) => {
-                modes[s] = 0;
-                Some("lower stop release")
-            }
+        match s {
+            UPPER => UPPER_STOP.switch(dir, &mut modes[s]),
+            LOWER => LOWER_STOP.switch(dir, &mut modes[s]),
             _ => None,
         }
     }

@@ -6,6 +6,7 @@ pub mod check_valve;
 pub mod cylinder;
 pub mod pump;
 
+use crate::partial::two_port::{self, A};
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar, Start, View,
 };
@@ -18,6 +19,10 @@ pub struct Volume {
     p0: f64,
 }
 
+kirchhoff_model::slots! {
+    physical PORT;
+}
+
 impl Component for Volume {
     fn ports(&self) -> Vec<Port> {
         vec![Port::physical("port", Domain::Hydraulic, "flow enters the volume")]
@@ -27,15 +32,15 @@ impl Component for Volume {
     }
     fn views(&self) -> Vec<View> {
         vec![
-            View::new("p", "Pa", "pressure in the volume (= port.p)", 0),
-            View::new("q", "m^3/s", "flow into the volume (= port.q)", 1),
+            View::new("p", "Pa", "pressure in the volume (= port.p)", PORT.across()),
+            View::new("q", "m^3/s", "flow into the volume (= port.q)", PORT.through()),
         ]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 0, value: self.p0, fixed: true }]
+        vec![Start::fixed(PORT.across(), self.p0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.der_across(0) * (self.volume / self.beta) - e.through(0);
+        r[0] = e.der_across(PORT) * (self.volume / self.beta) - e.through(PORT);
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["pressure (absolute)"]
@@ -44,7 +49,7 @@ impl Component for Volume {
         Some(Limit::Pressure)
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        g[0] = e.across(0);
+        g[0] = e.across(PORT);
     }
 }
 
@@ -72,19 +77,16 @@ pub struct LaminarOrifice {
 
 impl Component for LaminarOrifice {
     fn ports(&self) -> Vec<Port> {
-        vec![
-            Port::physical("a", Domain::Hydraulic, "inlet"),
-            Port::physical("b", Domain::Hydraulic, "outlet"),
-        ]
+        two_port::ports(Domain::Hydraulic, ("a", "inlet"), ("b", "outlet"))
     }
     fn equations(&self) -> Vec<&'static str> {
         vec!["laminar flow law"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+        vec![two_port::flow_through()]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.through(0) - (e.across(0) - e.across(1)) * self.g;
+        r[0] = e.through(A) - two_port::drop(e) * self.g;
     }
 }
 
@@ -111,7 +113,7 @@ impl Component for PressureSource {
         Vec::new()
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: 0, value: self.p }]
+        vec![Alias::constant(PORT.across(), self.p)]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
 }
@@ -139,7 +141,7 @@ impl Component for FlowSource {
         vec!["imposed flow"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.through(0) + self.q;
+        r[0] = e.through(PORT) + self.q;
     }
 }
 

@@ -12,11 +12,9 @@ pub struct Pump {
     kel: f64,
 }
 
-// Slots: a.p 0, a.q 1, b.p 2, b.q 3, case.p 4, case.q 5, shaft.w 6, shaft.tau 7.
-const A: usize = 0;
-const B: usize = 1;
-const CASE: usize = 2;
-const SHAFT: usize = 3;
+kirchhoff_model::slots! {
+    physical A, B, CASE, SHAFT;
+}
 
 impl Component for Pump {
     fn ports(&self) -> Vec<Port> {
@@ -31,7 +29,7 @@ impl Component for Pump {
         vec!["delivery into line 1", "suction from line 2", "case drain", "shaft torque"]
     }
     fn views(&self) -> Vec<View> {
-        vec![View::new("w", "rad/s", "shaft speed (= shaft.w)", 6)]
+        vec![View::new("w", "rad/s", "shaft speed (= shaft.w)", SHAFT.across())]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let (pa, pb, pc, w) = (e.across(A), e.across(B), e.across(CASE), e.across(SHAFT));

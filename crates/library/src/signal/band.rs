@@ -1,7 +1,7 @@
 //! The band `[lo, hi]` shared by blocks that are piecewise linear in their input with kinks at both
 //! edges (saturation, dead zone): the mode says where the input is, each edge is a surface.
 
-use kirchhoff_model::{Direction, Params, Scalar, UnitRule};
+use kirchhoff_model::{Direction, Params, Scalar, SignalPort, UnitRule};
 
 /// Input inside `[lo, hi]`.
 pub(crate) const INSIDE: i32 = 0;
@@ -26,11 +26,11 @@ impl Band {
         }
         Ok(Band { lo, hi })
     }
-    /// Units of a band block (input port 0, output port 1): the output has the input's unit, and
+    /// Units of a band block with input `u` and output `y`: the output has the input's unit, and
     /// so do the edges where they are written with a unit.
-    pub fn unit_rules(p: &Params) -> Vec<UnitRule> {
-        let mut r = vec![UnitRule::same(1, 0)];
-        r.extend(["max", "min"].iter().filter_map(|n| p.dim(n, 0)).map(|d| UnitRule::is(0, d)));
+    pub fn unit_rules(p: &Params, u: SignalPort, y: SignalPort) -> Vec<UnitRule> {
+        let mut r = vec![UnitRule::same(y.port(), u.port())];
+        r.extend(["max", "min"].iter().filter_map(|n| p.dim(n, 0)).map(|d| UnitRule::is(u.port(), d)));
         r
     }
     /// Every mode, for the union sparsity pattern.
@@ -65,3 +65,40 @@ impl Band {
         }
     }
 }
+
+/// The mode plumbing of a block whose one mode is where its input `$u` is in the [`Band`]
+/// `self.band`: the mode from the input at the start, the edges `u − hi` and `u − lo` as the
+/// surfaces named `$upper` and `$lower`, and the names of the four switches in the order of
+/// [`Band::switch`].
+macro_rules! band_modes {
+    ($u:expr, surfaces: [$upper:literal, $lower:literal], switches: $names:expr) => {
+        fn n_modes(&self) -> usize {
+            1
+        }
+        fn mode_values(&self, _m: usize) -> Vec<i32> {
+            Band::mode_values()
+        }
+        fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
+            modes[0] = self.band.mode_of(e.signal($u));
+        }
+        fn surfaces(&self) -> Vec<&'static str> {
+            vec![$upper, $lower]
+        }
+        fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
+            self.band.surfaces(e.signal($u), g);
+        }
+        fn on_surface(
+            &self,
+            s: usize,
+            dir: Direction,
+            _e: &Eval<f64>,
+            modes: &mut [i32],
+        ) -> Option<&'static str> {
+            let (new, k) = Band::switch(s, dir, modes[0])?;
+            modes[0] = new;
+            let names: [&'static str; 4] = $names;
+            Some(names[k])
+        }
+    };
+}
+pub(crate) use band_modes;

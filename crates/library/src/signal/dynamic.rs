@@ -12,6 +12,12 @@ pub struct Integrator {
     y0: f64,
 }
 
+// Input and output; a transfer function's states `x1 … xn` follow from `X1` on.
+kirchhoff_model::slots! {
+    signal U, Y;
+    var X1;
+}
+
 impl Component for Integrator {
     fn ports(&self) -> Vec<Port> {
         vec![Port::input("u", "integrand"), Port::output("y", "integral: dy/dt = k·u")]
@@ -20,16 +26,16 @@ impl Component for Integrator {
         vec!["integration dy/dt = k·u"]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 1, value: self.y0, fixed: true }]
+        vec![Start::fixed(Y, self.y0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.dsignal(1) - e.signal(0) * self.k;
+        r[0] = e.dsignal(Y) - e.signal(U) * self.k;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
         // dim(y) = dim(k)·dim(u)·s; y0 has y's unit.
         let per_time = p.factor_dim("k", 0).and_then(|k| k.checked_mul(UnitRule::dim_of("s")));
-        let mut r: Vec<UnitRule> = UnitRule::scaled(1, 0, per_time).into_iter().collect();
-        r.extend(p.dim("y0", 0).map(|d| UnitRule::is(1, d)));
+        let mut r: Vec<UnitRule> = UnitRule::scaled(Y.port(), U.port(), per_time).into_iter().collect();
+        r.extend(p.dim("y0", 0).map(|d| UnitRule::is(Y.port(), d)));
         r
     }
 }
@@ -128,26 +134,27 @@ impl Component for TransferFunction {
         eqs
     }
     fn starts(&self) -> Vec<Start> {
-        (0..self.order()).map(|j| Start { slot: 2 + j, value: 0.0, fixed: true }).collect()
+        (0..self.order()).map(|j| Start::fixed(X1.offset(j), 0.0)).collect()
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let n = self.order();
-        let u = e.signal(0);
+        let x = |j: usize| X1.offset(j);
+        let u = e.signal(U);
         for (j, rj) in r.iter_mut().enumerate().take(n.saturating_sub(1)) {
-            *rj = e.der(j) - e.var(j + 1);
+            *rj = e.der(x(j)) - e.var(x(j + 1));
         }
         if n > 0 {
             let mut acc = u;
             for j in 0..n {
-                acc -= e.var(j) * self.a[n - j - 1];
+                acc -= e.var(x(j)) * self.a[n - j - 1];
             }
-            r[n - 1] = e.der(n - 1) - acc;
+            r[n - 1] = e.der(x(n - 1)) - acc;
         }
         let mut y = u * self.d;
         for j in 0..n {
-            y += e.var(j) * self.c[j];
+            y += e.var(x(j)) * self.c[j];
         }
-        r[n] = e.signal(1) - y;
+        r[n] = e.signal(Y) - y;
     }
 }
 

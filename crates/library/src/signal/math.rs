@@ -1,11 +1,20 @@
 //! Static blocks: gain, sum, product, division, power and saturation.
 
-use super::band::{Band, ABOVE, BELOW};
+use super::band::{band_modes, Band, ABOVE, BELOW};
 use kirchhoff_model::units::Dimension;
 use kirchhoff_model::{
     Check, Component, ComponentType, Direction, Eval, Limit, Model, ParamSpec, Params, Port, Scalar, Start,
     UnitRule,
 };
+
+// The single-input blocks (gain, saturation, power): input `u`, output `y`. Sum and product:
+// inputs `u1 … un` from `U` on, then the output. Division: `u1`, `u2`, `y`.
+kirchhoff_model::slots! {
+    signal U, Y;
+}
+kirchhoff_model::slots! {
+    signal NUMERATOR, DENOMINATOR, QUOTIENT;
+}
 
 /// `y = k·u`.
 pub struct Gain {
@@ -20,10 +29,10 @@ impl Component for Gain {
         vec!["gain"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(1) - e.signal(0) * self.k;
+        r[0] = e.signal(Y) - e.signal(U) * self.k;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        UnitRule::scaled(1, 0, p.factor_dim("k", 0)).into_iter().collect()
+        UnitRule::scaled(Y.port(), U.port(), p.factor_dim("k", 0)).into_iter().collect()
     }
 }
 
@@ -56,16 +65,18 @@ impl Component for Sum {
         vec!["sum"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        // The output follows the n inputs.
         let n = self.signs.len();
-        let mut s = e.signal(n);
+        let mut s = e.signal(U.offset(n));
         for (k, &g) in self.signs.iter().enumerate() {
-            s -= e.signal(k) * g;
+            s -= e.signal(U.offset(k)) * g;
         }
         r[0] = s;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
         let n = self.signs.len();
-        (0..n).filter_map(|k| UnitRule::scaled(n, k, p.factor_dim("signs", k))).collect()
+        let y = U.offset(n).port();
+        (0..n).filter_map(|k| UnitRule::scaled(y, U.offset(k).port(), p.factor_dim("signs", k))).collect()
     }
 }
 
@@ -105,40 +116,19 @@ impl Component for Saturation {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = match e.mode(0) {
-            ABOVE => e.signal(1) - self.band.hi,
-            BELOW => e.signal(1) - self.band.lo,
-            _ => e.signal(1) - e.signal(0),
+            ABOVE => e.signal(Y) - self.band.hi,
+            BELOW => e.signal(Y) - self.band.lo,
+            _ => e.signal(Y) - e.signal(U),
         };
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn mode_values(&self, _m: usize) -> Vec<i32> {
-        Band::mode_values()
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.band.mode_of(e.signal(0));
-    }
-    fn surfaces(&self) -> Vec<&'static str> {
-        vec!["upper limit", "lower limit"]
-    }
-    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        self.band.surfaces(e.signal(0), g);
-    }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        Band::unit_rules(p)
+        Band::unit_rules(p, U, Y)
     }
-    fn on_surface(
-        &self,
-        s: usize,
-        dir: Direction,
-        _e: &Eval<f64>,
-        modes: &mut [i32],
-    ) -> Option<&'static str> {
-        let (new, k) = Band::switch(s, dir, modes[0])?;
-        modes[0] = new;
-        Some(["saturate high", "leave high", "saturate low", "leave low"][k])
-    }
+    band_modes!(
+        U,
+        surfaces: ["upper limit", "lower limit"],
+        switches: ["saturate high", "leave high", "saturate low", "leave low"]
+    );
 }
 
 /// Saturation.
@@ -169,15 +159,16 @@ impl Component for Product {
         vec!["product"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        let mut y = e.signal(0);
+        // The output follows the n inputs.
+        let mut y = e.signal(U);
         for k in 1..self.n {
-            y *= e.signal(k);
+            y *= e.signal(U.offset(k));
         }
-        r[0] = e.signal(self.n) - y;
+        r[0] = e.signal(U.offset(self.n)) - y;
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        let mut terms: Vec<(usize, i8)> = (0..self.n).map(|k| (k, -1)).collect();
-        terms.push((self.n, 1));
+        let mut terms: Vec<(usize, i8)> = (0..self.n).map(|k| (U.offset(k).port(), -1)).collect();
+        terms.push((U.offset(self.n).port(), 1));
         vec![UnitRule { terms, dim: Dimension::NONE }]
     }
 }
@@ -234,17 +225,20 @@ impl Component for Division {
         vec!["quotient y = u1/u2 (the run stops where u2 reaches 0)"]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 1, value: 1.0, fixed: false }]
+        vec![Start::guess(DENOMINATOR, 1.0)]
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
         // dim(y) = dim(u1)/dim(u2)
-        vec![UnitRule { terms: vec![(2, 1), (0, -1), (1, 1)], dim: Dimension::NONE }]
+        vec![UnitRule {
+            terms: vec![(QUOTIENT.port(), 1), (NUMERATOR.port(), -1), (DENOMINATOR.port(), 1)],
+            dim: Dimension::NONE,
+        }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = if e.mode(0) == ZERO_DENOMINATOR {
             S::cst(f64::NAN)
         } else {
-            e.signal(2) - e.signal(0) / e.signal(1)
+            e.signal(QUOTIENT) - e.signal(NUMERATOR) / e.signal(DENOMINATOR)
         };
     }
     fn n_modes(&self) -> usize {
@@ -255,13 +249,13 @@ impl Component for Division {
         vec![DIVIDING, DIVIDING_NEGATIVE]
     }
     fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = if e.signal(1) < 0.0 { DIVIDING_NEGATIVE } else { DIVIDING };
+        modes[0] = if e.signal(DENOMINATOR) < 0.0 { DIVIDING_NEGATIVE } else { DIVIDING };
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["denominator"]
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        g[0] = e.signal(1);
+        g[0] = e.signal(DENOMINATOR);
     }
     fn on_surface(
         &self,
@@ -308,10 +302,10 @@ impl Component for Power {
         vec!["power y = u^exponent"]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 0, value: 1.0, fixed: false }]
+        vec![Start::guess(U, 1.0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(1) - e.signal(0).powf(self.p);
+        r[0] = e.signal(Y) - e.signal(U).powf(self.p);
     }
     fn surfaces(&self) -> Vec<&'static str> {
         if self.p.fract() == 0.0 {
@@ -325,7 +319,7 @@ impl Component for Power {
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
         if self.p.fract() != 0.0 {
-            g[0] = e.signal(0);
+            g[0] = e.signal(U);
         }
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
@@ -337,7 +331,9 @@ impl Component for Power {
             ((a - a.round()).abs() <= 1e-12 * a.abs().max(1.0)).then_some((a.round() as i64, b))
         });
         match fraction.and_then(|(a, b)| Some((i8::try_from(-a).ok()?, i8::try_from(b).ok()?))) {
-            Some((minus_a, b)) => vec![UnitRule { terms: vec![(1, b), (0, minus_a)], dim: Dimension::NONE }],
+            Some((minus_a, b)) => {
+                vec![UnitRule { terms: vec![(Y.port(), b), (U.port(), minus_a)], dim: Dimension::NONE }]
+            }
             None => Vec::new(),
         }
     }

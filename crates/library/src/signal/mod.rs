@@ -28,6 +28,10 @@ pub mod math;
 pub mod nonlinear;
 pub mod table;
 
+kirchhoff_model::slots! {
+    signal Y;
+}
+
 /// Constant output `y = k`.
 pub struct Constant {
     k: f64,
@@ -43,13 +47,13 @@ impl Component for Constant {
     fn starts(&self) -> Vec<Start> {
         // A guess, not an initial condition: blocks that choose their mode from their inputs'
         // values before the consistent initialisation (Max, Min, DeadZone) then see the constant.
-        vec![Start { slot: 0, value: self.k, fixed: false }]
+        vec![Start::guess(Y, self.k)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(0) - self.k;
+        r[0] = e.signal(Y) - self.k;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        UnitRule::values_of(0, p, &["k"])
+        UnitRule::values_of(Y.port(), p, &["k"])
     }
 }
 
@@ -77,13 +81,13 @@ impl Component for Step {
     }
     fn starts(&self) -> Vec<Start> {
         // A guess, as for `Constant`.
-        vec![Start { slot: 0, value: self.step.before, fixed: false }]
+        vec![Start::guess(Y, self.step.before)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(0) - self.step.value::<S>(e.mode(0));
+        r[0] = e.signal(Y) - self.step.value::<S>(e.mode(0));
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        UnitRule::values_of(0, p, &["before", "after"])
+        UnitRule::values_of(Y.port(), p, &["before", "after"])
     }
     step_modes!();
 }

@@ -10,12 +10,17 @@ use kirchhoff_model::{
     Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Params, Port, Scalar, UnitRule,
 };
 
-use super::band::{Band, ABOVE, BELOW};
+use super::band::{band_modes, Band, ABOVE, BELOW};
+use crate::partial::Toggle;
 
 /// `y = 0` for `min ≤ u ≤ max`, `y = u − max` above, `y = u − min` below. Mode 0 dead band,
 /// 1 above, 2 below; surfaces `u − max` and `u − min`.
 pub struct DeadZone {
     band: Band,
+}
+
+kirchhoff_model::slots! {
+    signal U, Y;
 }
 
 impl Component for DeadZone {
@@ -26,7 +31,7 @@ impl Component for DeadZone {
         vec!["dead zone"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        let (u, y) = (e.signal(0), e.signal(1));
+        let (u, y) = (e.signal(U), e.signal(Y));
         r[0] = match e.mode(0) {
             ABOVE => y - (u - self.band.hi),
             BELOW => y - (u - self.band.lo),
@@ -34,41 +39,18 @@ impl Component for DeadZone {
         };
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        Band::unit_rules(p)
+        Band::unit_rules(p, U, Y)
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn mode_values(&self, _m: usize) -> Vec<i32> {
-        Band::mode_values()
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.band.mode_of(e.signal(0));
-    }
-    fn surfaces(&self) -> Vec<&'static str> {
-        vec!["end of dead zone", "start of dead zone"]
-    }
-    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        self.band.surfaces(e.signal(0), g);
-    }
-    fn on_surface(
-        &self,
-        s: usize,
-        dir: Direction,
-        _e: &Eval<f64>,
-        modes: &mut [i32],
-    ) -> Option<&'static str> {
-        let (new, k) = Band::switch(s, dir, modes[0])?;
-        modes[0] = new;
-        Some(
-            [
-                "leave dead zone above",
-                "enter dead zone from above",
-                "leave dead zone below",
-                "enter dead zone from below",
-            ][k],
-        )
-    }
+    band_modes!(
+        U,
+        surfaces: ["end of dead zone", "start of dead zone"],
+        switches: [
+            "leave dead zone above",
+            "enter dead zone from above",
+            "leave dead zone below",
+            "enter dead zone from below",
+        ]
+    );
 }
 
 /// Dead zone.
@@ -93,7 +75,20 @@ pub struct Extremum {
     max: bool,
 }
 
+kirchhoff_model::slots! {
+    signal U1, U2, SELECTED;
+}
+
 impl Extremum {
+    /// Mode 0 passes `u1`, mode 1 `u2`; the switch follows the sign of `u1 − u2`.
+    fn toggle(&self) -> Toggle {
+        let (first, second) = ((FIRST, "select u1"), (SECOND, "select u2"));
+        if self.max {
+            Toggle { rising: first, falling: second }
+        } else {
+            Toggle { rising: second, falling: first }
+        }
+    }
     /// Whether `u1` is the selected input for the surface value `g = u1 − u2`.
     fn first_selected(&self, g: f64) -> bool {
         if self.max {
@@ -113,23 +108,23 @@ impl Component for Extremum {
         vec![if self.max { "maximum" } else { "minimum" }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        let pick = if e.mode(0) == SECOND { e.signal(1) } else { e.signal(0) };
-        r[0] = e.signal(2) - pick;
+        let pick = if e.mode(0) == SECOND { e.signal(U2) } else { e.signal(U1) };
+        r[0] = e.signal(SELECTED) - pick;
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::same(2, 0), UnitRule::same(2, 1)]
+        vec![UnitRule::same(SELECTED.port(), U1.port()), UnitRule::same(SELECTED.port(), U2.port())]
     }
     fn n_modes(&self) -> usize {
         1
     }
     fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = if self.first_selected(e.signal(0) - e.signal(1)) { FIRST } else { SECOND };
+        modes[0] = if self.first_selected(e.signal(U1) - e.signal(U2)) { FIRST } else { SECOND };
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["u1 − u2"]
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        g[0] = e.signal(0) - e.signal(1);
+        g[0] = e.signal(U1) - e.signal(U2);
     }
     fn on_surface(
         &self,
@@ -139,18 +134,7 @@ impl Component for Extremum {
         modes: &mut [i32],
     ) -> Option<&'static str> {
         // Max: u1 takes over when u1 − u2 rises through 0; min: when it falls through 0.
-        let to_first = (dir == Direction::Rising) == self.max;
-        match (to_first, modes[0]) {
-            (true, SECOND) => {
-                modes[0] = FIRST;
-                Some("select u1")
-            }
-            (false, FIRST) => {
-                modes[0] = SECOND;
-                Some("select u2")
-            }
-            _ => None,
-        }
+        self.toggle().switch(dir, &mut modes[0])
     }
 }
 

@@ -28,6 +28,10 @@ macro_rules! breakpoint_modes {
     };
 }
 
+kirchhoff_model::slots! {
+    signal Y;
+}
+
 /// Parameters `times` and `values`: equally long, not empty, strictly increasing times.
 fn breakpoints(p: &Params) -> Result<(Vec<f64>, Vec<f64>), String> {
     let (times, values) = (p.list("times").to_vec(), p.list("values").to_vec());
@@ -60,15 +64,15 @@ impl Component for Table {
     fn starts(&self) -> Vec<Start> {
         // A guess (the value before the first breakpoint) for blocks that choose their mode from
         // their inputs before the consistent initialisation.
-        vec![Start { slot: 0, value: self.before, fixed: false }]
+        vec![Start::guess(Y, self.before)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let m = e.mode(0) as usize;
         let v = if m == 0 { self.before } else { self.values[m - 1] };
-        r[0] = e.signal(0) - v;
+        r[0] = e.signal(Y) - v;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        UnitRule::values_of(0, p, &["values", "before"])
+        UnitRule::values_of(Y.port(), p, &["values", "before"])
     }
     breakpoint_modes!();
 }
@@ -134,13 +138,13 @@ impl Component for LinearTable {
     }
     fn starts(&self) -> Vec<Start> {
         // A guess, as for `Table`.
-        vec![Start { slot: 0, value: self.values[0], fixed: false }]
+        vec![Start::guess(Y, self.values[0])]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(0) - self.value(e.mode(0) as usize, e.t);
+        r[0] = e.signal(Y) - self.value(e.mode(0) as usize, e.t);
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        UnitRule::values_of(0, p, &["values"])
+        UnitRule::values_of(Y.port(), p, &["values"])
     }
     breakpoint_modes!();
 }
