@@ -1,37 +1,6 @@
-//! Partial models: what many components repeat, written once, the way the Modelica Standard
-//! Library's `OnePort` and `PartialTwoFlange` serve every two-pin and two-flange element. A
-//! component then adds only its law.
+//! A two-state mode switched by one surface.
 
-use kirchhoff_model::{Alias, Direction, Domain, Eval, PhysicalPort, Port, Scalar};
-
-/// A flow-through two-port: two physical ports of one domain, declared first (`a` then `b`, or
-/// the pins `p` then `n`); what enters at `a` leaves at `b`, so the through variable of `b` is an
-/// alias of minus that of `a` and costs the solver nothing.
-pub mod two_port {
-    use super::*;
-
-    /// The first port (`a`, or the pin `p`).
-    pub const A: PhysicalPort = PhysicalPort::at(0, 0);
-    /// The second port (`b`, or the pin `n`).
-    pub const B: PhysicalPort = PhysicalPort::at(2, 1);
-
-    /// The two ports, named and documented.
-    pub fn ports(
-        domain: Domain,
-        a: (&'static str, &'static str),
-        b: (&'static str, &'static str),
-    ) -> Vec<Port> {
-        vec![Port::physical(a.0, domain, a.1), Port::physical(b.0, domain, b.1)]
-    }
-    /// `b.through = −a.through`: the flow entering at `a` leaves at `b`.
-    pub fn flow_through() -> Alias {
-        Alias::opposite(B.through(), A.through())
-    }
-    /// The across drop `a − b` (the voltage `p.v − n.v`, the pressure drop `a.p − b.p`).
-    pub fn drop<S: Scalar>(e: &Eval<S>) -> S {
-        e.across(A) - e.across(B)
-    }
-}
+use kirchhoff_model::Direction;
 
 /// A mode with two values switched by one surface: crossing it upwards (`Rising`) sets one value,
 /// downwards (`Falling`) the other, each transition with its name (a check valve's open/close,
