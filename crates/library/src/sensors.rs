@@ -2,13 +2,15 @@
 
 use crate::partial::two_port::{self, A as P, B as N};
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
-    UnitRule,
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, Start, UnitRule,
 };
 
-/// Position of a translational flange: `dy/dt = flange.v`, `y(0) = x0`; draws no force.
-pub struct PositionSensor {
-    x0: f64,
+kirchhoff_model::parameters! {
+    /// Position of a translational flange; draws no force.
+    law: "dy/dt = flange.v; y(0) = x0; flange.f = 0";
+    pub struct PositionSensor {
+        x0: "m", Check::Finite, "initial position", default 0.0;
+    }
 }
 
 kirchhoff_model::slots! {
@@ -106,9 +108,9 @@ pub static POSITION_SENSOR: ComponentType = ComponentType {
     name: "PositionSensor",
     domain: "sensors",
     summary: "position of a translational flange as a signal",
-    doc: "dy/dt = flange.v; y(0) = x0; flange.f = 0",
-    params: &[ParamSpec::with_default("x0", "m", 0.0, Check::Finite, "initial position")],
-    build: |p| Ok(Box::new(PositionSensor { x0: p.get("x0") }) as Box<dyn Model>),
+    doc: PositionSensor::LAW,
+    params: PositionSensor::PARAMS,
+    build: |p| Ok(Box::new(PositionSensor::from_params(p)) as Box<dyn Model>),
 };
 
 macro_rules! across_sensor {

@@ -250,3 +250,75 @@ impl Params {
         self.specs
     }
 }
+
+/// A scalar [`ParamSpec`]: required with four arguments, defaulted with a fifth (used by
+/// [`parameters!`](crate::parameters)).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! param_spec {
+    ($name:expr, $unit:expr, $check:expr, $doc:expr) => {
+        $crate::ParamSpec::required($name, $unit, $check, $doc)
+    };
+    ($name:expr, $unit:expr, $check:expr, $doc:expr, $default:expr) => {
+        $crate::ParamSpec::with_default($name, $unit, $default, $check, $doc)
+    };
+}
+
+/// Declares a component whose fields are its scalar parameters, once: the struct (each field
+/// documented with its unit), `PARAMS` (the [`ParamSpec`]s for its [`crate::ComponentType`], field
+/// names as parameter names, in declaration order), `from_params` (the struct from resolved
+/// parameters) and `LAW` (its equations in words, for the `doc` of its type and appended to the
+/// struct's documentation).
+///
+/// Each parameter is `name: "SI unit", check, "doc"`, with `, default value` when it has one.
+///
+/// ```
+/// use kirchhoff_model::{Check, Params};
+/// kirchhoff_model::parameters! {
+///     /// Ideal capacitor.
+///     law: "c·dv/dt = i; v(0) = v0";
+///     pub struct Capacitor {
+///         c: "F", Check::Positive, "capacitance";
+///         v0: "V", Check::Finite, "initial voltage", default 0.0;
+///     }
+/// }
+/// let p = Params::defaults_or_examples(Capacitor::PARAMS);
+/// let c = Capacitor::from_params(&p);
+/// assert_eq!((c.c, c.v0, Capacitor::PARAMS[1].name), (1.0, 0.0, "v0"));
+/// ```
+#[macro_export]
+macro_rules! parameters {
+    (
+        $(#[$attr:meta])*
+        law: $law:literal;
+        $vis:vis struct $name:ident {
+            $($field:ident : $unit:literal, $check:expr, $doc:literal $(, default $default:expr)?;)*
+        }
+    ) => {
+        $(#[$attr])*
+        ///
+        #[doc = concat!("**Equations:** ", $law)]
+        ///
+        /// # Parameters
+        $(#[doc = concat!("- `", stringify!($field), "` [", $unit, "]: ", $doc)])*
+        $vis struct $name {
+            $(
+                #[doc = concat!($doc, " [", $unit, "]")]
+                pub $field: f64,
+            )*
+        }
+
+        impl $name {
+            /// The equations in words.
+            pub const LAW: &'static str = $law;
+            /// The parameters, one per field.
+            pub const PARAMS: &'static [$crate::ParamSpec] = &[
+                $($crate::param_spec!(stringify!($field), $unit, $check, $doc $(, $default)?),)*
+            ];
+            /// The component from its resolved parameters.
+            pub fn from_params(p: &$crate::Params) -> Self {
+                $name { $($field: p.get(stringify!($field)),)* }
+            }
+        }
+    };
+}

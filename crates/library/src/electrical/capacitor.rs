@@ -2,12 +2,15 @@
 
 use super::two_pin;
 use crate::partial::two_port::{self, A as P, B as N};
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Scalar, Start, Var};
+use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, Scalar, Start, Var};
 
-/// Ideal capacitor: `C·dv/dt = i`, `v = p.v − n.v`.
-pub struct Capacitor {
-    c: f64,
-    v0: f64,
+kirchhoff_model::parameters! {
+    /// Ideal capacitor, `v` the voltage across it.
+    law: "c·dv/dt = i; v = p.v − n.v; i = p.i = −n.i; v(0) = v0";
+    pub struct Capacitor {
+        c: "F", Check::Positive, "capacitance";
+        v0: "V", Check::Finite, "initial voltage", default 0.0;
+    }
 }
 
 kirchhoff_model::slots! {
@@ -37,10 +40,7 @@ pub static CAPACITOR: ComponentType = ComponentType {
     name: "Capacitor",
     domain: "electrical",
     summary: "ideal capacitor",
-    doc: "c·dv/dt = i; v = p.v − n.v; i = p.i = −n.i; v(0) = v0",
-    params: &[
-        ParamSpec::required("c", "F", Check::Positive, "capacitance"),
-        ParamSpec::with_default("v0", "V", 0.0, Check::Finite, "initial voltage"),
-    ],
-    build: |p| Ok(Box::new(Capacitor { c: p.get("c"), v0: p.get("v0") }) as Box<dyn Model>),
+    doc: Capacitor::LAW,
+    params: Capacitor::PARAMS,
+    build: |p| Ok(Box::new(Capacitor::from_params(p)) as Box<dyn Model>),
 };

@@ -2,12 +2,15 @@
 
 use super::two_pin;
 use crate::partial::two_port::{self, A as P};
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Scalar, Start};
+use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, Scalar, Start};
 
-/// Ideal inductor: `L·di/dt = p.v − n.v`.
-pub struct Inductor {
-    l: f64,
-    i0: f64,
+kirchhoff_model::parameters! {
+    /// Ideal inductor, `i` the current through it.
+    law: "l·di/dt = p.v − n.v; i = p.i = −n.i; i(0) = i0";
+    pub struct Inductor {
+        l: "H", Check::Positive, "inductance";
+        i0: "A", Check::Finite, "initial current", default 0.0;
+    }
 }
 
 impl Component for Inductor {
@@ -28,10 +31,7 @@ pub static INDUCTOR: ComponentType = ComponentType {
     name: "Inductor",
     domain: "electrical",
     summary: "ideal inductor",
-    doc: "l·di/dt = p.v − n.v; i = p.i = −n.i; i(0) = i0",
-    params: &[
-        ParamSpec::required("l", "H", Check::Positive, "inductance"),
-        ParamSpec::with_default("i0", "A", 0.0, Check::Finite, "initial current"),
-    ],
-    build: |p| Ok(Box::new(Inductor { l: p.get("l"), i0: p.get("i0") }) as Box<dyn Model>),
+    doc: Inductor::LAW,
+    params: Inductor::PARAMS,
+    build: |p| Ok(Box::new(Inductor::from_params(p)) as Box<dyn Model>),
 };

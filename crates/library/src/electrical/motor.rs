@@ -1,21 +1,23 @@
 //! Permanent-magnet DC motor: an electrical two-pin and a rotational shaft.
 
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar, Start, Var,
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, Port, Scalar, Start, Var,
 };
 
-/// DC motor (paper eq. 1):
-/// `L·di/dt = (p.v − n.v) − R·i − Ke·ω`, `J·dω/dt = Kt·i − Kfric·ω + shaft.tau`,
-/// where `shaft.tau` is the torque the load applies to the shaft (into the motor).
-pub struct DcMotor {
-    r: f64,
-    l: f64,
-    kt: f64,
-    ke: f64,
-    j: f64,
-    friction: f64,
-    i0: f64,
-    w0: f64,
+kirchhoff_model::parameters! {
+    /// Permanent-magnet DC motor (paper eq. 1): an armature winding and a rotor on one shaft, where
+    /// `shaft.tau` is the torque the load applies to the shaft (into the motor).
+    law: "l·di/dt = (p.v − n.v) − r·i − ke·w; j·dw/dt = kt·i − friction·w + shaft.tau; i = p.i = −n.i; w = shaft.w";
+    pub struct DcMotor {
+        r: "Ohm", Check::Positive, "winding resistance";
+        l: "H", Check::Positive, "winding inductance";
+        kt: "N*m/A", Check::Positive, "torque constant";
+        ke: "V*s/rad", Check::Positive, "back-EMF constant";
+        j: "kg*m^2", Check::Positive, "inertia of rotor and everything rigidly on the shaft";
+        friction: "N*m*s/rad", Check::NonNegative, "viscous friction coefficient", default 0.0;
+        i0: "A", Check::Finite, "initial current", default 0.0;
+        w0: "rad/s", Check::Finite, "initial speed", default 0.0;
+    }
 }
 
 use crate::partial::two_port::{self, A as P, B as N};
@@ -62,27 +64,7 @@ pub static DC_MOTOR: ComponentType = ComponentType {
     name: "DcMotor",
     domain: "electrical",
     summary: "permanent-magnet DC motor with winding R, L, rotor inertia and viscous friction",
-    doc: "l·di/dt = (p.v − n.v) − r·i − ke·w; j·dw/dt = kt·i − friction·w + shaft.tau; i = p.i = −n.i; w = shaft.w",
-    params: &[
-        ParamSpec::required("r", "Ohm", Check::Positive, "winding resistance"),
-        ParamSpec::required("l", "H", Check::Positive, "winding inductance"),
-        ParamSpec::required("kt", "N*m/A", Check::Positive, "torque constant"),
-        ParamSpec::required("ke", "V*s/rad", Check::Positive, "back-EMF constant"),
-        ParamSpec::required("j", "kg*m^2", Check::Positive, "inertia of rotor and everything rigidly on the shaft"),
-        ParamSpec::with_default("friction", "N*m*s/rad", 0.0, Check::NonNegative, "viscous friction coefficient"),
-        ParamSpec::with_default("i0", "A", 0.0, Check::Finite, "initial current"),
-        ParamSpec::with_default("w0", "rad/s", 0.0, Check::Finite, "initial speed"),
-    ],
-    build: |p| {
-        Ok(Box::new(DcMotor {
-            r: p.get("r"),
-            l: p.get("l"),
-            kt: p.get("kt"),
-            ke: p.get("ke"),
-            j: p.get("j"),
-            friction: p.get("friction"),
-            i0: p.get("i0"),
-            w0: p.get("w0"),
-        }) as Box<dyn Model>)
-    },
+    doc: DcMotor::LAW,
+    params: DcMotor::PARAMS,
+    build: |p| Ok(Box::new(DcMotor::from_params(p)) as Box<dyn Model>),
 };

@@ -2,11 +2,14 @@
 
 use super::two_pin;
 use crate::partial::two_port::{self, A as P};
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Scalar};
+use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, Scalar};
 
-/// Ideal resistor: `p.v − n.v = R·i`.
-pub struct Resistor {
-    r: f64,
+kirchhoff_model::parameters! {
+    /// Ideal resistor.
+    law: "p.v − n.v = r·i; i = p.i = −n.i";
+    pub struct Resistor {
+        r: "Ohm", Check::Positive, "resistance";
+    }
 }
 
 impl Component for Resistor {
@@ -24,7 +27,7 @@ pub static RESISTOR: ComponentType = ComponentType {
     name: "Resistor",
     domain: "electrical",
     summary: "ideal linear resistor",
-    doc: "p.v − n.v = r·i; i = p.i = −n.i",
-    params: &[ParamSpec::required("r", "Ohm", Check::Positive, "resistance")],
-    build: |p| Ok(Box::new(Resistor { r: p.get("r") }) as Box<dyn Model>),
+    doc: Resistor::LAW,
+    params: Resistor::PARAMS,
+    build: |p| Ok(Box::new(Resistor::from_params(p)) as Box<dyn Model>),
 };

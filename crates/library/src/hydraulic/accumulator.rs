@@ -1,16 +1,19 @@
 //! Gas-charged accumulator with a polytropic gas law.
 
 use kirchhoff_model::{
-    Check, Component, ComponentType, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar, Start, Var,
+    Check, Component, ComponentType, Domain, Eval, Limit, Model, Port, Scalar, Start, Var,
 };
 
-/// Paper eq. 5: `p = p0·(V_gas/(V_gas − V))^k`, `dV/dt = q`, with `V` the liquid volume taken in
-/// since precharge conditions (`V = 0` at `p = p0`).
-pub struct GasAccumulator {
-    p0: f64,
-    v_gas: f64,
-    k: f64,
-    v0: f64,
+kirchhoff_model::parameters! {
+    /// Gas-charged accumulator with a polytropic gas law (paper eq. 5); `v` is the liquid volume
+    /// taken in since precharge conditions (`v = 0` at `port.p = p0`).
+    law: "dv/dt = port.q; port.p = p0·(v_gas/(v_gas − v))^k";
+    pub struct GasAccumulator {
+        p0: "Pa", Check::Positive, "gas pressure at v = 0 (initial pressure)";
+        v_gas: "m^3", Check::Positive, "gas volume at v = 0";
+        k: "1", Check::Range(1.0, 1.67), "polytropic exponent", default 1.4;
+        v0: "m^3", Check::Finite, "initial liquid volume", default 0.0;
+    }
 }
 
 kirchhoff_model::slots! {
@@ -51,27 +54,16 @@ impl Component for GasAccumulator {
 }
 
 /// Gas accumulator.
-pub static GAS_ACCUMULATOR: ComponentType =
-    ComponentType {
-        name: "GasAccumulator",
-        domain: "hydraulic",
-        summary: "gas-charged accumulator, polytropic gas",
-        doc: "dv/dt = port.q; port.p = p0·(v_gas/(v_gas − v))^k",
-        params: &[
-            ParamSpec::required("p0", "Pa", Check::Positive, "gas pressure at v = 0 (initial pressure)"),
-            ParamSpec::required("v_gas", "m^3", Check::Positive, "gas volume at v = 0"),
-            ParamSpec::with_default("k", "1", 1.4, Check::Range(1.0, 1.67), "polytropic exponent"),
-            ParamSpec::with_default("v0", "m^3", 0.0, Check::Finite, "initial liquid volume"),
-        ],
-        build: |p| {
-            if p.get("v0") >= p.get("v_gas") {
-                return Err("initial liquid volume v0 must be below the gas volume v_gas".into());
-            }
-            Ok(Box::new(GasAccumulator {
-                p0: p.get("p0"),
-                v_gas: p.get("v_gas"),
-                k: p.get("k"),
-                v0: p.get("v0"),
-            }) as Box<dyn Model>)
-        },
-    };
+pub static GAS_ACCUMULATOR: ComponentType = ComponentType {
+    name: "GasAccumulator",
+    domain: "hydraulic",
+    summary: "gas-charged accumulator, polytropic gas",
+    doc: GasAccumulator::LAW,
+    params: GasAccumulator::PARAMS,
+    build: |p| {
+        if p.get("v0") >= p.get("v_gas") {
+            return Err("initial liquid volume v0 must be below the gas volume v_gas".into());
+        }
+        Ok(Box::new(GasAccumulator::from_params(p)) as Box<dyn Model>)
+    },
+};

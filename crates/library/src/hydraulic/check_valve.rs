@@ -2,15 +2,16 @@
 
 use crate::partial::two_port::{self, A};
 use crate::partial::Toggle;
-use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Direction, Domain, Eval, Model, ParamSpec, Port, Scalar,
-};
+use kirchhoff_model::{Alias, Check, Component, ComponentType, Direction, Domain, Eval, Model, Port, Scalar};
 
-/// `q = k·max(a.p − b.p − Δp_crack, 0)` from `a` to `b`. The kink is a surface
-/// `a.p − b.p − Δp_crack` and a mode (0 closed, 1 open); within a mode the law is smooth.
-pub struct CheckValve {
-    k: f64,
-    crack: f64,
+kirchhoff_model::parameters! {
+    /// Check valve: `q = k·max(a.p − b.p − crack, 0)` from `a` to `b`. The kink is a surface
+    /// `a.p − b.p − crack` and a mode (0 closed, 1 open); within a mode the law is smooth.
+    law: "a.q = −b.q = k·max(a.p − b.p − crack, 0); opens when a.p − b.p − crack rises through 0, closes when it falls through 0";
+    pub struct CheckValve {
+        k: "m^3/(s*Pa)", Check::Positive, "flow gain above the cracking pressure";
+        crack: "Pa", Check::NonNegative, "cracking pressure", default 0.0;
+    }
 }
 
 /// Closed (0) below the cracking pressure, open (1) above.
@@ -62,10 +63,7 @@ pub static CHECK_VALVE: ComponentType = ComponentType {
     name: "CheckValve",
     domain: "hydraulic",
     summary: "check valve with cracking pressure and linear flow gain (event-located opening)",
-    doc: "a.q = −b.q = k·max(a.p − b.p − crack, 0); opens when a.p − b.p − crack rises through 0, closes when it falls through 0",
-    params: &[
-        ParamSpec::required("k", "m^3/(s*Pa)", Check::Positive, "flow gain above the cracking pressure"),
-        ParamSpec::with_default("crack", "Pa", 0.0, Check::NonNegative, "cracking pressure"),
-    ],
-    build: |p| Ok(Box::new(CheckValve { k: p.get("k"), crack: p.get("crack") }) as Box<dyn Model>),
+    doc: CheckValve::LAW,
+    params: CheckValve::PARAMS,
+    build: |p| Ok(Box::new(CheckValve::from_params(p)) as Box<dyn Model>),
 };

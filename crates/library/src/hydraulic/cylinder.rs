@@ -3,32 +3,32 @@
 
 use crate::partial::Toggle;
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Direction, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar,
-    Start, Var,
+    Alias, Check, Component, ComponentType, Direction, Domain, Eval, Limit, Model, Port, Scalar, Start, Var,
 };
 
-/// Paper eqs. 6–7 with end stops, `Δp = a.p − b.p`:
-/// `(V1 + A·x)/β·d(a.p)/dt = a.q − A·v − Kleak·Δp`,
-/// `(V2 − A·x)/β·d(b.p)/dt = b.q + A·v + Kleak·Δp`,
-/// and the rod pushes its flange towards +x with `A·Δp − F_stop`.
-///
-/// End stops are elastic and unilateral. At the upper stop, with penetration `d = x − x_max`, the
-/// stop force `F = k_s·d + c_s·v` opposes the rod while in contact; contact begins when `d` rises
-/// through 0 and ends when `k_s·d + c_s·v` falls through 0 (the stop cannot pull). The lower stop is
-/// the mirror image. Each stop is a mode and one surface whose definition follows the mode.
-pub struct Cylinder {
-    area: f64,
-    v1: f64,
-    v2: f64,
-    beta: f64,
-    k_leak: f64,
-    x_min: f64,
-    x_max: f64,
-    ks: f64,
-    cs: f64,
-    x0: f64,
-    p1_0: f64,
-    p2_0: f64,
+kirchhoff_model::parameters! {
+    /// Paper eqs. 6–7 with end stops: two compressible chambers on either side of the piston, a
+    /// leakage across it, and the rod pushing its flange towards +x.
+    ///
+    /// End stops are elastic and unilateral. At the upper stop, with penetration `d = x − x_max`, the
+    /// stop force `F = k_s·d + c_s·v` opposes the rod while in contact; contact begins when `d` rises
+    /// through 0 and ends when `k_s·d + c_s·v` falls through 0 (the stop cannot pull). The lower stop is
+    /// the mirror image. Each stop is a mode and one surface whose definition follows the mode.
+    law: "(v1 + area·x)/bulk_modulus·d(a.p)/dt = a.q − area·v − k_leak·(a.p − b.p); (v2 − area·x)/bulk_modulus·d(b.p)/dt = b.q + area·v + k_leak·(a.p − b.p); the rod pushes its flange with area·(a.p − b.p) − F_stop; dx/dt = v; F_stop = stop_stiffness·(x − x_max) + stop_damping·v in upper contact, mirrored at x_min";
+    pub struct Cylinder {
+        area: "m^2", Check::Positive, "piston active area";
+        v1: "m^3", Check::Positive, "chamber 1 volume at x = 0";
+        v2: "m^3", Check::Positive, "chamber 2 volume at x = 0";
+        bulk_modulus: "Pa", Check::Positive, "oil bulk modulus";
+        k_leak: "m^3/(s*Pa)", Check::NonNegative, "cross-piston leakage coefficient", default 0.0;
+        x_min: "m", Check::Finite, "lower end of stroke", default -0.1;
+        x_max: "m", Check::Finite, "upper end of stroke", default 0.1;
+        stop_stiffness: "N/m", Check::Positive, "end-stop stiffness", default 1e8;
+        stop_damping: "N*s/m", Check::NonNegative, "end-stop damping", default 1e4;
+        x0: "m", Check::Finite, "initial position", default 0.0;
+        p1_0: "Pa", Check::Positive, "initial pressure in chamber 1", default 1e5;
+        p2_0: "Pa", Check::Positive, "initial pressure in chamber 2", default 1e5;
+    }
 }
 
 kirchhoff_model::slots! {
@@ -48,10 +48,10 @@ impl Cylinder {
         let (x, v) = (e.var(X), e.var(V));
         let mut f = S::cst(0.0);
         if e.mode(UPPER) == 1 {
-            f += (x - self.x_max) * self.ks + v * self.cs;
+            f += (x - self.x_max) * self.stop_stiffness + v * self.stop_damping;
         }
         if e.mode(LOWER) == 1 {
-            f -= (-x + self.x_min) * self.ks - v * self.cs;
+            f -= (-x + self.x_min) * self.stop_stiffness - v * self.stop_damping;
         }
         f
     }
@@ -85,9 +85,9 @@ impl Component for Cylinder {
         let (x, v) = (e.var(X), e.var(V));
         let (p1, p2) = (e.across(A), e.across(B));
         let leak = (p1 - p2) * self.k_leak;
-        r[0] =
-            e.der_across(A) * ((x * self.area + self.v1) / self.beta) - (e.through(A) - v * self.area - leak);
-        r[1] = e.der_across(B) * ((-x * self.area + self.v2) / self.beta)
+        r[0] = e.der_across(A) * ((x * self.area + self.v1) / self.bulk_modulus)
+            - (e.through(A) - v * self.area - leak);
+        r[1] = e.der_across(B) * ((-x * self.area + self.v2) / self.bulk_modulus)
             - (e.through(B) + v * self.area + leak);
         // Force into the cylinder at the rod = −(force the rod exerts on its flange).
         r[2] = e.through(ROD) + (p1 - p2) * self.area - self.stop_force(e);
@@ -123,9 +123,9 @@ impl Component for Cylinder {
         // Free: penetration (contact when it rises through 0). In contact: the compressive force
         // (contact ends when it falls through 0).
         let du = x - self.x_max;
-        g[UPPER] = if e.mode(UPPER) == 1 { du * self.ks + v * self.cs } else { du };
+        g[UPPER] = if e.mode(UPPER) == 1 { du * self.stop_stiffness + v * self.stop_damping } else { du };
         let dl = -(x - self.x_min);
-        g[LOWER] = if e.mode(LOWER) == 1 { dl * self.ks - v * self.cs } else { dl };
+        g[LOWER] = if e.mode(LOWER) == 1 { dl * self.stop_stiffness - v * self.stop_damping } else { dl };
         // Limits of the chambers' physics: a volume reaching zero (the piston pushed through a stop
         // that is too soft), an absolute pressure going negative.
         g[2] = x * self.area + self.v1;
@@ -152,37 +152,12 @@ impl Component for Cylinder {
 pub static CYLINDER: ComponentType = ComponentType {
     name: "Cylinder",
     domain: "hydraulic",
-    summary: "symmetric double-acting cylinder: compressible chambers, cross-piston leakage, elastic end stops",
-    doc: "(v1 + area·x)/bulk_modulus·d(a.p)/dt = a.q − area·v − k_leak·(a.p − b.p); (v2 − area·x)/bulk_modulus·d(b.p)/dt = b.q + area·v + k_leak·(a.p − b.p); the rod pushes its flange with area·(a.p − b.p) − F_stop; dx/dt = v; F_stop = stop_stiffness·(x − x_max) + stop_damping·v in upper contact, mirrored at x_min",
-    params: &[
-        ParamSpec::required("area", "m^2", Check::Positive, "piston active area"),
-        ParamSpec::required("v1", "m^3", Check::Positive, "chamber 1 volume at x = 0"),
-        ParamSpec::required("v2", "m^3", Check::Positive, "chamber 2 volume at x = 0"),
-        ParamSpec::required("bulk_modulus", "Pa", Check::Positive, "oil bulk modulus"),
-        ParamSpec::with_default("k_leak", "m^3/(s*Pa)", 0.0, Check::NonNegative, "cross-piston leakage coefficient"),
-        ParamSpec::with_default("x_min", "m", -0.1, Check::Finite, "lower end of stroke"),
-        ParamSpec::with_default("x_max", "m", 0.1, Check::Finite, "upper end of stroke"),
-        ParamSpec::with_default("stop_stiffness", "N/m", 1e8, Check::Positive, "end-stop stiffness"),
-        ParamSpec::with_default("stop_damping", "N*s/m", 1e4, Check::NonNegative, "end-stop damping"),
-        ParamSpec::with_default("x0", "m", 0.0, Check::Finite, "initial position"),
-        ParamSpec::with_default("p1_0", "Pa", 1e5, Check::Positive, "initial pressure in chamber 1"),
-        ParamSpec::with_default("p2_0", "Pa", 1e5, Check::Positive, "initial pressure in chamber 2"),
-    ],
+    summary:
+        "symmetric double-acting cylinder: compressible chambers, cross-piston leakage, elastic end stops",
+    doc: Cylinder::LAW,
+    params: Cylinder::PARAMS,
     build: |p| {
-        let c = Cylinder {
-            area: p.get("area"),
-            v1: p.get("v1"),
-            v2: p.get("v2"),
-            beta: p.get("bulk_modulus"),
-            k_leak: p.get("k_leak"),
-            x_min: p.get("x_min"),
-            x_max: p.get("x_max"),
-            ks: p.get("stop_stiffness"),
-            cs: p.get("stop_damping"),
-            x0: p.get("x0"),
-            p1_0: p.get("p1_0"),
-            p2_0: p.get("p2_0"),
-        };
+        let c = Cylinder::from_params(p);
         if c.x_min >= c.x_max {
             return Err(format!("x_min ({}) must be below x_max ({})", c.x_min, c.x_max));
         }

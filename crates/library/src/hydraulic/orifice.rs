@@ -1,11 +1,14 @@
 //! Orifices: hydraulic resistances between two ports.
 
 use crate::partial::two_port::{self, A};
-use kirchhoff_model::{Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar};
+use kirchhoff_model::{Alias, Check, Component, ComponentType, Domain, Eval, Model, Port, Scalar};
 
-/// Laminar orifice (linear resistance): `q = G·(p_a − p_b)`, from a to b.
-pub struct LaminarOrifice {
-    g: f64,
+kirchhoff_model::parameters! {
+    /// Laminar orifice (linear resistance), flow from `a` to `b`.
+    law: "a.q = −b.q = g·(a.p − b.p)";
+    pub struct LaminarOrifice {
+        g: "m^3/(s*Pa)", Check::Positive, "conductance";
+    }
 }
 
 impl Component for LaminarOrifice {
@@ -28,7 +31,7 @@ pub static LAMINAR_ORIFICE: ComponentType = ComponentType {
     name: "LaminarOrifice",
     domain: "hydraulic",
     summary: "linear hydraulic conductance",
-    doc: "a.q = −b.q = g·(a.p − b.p)",
-    params: &[ParamSpec::required("g", "m^3/(s*Pa)", Check::Positive, "conductance")],
-    build: |p| Ok(Box::new(LaminarOrifice { g: p.get("g") }) as Box<dyn Model>),
+    doc: LaminarOrifice::LAW,
+    params: LaminarOrifice::PARAMS,
+    build: |p| Ok(Box::new(LaminarOrifice::from_params(p)) as Box<dyn Model>),
 };

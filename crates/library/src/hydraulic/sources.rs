@@ -1,14 +1,17 @@
 //! Ideal pressure and flow sources.
 
-use kirchhoff_model::{Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Port, Scalar};
+use kirchhoff_model::{Alias, Check, Component, ComponentType, Domain, Eval, Model, Port, Scalar};
 
 kirchhoff_model::slots! {
     physical PORT;
 }
 
-/// Ideal pressure source (tank, pump with pressure control): `p = P`.
-pub struct PressureSource {
-    p: f64,
+kirchhoff_model::parameters! {
+    /// Ideal pressure source (tank, pump with pressure control).
+    law: "port.p = p";
+    pub struct PressureSource {
+        p: "Pa", Check::Finite, "absolute pressure";
+    }
 }
 
 impl Component for PressureSource {
@@ -29,14 +32,17 @@ pub static PRESSURE_SOURCE: ComponentType = ComponentType {
     name: "PressureSource",
     domain: "hydraulic",
     summary: "ideal pressure source (absorbs or delivers any flow)",
-    doc: "port.p = p",
-    params: &[ParamSpec::required("p", "Pa", Check::Finite, "absolute pressure")],
-    build: |p| Ok(Box::new(PressureSource { p: p.get("p") }) as Box<dyn Model>),
+    doc: PressureSource::LAW,
+    params: PressureSource::PARAMS,
+    build: |p| Ok(Box::new(PressureSource::from_params(p)) as Box<dyn Model>),
 };
 
-/// Ideal flow source: delivers `Q` into the node it is connected to.
-pub struct FlowSource {
-    q: f64,
+kirchhoff_model::parameters! {
+    /// Ideal flow source: delivers `q` into the node it is connected to.
+    law: "port.q = −q: the source delivers q into its node";
+    pub struct FlowSource {
+        q: "m^3/s", Check::Finite, "delivered flow";
+    }
 }
 
 impl Component for FlowSource {
@@ -56,7 +62,7 @@ pub static FLOW_SOURCE: ComponentType = ComponentType {
     name: "FlowSource",
     domain: "hydraulic",
     summary: "ideal volume-flow source",
-    doc: "port.q = −q: the source delivers q into its node",
-    params: &[ParamSpec::required("q", "m^3/s", Check::Finite, "delivered flow")],
-    build: |p| Ok(Box::new(FlowSource { q: p.get("q") }) as Box<dyn Model>),
+    doc: FlowSource::LAW,
+    params: FlowSource::PARAMS,
+    build: |p| Ok(Box::new(FlowSource::from_params(p)) as Box<dyn Model>),
 };

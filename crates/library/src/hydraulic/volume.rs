@@ -1,15 +1,17 @@
 //! Fixed volume of compressible fluid.
 
 use kirchhoff_model::{
-    Check, Component, ComponentType, Domain, Eval, Limit, Model, ParamSpec, Port, Scalar, Start, View,
+    Check, Component, ComponentType, Domain, Eval, Limit, Model, Port, Scalar, Start, View,
 };
 
-/// Fixed compressible volume: `(V/β)·dp/dt = q`, `p` and `q` the pressure and the flow in at its
-/// port.
-pub struct Volume {
-    volume: f64,
-    beta: f64,
-    p0: f64,
+kirchhoff_model::parameters! {
+    /// Fixed volume of compressible fluid; `p` and `q` name the pressure and the flow in at its port.
+    law: "(volume/bulk_modulus)·dp/dt = q; p = port.p, q = port.q; p(0) = p0";
+    pub struct Volume {
+        volume: "m^3", Check::Positive, "volume";
+        bulk_modulus: "Pa", Check::Positive, "fluid bulk modulus", default 1.5e9;
+        p0: "Pa", Check::Finite, "initial pressure (absolute)", default 1e5;
+    }
 }
 
 kirchhoff_model::slots! {
@@ -33,7 +35,7 @@ impl Component for Volume {
         vec![Start::fixed(PORT.across(), self.p0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.der_across(PORT) * (self.volume / self.beta) - e.through(PORT);
+        r[0] = e.der_across(PORT) * (self.volume / self.bulk_modulus) - e.through(PORT);
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["pressure (absolute)"]
@@ -51,14 +53,7 @@ pub static VOLUME: ComponentType = ComponentType {
     name: "Volume",
     domain: "hydraulic",
     summary: "fixed volume of compressible fluid",
-    doc: "(volume/bulk_modulus)·dp/dt = q; p = port.p, q = port.q; p(0) = p0",
-    params: &[
-        ParamSpec::required("volume", "m^3", Check::Positive, "volume"),
-        ParamSpec::with_default("bulk_modulus", "Pa", 1.5e9, Check::Positive, "fluid bulk modulus"),
-        ParamSpec::with_default("p0", "Pa", 1e5, Check::Finite, "initial pressure (absolute)"),
-    ],
-    build: |p| {
-        Ok(Box::new(Volume { volume: p.get("volume"), beta: p.get("bulk_modulus"), p0: p.get("p0") })
-            as Box<dyn Model>)
-    },
+    doc: Volume::LAW,
+    params: Volume::PARAMS,
+    build: |p| Ok(Box::new(Volume::from_params(p)) as Box<dyn Model>),
 };

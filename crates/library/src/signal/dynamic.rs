@@ -5,11 +5,14 @@ use kirchhoff_model::{
     Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule, Var,
 };
 
-/// `dy/dt = k·u`, `y(0) = y0`. The output slot itself is the state (its derivative is
-/// [`Eval::dsignal`]), so an integrator adds one differential unknown and one equation.
-pub struct Integrator {
-    k: f64,
-    y0: f64,
+kirchhoff_model::parameters! {
+    /// Integrator. The output slot itself is the state (its derivative is [`Eval::dsignal`]), so an
+    /// integrator adds one differential unknown and one equation.
+    law: "dy/dt = k·u; y(0) = y0";
+    pub struct Integrator {
+        k: "any", Check::Finite, "gain (SI)", default 1.0;
+        y0: "any", Check::Finite, "initial output (SI)", default 0.0;
+    }
 }
 
 // Input and output; a transfer function's states `x1 … xn` follow from `X1` on.
@@ -45,12 +48,9 @@ pub static INTEGRATOR: ComponentType = ComponentType {
     name: "Integrator",
     domain: "signal",
     summary: "integrates its input: dy/dt = k·u, y(0) = y0",
-    doc: "dy/dt = k·u; y(0) = y0",
-    params: &[
-        ParamSpec::with_default("k", "any", 1.0, Check::Finite, "gain (SI)"),
-        ParamSpec::with_default("y0", "any", 0.0, Check::Finite, "initial output (SI)"),
-    ],
-    build: |p| Ok(Box::new(Integrator { k: p.get("k"), y0: p.get("y0") }) as Box<dyn Model>),
+    doc: Integrator::LAW,
+    params: Integrator::PARAMS,
+    build: |p| Ok(Box::new(Integrator::from_params(p)) as Box<dyn Model>),
 };
 
 /// Highest order of a [`TransferFunction`]: its states are own variables, and a component has at

@@ -16,9 +16,12 @@ kirchhoff_model::slots! {
     signal NUMERATOR, DENOMINATOR, QUOTIENT;
 }
 
-/// `y = k·u`.
-pub struct Gain {
-    k: f64,
+kirchhoff_model::parameters! {
+    /// Gain block.
+    law: "y = k·u";
+    pub struct Gain {
+        k: "any", Check::Finite, "gain (SI)";
+    }
 }
 
 impl Component for Gain {
@@ -41,9 +44,9 @@ pub static GAIN: ComponentType = ComponentType {
     name: "Gain",
     domain: "signal",
     summary: "multiplies its input by a constant",
-    doc: "y = k·u",
-    params: &[ParamSpec::required("k", "any", Check::Finite, "gain (SI)")],
-    build: |p| Ok(Box::new(Gain { k: p.get("k") }) as Box<dyn Model>),
+    doc: Gain::LAW,
+    params: Gain::PARAMS,
+    build: |p| Ok(Box::new(Gain::from_params(p)) as Box<dyn Model>),
 };
 
 /// Input port names of [`Sum`].
@@ -286,12 +289,15 @@ pub static DIVISION: ComponentType = ComponentType {
     build: |_| Ok(Box::new(Division) as Box<dyn Model>),
 };
 
-/// `y = u^p`. For a non-integer exponent the input must stay positive: a negative input makes
-/// the residual not finite and the run stops with an error naming this block. Like [`Division`],
-/// the block guesses 1 for its input before the consistent initialisation (0 would be singular for
-/// a negative or fractional exponent).
-pub struct Power {
-    p: f64,
+kirchhoff_model::parameters! {
+    /// Power block. For a non-integer exponent the input must stay positive: a negative input makes
+    /// the residual not finite and the run stops with an error naming this block. Like [`Division`],
+    /// the block guesses 1 for its input before the consistent initialisation (0 would be singular for
+    /// a negative or fractional exponent).
+    law: "y = u^exponent";
+    pub struct Power {
+        exponent: "1", Check::Finite, "exponent";
+    }
 }
 
 impl Component for Power {
@@ -305,10 +311,10 @@ impl Component for Power {
         vec![Start::guess(U, 1.0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(Y) - e.signal(U).powf(self.p);
+        r[0] = e.signal(Y) - e.signal(U).powf(self.exponent);
     }
     fn surfaces(&self) -> Vec<&'static str> {
-        if self.p.fract() == 0.0 {
+        if self.exponent.fract() == 0.0 {
             Vec::new()
         } else {
             vec!["base (must stay ≥ 0 for a non-integer exponent)"]
@@ -318,7 +324,7 @@ impl Component for Power {
         Some(Limit::Hard)
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        if self.p.fract() != 0.0 {
+        if self.exponent.fract() != 0.0 {
             g[0] = e.signal(U);
         }
     }
@@ -327,7 +333,7 @@ impl Component for Power {
         // √ of a pressure difference leaves y unknown (Pa^½ is no unit) but does not conflict.
         // An exponent that is no such fraction, or too large, says nothing.
         let fraction = (1..=16i64).find_map(|b| {
-            let a = self.p * b as f64;
+            let a = self.exponent * b as f64;
             ((a - a.round()).abs() <= 1e-12 * a.abs().max(1.0)).then_some((a.round() as i64, b))
         });
         match fraction.and_then(|(a, b)| Some((i8::try_from(-a).ok()?, i8::try_from(b).ok()?))) {
@@ -344,7 +350,7 @@ pub static POWER: ComponentType = ComponentType {
     name: "Power",
     domain: "signal",
     summary: "raises its input to a constant exponent (input > 0 unless the exponent is whole)",
-    doc: "y = u^exponent",
-    params: &[ParamSpec::required("exponent", "1", Check::Finite, "exponent")],
-    build: |p| Ok(Box::new(Power { p: p.get("exponent") }) as Box<dyn Model>),
+    doc: Power::LAW,
+    params: Power::PARAMS,
+    build: |p| Ok(Box::new(Power::from_params(p)) as Box<dyn Model>),
 };

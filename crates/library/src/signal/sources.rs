@@ -9,9 +9,12 @@ kirchhoff_model::slots! {
     signal Y;
 }
 
-/// Constant output `y = k`.
-pub struct Constant {
-    k: f64,
+kirchhoff_model::parameters! {
+    /// Constant signal.
+    law: "y = k";
+    pub struct Constant {
+        k: "any", Check::Finite, "value (SI)";
+    }
 }
 
 impl Component for Constant {
@@ -39,9 +42,9 @@ pub static CONSTANT: ComponentType = ComponentType {
     name: "Constant",
     domain: "signal",
     summary: "constant signal",
-    doc: "y = k",
-    params: &[ParamSpec::required("k", "any", Check::Finite, "value (SI)")],
-    build: |p| Ok(Box::new(Constant { k: p.get("k") }) as Box<dyn Model>),
+    doc: Constant::LAW,
+    params: Constant::PARAMS,
+    build: |p| Ok(Box::new(Constant::from_params(p)) as Box<dyn Model>),
 };
 
 /// Step output: `before` until `time`, `after` from `time` on (a time event, hit exactly).
