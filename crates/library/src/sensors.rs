@@ -42,9 +42,12 @@ impl Component for PositionSensor {
     }
 }
 
-/// A sensor that reads its port's across variable and draws no through variable.
-pub struct AcrossSensor {
-    domain: Domain,
+kirchhoff_model::with_law! {
+    /// A sensor that reads its port's across variable and draws no through variable.
+    law: "y = port's across variable; port's through variable = 0";
+    pub struct AcrossSensor {
+        domain: Domain,
+    }
 }
 
 kirchhoff_model::slots! {
@@ -71,8 +74,11 @@ impl Component for AcrossSensor {
     }
 }
 
-/// Current through the sensor, p → n; zero voltage drop.
-pub struct CurrentSensor;
+kirchhoff_model::with_law! {
+    /// Current through the sensor, p → n; zero voltage drop.
+    law: "p.v = n.v; y = p.i = −n.i";
+    pub struct CurrentSensor;
+}
 
 kirchhoff_model::slots! {
     after N;
@@ -120,7 +126,7 @@ macro_rules! across_sensor {
             name: $name,
             domain: "sensors",
             summary: $what,
-            doc: "y = port's across variable; port's through variable = 0",
+            doc: AcrossSensor::LAW,
             params: &[],
             build: |_| Ok(Box::new(AcrossSensor { domain: $domain }) as Box<dyn Model>),
         };
@@ -151,7 +157,7 @@ pub static CURRENT_SENSOR: ComponentType = ComponentType {
     name: "CurrentSensor",
     domain: "sensors",
     summary: "current through a branch [A] as a signal (zero voltage drop)",
-    doc: "p.v = n.v; y = p.i = −n.i",
+    doc: CurrentSensor::LAW,
     params: &[],
     build: |_| Ok(Box::new(CurrentSensor) as Box<dyn Model>),
 };

@@ -322,3 +322,52 @@ macro_rules! parameters {
         }
     };
 }
+
+/// Declares a component struct whose fields are not simply its parameters (a band, a table, the
+/// domain it serves) together with `LAW`, its equations in words: written once, for the `doc` of
+/// its [`crate::ComponentType`] and appended to the struct's documentation, as
+/// [`parameters!`](crate::parameters) does for a struct of scalar parameters.
+///
+/// ```
+/// kirchhoff_model::with_law! {
+///     /// Gain block.
+///     law: "y = k·u";
+///     pub struct Gain {
+///         k: f64,
+///     }
+/// }
+/// assert_eq!(Gain::LAW, "y = k·u");
+/// ```
+#[macro_export]
+macro_rules! with_law {
+    (
+        $(#[$attr:meta])*
+        law: $law:literal;
+        $vis:vis struct $name:ident;
+    ) => {
+        $(#[$attr])*
+        ///
+        #[doc = concat!("**Equations:** ", $law)]
+        $vis struct $name;
+
+        impl $name {
+            /// The equations in words.
+            pub const LAW: &'static str = $law;
+        }
+    };
+    (
+        $(#[$attr:meta])*
+        law: $law:literal;
+        $vis:vis struct $name:ident { $($fields:tt)* }
+    ) => {
+        $(#[$attr])*
+        ///
+        #[doc = concat!("**Equations:** ", $law)]
+        $vis struct $name { $($fields)* }
+
+        impl $name {
+            /// The equations in words.
+            pub const LAW: &'static str = $law;
+        }
+    };
+}

@@ -3,8 +3,11 @@
 use crate::partial::two_port::A as P;
 use kirchhoff_model::{Alias, Component, ComponentType, Domain, Eval, Model, Port, Scalar};
 
-/// Ground: `p.v = 0`. Every circuit needs one.
-pub struct Ground;
+kirchhoff_model::with_law! {
+    /// Ground: the zero potential. Every circuit needs one.
+    law: "p.v = 0";
+    pub struct Ground;
+}
 
 impl Component for Ground {
     fn ports(&self) -> Vec<Port> {
@@ -24,7 +27,7 @@ pub static GROUND: ComponentType = ComponentType {
     name: "Ground",
     domain: "electrical",
     summary: "zero potential reference",
-    doc: "p.v = 0",
+    doc: Ground::LAW,
     params: &[],
     build: |_| Ok(Box::new(Ground) as Box<dyn Model>),
 };

@@ -5,8 +5,11 @@ use kirchhoff_model::{
     Alias, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, UnitRule, View,
 };
 
-/// `p.v − n.v = v` for the input signal `v`.
-pub struct SignalVoltageSource;
+kirchhoff_model::with_law! {
+    /// Voltage source following the input signal `v`.
+    law: "p.v − n.v = v (input); i = p.i = −n.i";
+    pub struct SignalVoltageSource;
+}
 
 kirchhoff_model::slots! {
     after N;
@@ -43,7 +46,7 @@ pub static SIGNAL_VOLTAGE_SOURCE: ComponentType = ComponentType {
     name: "SignalVoltageSource",
     domain: "electrical",
     summary: "ideal voltage source following an input signal",
-    doc: "p.v − n.v = v (input); i = p.i = −n.i",
+    doc: SignalVoltageSource::LAW,
     params: &[],
     build: |_| Ok(Box::new(SignalVoltageSource) as Box<dyn Model>),
 };

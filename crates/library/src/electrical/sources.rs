@@ -5,9 +5,12 @@ use crate::partial::step::{step_modes, StepValue};
 use crate::partial::two_port::{self, A as P};
 use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Scalar};
 
-/// Voltage source, constant or stepped: `p.v − n.v = v(t)`.
-pub struct VoltageSource {
-    step: StepValue,
+kirchhoff_model::with_law! {
+    /// Voltage source, constant or stepped.
+    law: "p.v − n.v = v_before for t < step_time, v from step_time on; i = p.i = −n.i";
+    pub struct VoltageSource {
+        step: StepValue,
+    }
 }
 
 impl Component for VoltageSource {
@@ -34,7 +37,7 @@ pub static VOLTAGE_SOURCE: ComponentType = ComponentType {
     name: "VoltageSource",
     domain: "electrical",
     summary: "constant or step voltage source",
-    doc: "p.v − n.v = v_before for t < step_time, v from step_time on; i = p.i = −n.i",
+    doc: VoltageSource::LAW,
     params: &[
         ParamSpec::required("v", "V", Check::Finite, "voltage (from step_time on)"),
         ParamSpec::with_default("v_before", "V", 0.0, Check::Finite, "voltage before step_time"),
@@ -43,9 +46,12 @@ pub static VOLTAGE_SOURCE: ComponentType = ComponentType {
     build: |p| Ok(Box::new(VoltageSource { step: step_params(p, "v") }) as Box<dyn Model>),
 };
 
-/// Current source, constant or stepped: the current `i(t)` flows from `p` to `n` through the source.
-pub struct CurrentSource {
-    step: StepValue,
+kirchhoff_model::with_law! {
+    /// Current source, constant or stepped.
+    law: "p.i = i(t) (flowing from p to n through the source): i_before for t < step_time, i from step_time on";
+    pub struct CurrentSource {
+        step: StepValue,
+    }
 }
 
 impl Component for CurrentSource {
@@ -64,8 +70,7 @@ pub static CURRENT_SOURCE: ComponentType = ComponentType {
     name: "CurrentSource",
     domain: "electrical",
     summary: "constant or step current source",
-    doc:
-        "p.i = i(t) (flowing from p to n through the source): i_before for t < step_time, i from step_time on",
+    doc: CurrentSource::LAW,
     params: &[
         ParamSpec::required("i", "A", Check::Finite, "current (from step_time on)"),
         ParamSpec::with_default("i_before", "A", 0.0, Check::Finite, "current before step_time"),

@@ -39,3 +39,24 @@ impl Toggle {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn switches_only_from_the_other_side() {
+        let t = Toggle::on_off("open", "close");
+        let mut mode = 0;
+        assert_eq!(t.switch(Direction::Falling, &mut mode), None);
+        assert_eq!((t.switch(Direction::Rising, &mut mode), mode), (Some("open"), 1));
+        assert_eq!(t.switch(Direction::Rising, &mut mode), None);
+        assert_eq!((t.switch(Direction::Falling, &mut mode), mode), (Some("close"), 0));
+    }
+
+    #[test]
+    fn mode_of_takes_the_falling_side_at_zero() {
+        let t = Toggle { rising: (0, "select u1"), falling: (1, "select u2") };
+        assert_eq!((t.mode_of(1e-300), t.mode_of(0.0), t.mode_of(-1.0)), (0, 1, 1));
+    }
+}

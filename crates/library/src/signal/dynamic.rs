@@ -64,23 +64,26 @@ const STATE_NAMES: [&str; MAX_ORDER] = [
     "x47", "x48", "x49", "x50", "x51", "x52", "x53", "x54", "x55", "x56", "x57", "x58", "x59", "x60",
 ];
 
-/// `Y(s)/U(s) = (b0·s^n + … + bn)/(a0·s^n + … + an)`, coefficients highest power first, proper
-/// (numerator degree ≤ denominator degree), zero initial state. Leading zero coefficients are
-/// ignored.
-///
-/// Realised in controllable canonical form with the denominator made monic (`a_k ← a_k/a0`,
-/// `b_k ← b_k/a0`, numerator padded to `n + 1` coefficients): states `x1 … xn` with
-/// `x_k' = x_{k+1}` for `k < n`, `x_n' = u − a_n·x1 − … − a_1·x_n`, and output
-/// `y = (b_n − a_n·b0)·x1 + … + (b_1 − a_1·b0)·x_n + b0·u`. A zero-order function (`den` of one
-/// coefficient) is a static gain `y = (b0/a0)·u`.
-#[derive(Debug)]
-pub struct TransferFunction {
-    /// Monic denominator `a1 … an` (without the leading 1).
-    a: Vec<f64>,
-    /// Output weights of `x1 … xn`.
-    c: Vec<f64>,
-    /// Direct feedthrough.
-    d: f64,
+kirchhoff_model::with_law! {
+    /// `Y(s)/U(s) = (b0·s^n + … + bn)/(a0·s^n + … + an)`, coefficients highest power first, proper
+    /// (numerator degree ≤ denominator degree), zero initial state. Leading zero coefficients are
+    /// ignored.
+    ///
+    /// Realised in controllable canonical form with the denominator made monic (`a_k ← a_k/a0`,
+    /// `b_k ← b_k/a0`, numerator padded to `n + 1` coefficients): states `x1 … xn` with
+    /// `x_k' = x_{k+1}` for `k < n`, `x_n' = u − a_n·x1 − … − a_1·x_n`, and output
+    /// `y = (b_n − a_n·b0)·x1 + … + (b_1 − a_1·b0)·x_n + b0·u`. A zero-order function (`den` of one
+    /// coefficient) is a static gain `y = (b0/a0)·u`.
+    #[derive(Debug)]
+    law: "Y(s)/U(s) = (num[0]·s^m + … + num[m])/(den[0]·s^n + … + den[n]), m ≤ n ≤ 60, zero initial state; controllable canonical form with states x1 … xn";
+    pub struct TransferFunction {
+        /// Monic denominator `a1 … an` (without the leading 1).
+        a: Vec<f64>,
+        /// Output weights of `x1 … xn`.
+        c: Vec<f64>,
+        /// Direct feedthrough.
+        d: f64,
+    }
 }
 
 impl TransferFunction {
@@ -163,14 +166,18 @@ pub static TRANSFER_FUNCTION: ComponentType = ComponentType {
     name: "TransferFunction",
     domain: "signal",
     summary: "linear transfer function num(s)/den(s), coefficients highest power first",
-    doc: "Y(s)/U(s) = (num[0]·s^m + … + num[m])/(den[0]·s^n + … + den[n]), m ≤ n ≤ 60, zero initial state; controllable canonical form with states x1 … xn",
+    doc: TransferFunction::LAW,
     params: &[
         ParamSpec::list("num", "1", None, Check::Finite, "numerator coefficients, highest power of s first"),
-        ParamSpec::list("den", "1", None, Check::Finite, "denominator coefficients, highest power of s first"),
+        ParamSpec::list(
+            "den",
+            "1",
+            None,
+            Check::Finite,
+            "denominator coefficients, highest power of s first",
+        ),
     ],
-    build: |p| {
-        TransferFunction::new(p.list("num"), p.list("den")).map(|tf| Box::new(tf) as Box<dyn Model>)
-    },
+    build: |p| TransferFunction::new(p.list("num"), p.list("den")).map(|tf| Box::new(tf) as Box<dyn Model>),
 };
 
 #[cfg(test)]

@@ -52,9 +52,12 @@ pub static GAIN: ComponentType = ComponentType {
 /// Input port names of [`Sum`].
 const INPUTS: [&str; 8] = ["u1", "u2", "u3", "u4", "u5", "u6", "u7", "u8"];
 
-/// `y = Σ signs[k]·u_k`.
-pub struct Sum {
-    signs: Vec<f64>,
+kirchhoff_model::with_law! {
+    /// Weighted sum of the inputs `u1 … un`.
+    law: "y = Σ signs[k]·u(k+1)";
+    pub struct Sum {
+        signs: Vec<f64>,
+    }
 }
 
 impl Component for Sum {
@@ -88,7 +91,7 @@ pub static SUM: ComponentType = ComponentType {
     name: "Sum",
     domain: "signal",
     summary: "weighted sum of up to 8 inputs u1, u2, … (a feedback comparator with signs [1, -1])",
-    doc: "y = Σ signs[k]·u(k+1)",
+    doc: Sum::LAW,
     params: &[ParamSpec::list(
         "signs",
         "any",
@@ -105,9 +108,12 @@ pub static SUM: ComponentType = ComponentType {
     },
 };
 
-/// `y = min(max(u, lo), hi)`, with both kinks located as events. Mode 0 linear, 1 at `hi`, 2 at `lo`.
-pub struct Saturation {
-    band: Band,
+kirchhoff_model::with_law! {
+    /// Saturation, both kinks located as events. Mode 0 linear, 1 at `max`, 2 at `min`.
+    law: "y = min(max(u, min), max)";
+    pub struct Saturation {
+        band: Band,
+    }
 }
 
 impl Component for Saturation {
@@ -139,7 +145,7 @@ pub static SATURATION: ComponentType = ComponentType {
     name: "Saturation",
     domain: "signal",
     summary: "limits a signal to [min, max]; the kinks are located as events",
-    doc: "y = min(max(u, min), max)",
+    doc: Saturation::LAW,
     params: &[
         ParamSpec::required("max", "any", Check::Finite, "upper limit (SI)"),
         ParamSpec::required("min", "any", Check::Finite, "lower limit (SI)"),
@@ -147,9 +153,12 @@ pub static SATURATION: ComponentType = ComponentType {
     build: |p| Ok(Box::new(Saturation { band: Band::from_params(p)? }) as Box<dyn Model>),
 };
 
-/// `y = u1·u2·…·un` for `n` inputs (2 by default, at most 8).
-pub struct Product {
-    n: usize,
+kirchhoff_model::with_law! {
+    /// Product of `n` inputs (2 by default, at most 8).
+    law: "y = u1·u2·…·un";
+    pub struct Product {
+        n: usize,
+    }
 }
 
 impl Component for Product {
@@ -181,7 +190,7 @@ pub static PRODUCT: ComponentType = ComponentType {
     name: "Product",
     domain: "signal",
     summary: "product of 2 to 8 inputs u1, u2, …",
-    doc: "y = u1·u2·…·un",
+    doc: Product::LAW,
     params: &[ParamSpec::with_default("n", "1", 2.0, Check::Range(2.0, 8.0), "number of inputs")],
     build: |p| {
         let n = p.get("n");
@@ -192,22 +201,25 @@ pub static PRODUCT: ComponentType = ComponentType {
     },
 };
 
-/// `y = u1/u2`, in the quotient form `y − u1/u2 = 0`.
-///
-/// The quotient form is explicit in `y`, so the compiler computes `y` in causal order instead of
-/// leaving it (and what depends on it) to IDA's Newton iteration: a block diagram then compiles to
-/// the same states as the physical model it describes. Before the consistent initialisation the
-/// block guesses 1 for its denominator if nothing else initialises it (a guess only: a state's
-/// initial value always wins), which keeps the quotient finite there.
-///
-/// Near zero: no regularisation, because a regularised quotient would be a different model. The
-/// denominator is a zero-crossing surface; when it reaches zero the block's residual becomes not
-/// finite and the run stops there with an error naming this block's equation, the results up to
-/// that time kept. A quotient that grows without bound before that (`u1` not going to zero with
-/// `u2`) makes IDA shrink its steps until it gives up, naming the largest local error. A model
-/// whose denominator may reach zero needs its own limit in front of the division (a
-/// [`Saturation`] or a `Max` with a floor).
-pub struct Division;
+kirchhoff_model::with_law! {
+    /// Division, in the quotient form `y − u1/u2 = 0`.
+    ///
+    /// The quotient form is explicit in `y`, so the compiler computes `y` in causal order instead of
+    /// leaving it (and what depends on it) to IDA's Newton iteration: a block diagram then compiles to
+    /// the same states as the physical model it describes. Before the consistent initialisation the
+    /// block guesses 1 for its denominator if nothing else initialises it (a guess only: a state's
+    /// initial value always wins), which keeps the quotient finite there.
+    ///
+    /// Near zero: no regularisation, because a regularised quotient would be a different model. The
+    /// denominator is a zero-crossing surface; when it reaches zero the block's residual becomes not
+    /// finite and the run stops there with an error naming this block's equation, the results up to
+    /// that time kept. A quotient that grows without bound before that (`u1` not going to zero with
+    /// `u2`) makes IDA shrink its steps until it gives up, naming the largest local error. A model
+    /// whose denominator may reach zero needs its own limit in front of the division (a
+    /// [`Saturation`] or a `Max` with a floor).
+    law: "y = u1/u2; the run stops with an error where u2 reaches 0 (no regularisation)";
+    pub struct Division;
+}
 
 /// Dividing with a positive denominator.
 const DIVIDING: i32 = 0;
@@ -284,7 +296,7 @@ pub static DIVISION: ComponentType = ComponentType {
     domain: "signal",
     summary:
         "quotient of two inputs; a denominator reaching zero stops the run with an error naming the block",
-    doc: "y = u1/u2; the run stops with an error where u2 reaches 0 (no regularisation)",
+    doc: Division::LAW,
     params: &[],
     build: |_| Ok(Box::new(Division) as Box<dyn Model>),
 };

@@ -13,10 +13,12 @@ use kirchhoff_model::{
 use super::band::{band_modes, Band, ABOVE, BELOW};
 use crate::partial::Toggle;
 
-/// `y = 0` for `min ≤ u ≤ max`, `y = u − max` above, `y = u − min` below. Mode 0 dead band,
-/// 1 above, 2 below; surfaces `u − max` and `u − min`.
-pub struct DeadZone {
-    band: Band,
+kirchhoff_model::with_law! {
+    /// Dead zone. Mode 0 dead band, 1 above, 2 below; surfaces `u − max` and `u − min`.
+    law: "y = 0 for min ≤ u ≤ max; y = u − max for u > max; y = u − min for u < min";
+    pub struct DeadZone {
+        band: Band,
+    }
 }
 
 kirchhoff_model::slots! {
@@ -58,7 +60,7 @@ pub static DEAD_ZONE: ComponentType = ComponentType {
     name: "DeadZone",
     domain: "signal",
     summary: "zero output inside [min, max], offset linear outside; the kinks are located as events",
-    doc: "y = 0 for min ≤ u ≤ max; y = u − max for u > max; y = u − min for u < min",
+    doc: DeadZone::LAW,
     params: &[
         ParamSpec::required("max", "any", Check::Finite, "end of the dead zone (SI)"),
         ParamSpec::required("min", "any", Check::Finite, "start of the dead zone (SI)"),

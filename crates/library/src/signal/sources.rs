@@ -47,9 +47,12 @@ pub static CONSTANT: ComponentType = ComponentType {
     build: |p| Ok(Box::new(Constant::from_params(p)) as Box<dyn Model>),
 };
 
-/// Step output: `before` until `time`, `after` from `time` on (a time event, hit exactly).
-pub struct Step {
-    step: StepValue,
+kirchhoff_model::with_law! {
+    /// Step signal: the step is a time event, hit exactly.
+    law: "y = before for t < time, after from time on";
+    pub struct Step {
+        step: StepValue,
+    }
 }
 
 impl Component for Step {
@@ -77,7 +80,7 @@ pub static STEP: ComponentType = ComponentType {
     name: "Step",
     domain: "signal",
     summary: "step signal",
-    doc: "y = before for t < time, after from time on",
+    doc: Step::LAW,
     params: &[
         ParamSpec::required("after", "any", Check::Finite, "value from `time` on (SI)"),
         ParamSpec::with_default("before", "any", 0.0, Check::Finite, "value before `time` (SI)"),

@@ -46,12 +46,15 @@ fn breakpoints(p: &Params) -> Result<(Vec<f64>, Vec<f64>), String> {
     }
     Ok((times, values))
 }
-/// `y = before` for `t < times[0]`, `y = values[k]` for `times[k] ≤ t < times[k+1]`. Every breakpoint
-/// is a time event, hit exactly; the mode is the number of breakpoints passed.
-pub struct Table {
-    times: Vec<f64>,
-    values: Vec<f64>,
-    before: f64,
+kirchhoff_model::with_law! {
+    /// Piecewise-constant function of time. Every breakpoint is a time event, hit exactly; the mode
+    /// is the number of breakpoints passed.
+    law: "y = before for t < times[0]; y = values[k] from times[k] until times[k+1]";
+    pub struct Table {
+        times: Vec<f64>,
+        values: Vec<f64>,
+        before: f64,
+    }
 }
 
 impl Component for Table {
@@ -82,7 +85,7 @@ pub static TABLE: ComponentType = ComponentType {
     name: "Table",
     domain: "signal",
     summary: "piecewise-constant function of time",
-    doc: "y = before for t < times[0]; y = values[k] from times[k] until times[k+1]",
+    doc: Table::LAW,
     params: &[
         ParamSpec::list("times", "s", None, Check::Finite, "breakpoint times, increasing"),
         ParamSpec::list("values", "any", None, Check::Finite, "value from each breakpoint on (SI)"),
@@ -100,17 +103,20 @@ pub static TABLE: ComponentType = ComponentType {
     },
 };
 
-/// Piecewise-linear function of time through the points `(times[k], values[k])`, held constant
-/// before the first and after the last breakpoint. Every breakpoint is a time event, so IDA stops
-/// exactly at each kink; the mode is the number of breakpoints passed and selects the segment.
-///
-/// A ramp is an algebraic signal that changes with time. IDA starts the rate of every algebraic
-/// unknown from zero at the start and after each event, and its error test on algebraic unknowns
-/// (`error_control: "all"`, the default) then rejects the first step again and again: a model
-/// driven by a ramp needs `error_control: "states"` (or a ramp made by an `Integrator`).
-pub struct LinearTable {
-    times: Vec<f64>,
-    values: Vec<f64>,
+kirchhoff_model::with_law! {
+    /// Piecewise-linear function of time through the points `(times[k], values[k])`, held constant
+    /// before the first and after the last breakpoint. Every breakpoint is a time event, so IDA stops
+    /// exactly at each kink; the mode is the number of breakpoints passed and selects the segment.
+    ///
+    /// A ramp is an algebraic signal that changes with time. IDA starts the rate of every algebraic
+    /// unknown from zero at the start and after each event, and its error test on algebraic unknowns
+    /// (`error_control: "all"`, the default) then rejects the first step again and again: a model
+    /// driven by a ramp needs `error_control: "states"` (or a ramp made by an `Integrator`).
+    law: "y = values[0] for t < times[0]; linear from (times[k], values[k]) to (times[k+1], values[k+1]); y = last value after the last breakpoint";
+    pub struct LinearTable {
+        times: Vec<f64>,
+        values: Vec<f64>,
+    }
 }
 
 impl LinearTable {
@@ -154,7 +160,7 @@ pub static LINEAR_TABLE: ComponentType = ComponentType {
     name: "LinearTable",
     domain: "signal",
     summary: "piecewise-linear function of time (ramps); breakpoints are hit exactly",
-    doc: "y = values[0] for t < times[0]; linear from (times[k], values[k]) to (times[k+1], values[k+1]); y = last value after the last breakpoint",
+    doc: LinearTable::LAW,
     params: &[
         ParamSpec::list("times", "s", None, Check::Finite, "breakpoint times, increasing"),
         ParamSpec::list("values", "any", None, Check::Finite, "value at each breakpoint (SI)"),
