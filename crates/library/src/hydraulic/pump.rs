@@ -3,10 +3,9 @@
 use kirchhoff_model::{Check, Component, ComponentType, Domain, Eval, Model, Port, Scalar, View};
 
 kirchhoff_model::parameters! {
-    /// Pump on a shaft (paper eqs. 2 and 3), with `Δp = a.p − b.p` and `D` the displacement:
-    /// delivers `Q1 = D·ω − k_internal·Δp − k_external·(a.p − case.p)` out of `a`, draws
-    /// `Q2 = D·ω − k_internal·Δp + k_external·(b.p − case.p)` in at `b`, spills the external leakage
-    /// of both ports into `case`, and absorbs `τ = D·Δp` from the shaft.
+    /// Pump on a shaft (paper eqs. 2 and 3), `D` its displacement: delivers out of `a` what it
+    /// draws in at `b` (`D·w` less the internal leakage), spills each port's external leakage into
+    /// `case`, and absorbs the torque `D·(a.p − b.p)` from the shaft.
     law: "a.q = −(D·w − k_internal·(a.p − b.p) − k_external·(a.p − case.p)); b.q = D·w − k_internal·(a.p − b.p) + k_external·(b.p − case.p); case.q = −k_external·(a.p + b.p − 2·case.p); shaft.tau = D·(a.p − b.p); w = shaft.w";
     pub struct Pump {
         displacement: "m^3/rad", Check::Positive, "displacement D (volume per shaft angle)";
