@@ -1,13 +1,21 @@
 //! Sensors: ideal, powerless measurements that turn physical variables into signals.
 
+use crate::partial::two_port::{self, A as P, B as N};
 use kirchhoff_model::{
-    Alias, Check, Component, ComponentType, Domain, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
-    UnitRule,
+    Alias, Check, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, Start, UnitRule,
 };
 
-/// Position of a translational flange: `dy/dt = flange.v`, `y(0) = x0`; draws no force.
-pub struct PositionSensor {
-    x0: f64,
+kirchhoff_model::parameters! {
+    /// Position of a translational flange; draws no force.
+    law: "dy/dt = flange.v; y(0) = x0; flange.f = 0";
+    pub struct PositionSensor {
+        x0: "m", Check::Finite, "initial position", default 0.0;
+    }
+}
+
+kirchhoff_model::slots! {
+    physical FLANGE;
+    signal POSITION;
 }
 
 impl Component for PositionSensor {
@@ -21,22 +29,30 @@ impl Component for PositionSensor {
         vec!["position integrates velocity"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: 1, value: 0.0 }]
+        vec![Alias::constant(FLANGE.through(), 0.0)]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 2, value: self.x0, fixed: true }]
+        vec![Start::fixed(POSITION, self.x0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.dsignal(1) - e.across(0);
+        r[0] = e.dsignal(POSITION) - e.across(FLANGE);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(1, UnitRule::dim_of("m"))]
+        vec![UnitRule::is(POSITION.port(), UnitRule::dim_of("m"))]
     }
 }
 
-/// A sensor that reads its port's across variable and draws no through variable.
-pub struct AcrossSensor {
-    domain: Domain,
+kirchhoff_model::with_law! {
+    /// A sensor that reads its port's across variable and draws no through variable.
+    law: "y = port's across variable; port's through variable = 0";
+    pub struct AcrossSensor {
+        domain: Domain,
+    }
+}
+
+kirchhoff_model::slots! {
+    physical PORT;
+    signal Y;
 }
 
 impl Component for AcrossSensor {
@@ -50,16 +66,24 @@ impl Component for AcrossSensor {
         Vec::new()
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Const { a: 1, value: 0.0 }, Alias::Slots { a: 2, b: 0, sign: 1.0 }]
+        vec![Alias::constant(PORT.through(), 0.0), Alias::equal(Y, PORT.across())]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(1, UnitRule::dim_of(self.domain.across().1))]
+        vec![UnitRule::is(Y.port(), UnitRule::dim_of(self.domain.across().1))]
     }
 }
 
-/// Current through the sensor, p → n; zero voltage drop.
-pub struct CurrentSensor;
+kirchhoff_model::with_law! {
+    /// Current through the sensor, p → n; zero voltage drop.
+    law: "p.v = n.v; y = p.i = −n.i";
+    pub struct CurrentSensor;
+}
+
+kirchhoff_model::slots! {
+    after N;
+    signal CURRENT;
+}
 
 impl Component for CurrentSensor {
     fn ports(&self) -> Vec<Port> {
@@ -74,14 +98,14 @@ impl Component for CurrentSensor {
     }
     fn aliases(&self) -> Vec<Alias> {
         vec![
-            Alias::Slots { a: 2, b: 0, sign: 1.0 },
-            Alias::Slots { a: 3, b: 1, sign: -1.0 },
-            Alias::Slots { a: 4, b: 1, sign: 1.0 },
+            Alias::equal(N.across(), P.across()),
+            two_port::flow_through(),
+            Alias::equal(CURRENT, P.through()),
         ]
     }
     fn residuals<S: Scalar>(&self, _e: &Eval<S>, _r: &mut [S]) {}
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(2, UnitRule::dim_of("A"))]
+        vec![UnitRule::is(CURRENT.port(), UnitRule::dim_of("A"))]
     }
 }
 
@@ -90,9 +114,9 @@ pub static POSITION_SENSOR: ComponentType = ComponentType {
     name: "PositionSensor",
     domain: "sensors",
     summary: "position of a translational flange as a signal",
-    doc: "dy/dt = flange.v; y(0) = x0; flange.f = 0",
-    params: &[ParamSpec::with_default("x0", "m", 0.0, Check::Finite, "initial position")],
-    build: |p| Ok(Box::new(PositionSensor { x0: p.get("x0") }) as Box<dyn Model>),
+    doc: PositionSensor::LAW,
+    params: PositionSensor::PARAMS,
+    build: |p| Ok(Box::new(PositionSensor::from_params(p)) as Box<dyn Model>),
 };
 
 macro_rules! across_sensor {
@@ -102,7 +126,7 @@ macro_rules! across_sensor {
             name: $name,
             domain: "sensors",
             summary: $what,
-            doc: "y = port's across variable; port's through variable = 0",
+            doc: AcrossSensor::LAW,
             params: &[],
             build: |_| Ok(Box::new(AcrossSensor { domain: $domain }) as Box<dyn Model>),
         };
@@ -133,7 +157,7 @@ pub static CURRENT_SENSOR: ComponentType = ComponentType {
     name: "CurrentSensor",
     domain: "sensors",
     summary: "current through a branch [A] as a signal (zero voltage drop)",
-    doc: "p.v = n.v; y = p.i = −n.i",
+    doc: CurrentSensor::LAW,
     params: &[],
     build: |_| Ok(Box::new(CurrentSensor) as Box<dyn Model>),
 };

@@ -1,7 +1,6 @@
 //! Parameters: declared with a unit, a default where one is sensible and a validity check; given
 //! in a model file as SI numbers or strings with units.
 
-use crate::component::Model;
 use crate::units::{Dimension, Unit};
 
 /// What values a parameter accepts.
@@ -252,45 +251,123 @@ impl Params {
     }
 }
 
-/// A component type in the library: its documentation, parameters and constructor.
-pub struct ComponentType {
-    /// Type name as written in model files (`Resistor`).
-    pub name: &'static str,
-    /// Domain folder in the library (`electrical`).
-    pub domain: &'static str,
-    /// One line.
-    pub summary: &'static str,
-    /// Equations in words.
-    pub doc: &'static str,
-    /// Parameters.
-    pub params: &'static [ParamSpec],
-    /// Builds an instance; `Err` explains a violated cross-parameter condition.
-    pub build: fn(&Params) -> Result<Box<dyn Model>, String>,
+/// A scalar [`ParamSpec`]: required with four arguments, defaulted with a fifth (used by
+/// [`parameters!`](crate::parameters)).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! param_spec {
+    ($name:expr, $unit:expr, $check:expr, $doc:expr) => {
+        $crate::ParamSpec::required($name, $unit, $check, $doc)
+    };
+    ($name:expr, $unit:expr, $check:expr, $doc:expr, $default:expr) => {
+        $crate::ParamSpec::with_default($name, $unit, $default, $check, $doc)
+    };
 }
 
-impl ComponentType {
-    /// An instance for the documentation: the defaults, and an example for each required value
-    /// ([`Params::defaults_or_examples`]; where the component needs them ordered, as a
-    /// saturation's `min < max`, the required scalars descending in declaration order instead).
-    pub fn example(&self) -> Result<Box<dyn Model>, String> {
-        (self.build)(&Params::defaults_or_examples(self.params)).or_else(|e| {
-            let mut p = Params::defaults_or_examples(self.params);
-            let required =
-                self.params.iter().filter(|s| s.default == Default::Required && s.kind == Kind::Scalar);
-            let n = required.clone().count();
-            for (k, s) in required.enumerate() {
-                p.set(s.name, (n - k) as f64)?;
+/// Declares a component whose fields are its scalar parameters, once: the struct (each field
+/// documented with its unit), `PARAMS` (the [`ParamSpec`]s for its [`crate::ComponentType`], field
+/// names as parameter names, in declaration order), `from_params` (the struct from resolved
+/// parameters) and `LAW` (its equations in words, for the `doc` of its type and appended to the
+/// struct's documentation).
+///
+/// Each parameter is `name: "SI unit", check, "doc"`, with `, default value` when it has one.
+///
+/// ```
+/// use kirchhoff_model::{Check, Params};
+/// kirchhoff_model::parameters! {
+///     /// Ideal capacitor.
+///     law: "c·dv/dt = i; v(0) = v0";
+///     pub struct Capacitor {
+///         c: "F", Check::Positive, "capacitance";
+///         v0: "V", Check::Finite, "initial voltage", default 0.0;
+///     }
+/// }
+/// let p = Params::defaults_or_examples(Capacitor::PARAMS);
+/// let c = Capacitor::from_params(&p);
+/// assert_eq!((c.c, c.v0, Capacitor::PARAMS[1].name), (1.0, 0.0, "v0"));
+/// ```
+#[macro_export]
+macro_rules! parameters {
+    (
+        $(#[$attr:meta])*
+        law: $law:literal;
+        $vis:vis struct $name:ident {
+            $($field:ident : $unit:literal, $check:expr, $doc:literal $(, default $default:expr)?;)*
+        }
+    ) => {
+        $(#[$attr])*
+        ///
+        #[doc = concat!("**Equations:** ", $law)]
+        ///
+        /// # Parameters
+        $(#[doc = concat!("- `", stringify!($field), "` [", $unit, "]: ", $doc)])*
+        $vis struct $name {
+            $(
+                #[doc = concat!($doc, " [", $unit, "]")]
+                pub $field: f64,
+            )*
+        }
+
+        impl $name {
+            /// The equations in words.
+            pub const LAW: &'static str = $law;
+            /// The parameters, one per field.
+            pub const PARAMS: &'static [$crate::ParamSpec] = &[
+                $($crate::param_spec!(stringify!($field), $unit, $check, $doc $(, $default)?),)*
+            ];
+            /// The component from its resolved parameters.
+            pub fn from_params(p: &$crate::Params) -> Self {
+                $name { $($field: p.get(stringify!($field)),)* }
             }
-            (self.build)(&p).map_err(|_| e)
-        })
-    }
+        }
+    };
 }
 
-impl std::fmt::Debug for ComponentType {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ComponentType").field("name", &self.name).finish()
-    }
-}
+/// Declares a component struct whose fields are not simply its parameters (a band, a table, the
+/// domain it serves) together with `LAW`, its equations in words: written once, for the `doc` of
+/// its [`crate::ComponentType`] and appended to the struct's documentation, as
+/// [`parameters!`](crate::parameters) does for a struct of scalar parameters.
+///
+/// ```
+/// kirchhoff_model::with_law! {
+///     /// Gain block.
+///     law: "y = k·u";
+///     pub struct Gain {
+///         k: f64,
+///     }
+/// }
+/// assert_eq!(Gain::LAW, "y = k·u");
+/// ```
+#[macro_export]
+macro_rules! with_law {
+    (
+        $(#[$attr:meta])*
+        law: $law:literal;
+        $vis:vis struct $name:ident;
+    ) => {
+        $(#[$attr])*
+        ///
+        #[doc = concat!("**Equations:** ", $law)]
+        $vis struct $name;
 
-/// The set of component types a model file may use.
-pub type Registry = &'static [&'static ComponentType];
+        impl $name {
+            /// The equations in words.
+            pub const LAW: &'static str = $law;
+        }
+    };
+    (
+        $(#[$attr:meta])*
+        law: $law:literal;
+        $vis:vis struct $name:ident { $($fields:tt)* }
+    ) => {
+        $(#[$attr])*
+        ///
+        #[doc = concat!("**Equations:** ", $law)]
+        $vis struct $name { $($fields)* }
+
+        impl $name {
+            /// The equations in words.
+            pub const LAW: &'static str = $law;
+        }
+    };
+}

@@ -1,11 +1,20 @@
 //! Voltage source driven by a signal (a power amplifier, an ideal drive).
 
+use crate::partial::two_port::{self, A as P, B as N};
 use kirchhoff_model::{
     Alias, Component, ComponentType, Domain, Eval, Model, Params, Port, Scalar, UnitRule, View,
 };
 
-/// `p.v − n.v = v` for the input signal `v`.
-pub struct SignalVoltageSource;
+kirchhoff_model::with_law! {
+    /// Voltage source following the input signal `v`.
+    law: "p.v − n.v = v (input); i = p.i = −n.i";
+    pub struct SignalVoltageSource;
+}
+
+kirchhoff_model::slots! {
+    after N;
+    signal V;
+}
 
 impl Component for SignalVoltageSource {
     fn ports(&self) -> Vec<Port> {
@@ -19,16 +28,16 @@ impl Component for SignalVoltageSource {
         vec!["commanded voltage"]
     }
     fn aliases(&self) -> Vec<Alias> {
-        vec![Alias::Slots { a: 3, b: 1, sign: -1.0 }]
+        vec![two_port::flow_through()]
     }
     fn views(&self) -> Vec<View> {
-        vec![View::new("i", "A", "current from p to n through the source (= p.i = −n.i)", 1)]
+        vec![View::new("i", "A", "current from p to n through the source (= p.i = −n.i)", P.through())]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.across(0) - e.across(1) - e.signal(2);
+        r[0] = two_port::drop(e) - e.signal(V);
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        vec![UnitRule::is(2, UnitRule::dim_of("V"))]
+        vec![UnitRule::is(V.port(), UnitRule::dim_of("V"))]
     }
 }
 
@@ -37,7 +46,7 @@ pub static SIGNAL_VOLTAGE_SOURCE: ComponentType = ComponentType {
     name: "SignalVoltageSource",
     domain: "electrical",
     summary: "ideal voltage source following an input signal",
-    doc: "p.v − n.v = v (input); i = p.i = −n.i",
+    doc: SignalVoltageSource::LAW,
     params: &[],
     build: |_| Ok(Box::new(SignalVoltageSource) as Box<dyn Model>),
 };

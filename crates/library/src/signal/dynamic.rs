@@ -5,11 +5,20 @@ use kirchhoff_model::{
     Check, Component, ComponentType, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule, Var,
 };
 
-/// `dy/dt = k·u`, `y(0) = y0`. The output slot itself is the state (its derivative is
-/// [`Eval::dsignal`]), so an integrator adds one differential unknown and one equation.
-pub struct Integrator {
-    k: f64,
-    y0: f64,
+kirchhoff_model::parameters! {
+    /// Integrator. The output slot itself is the state (its derivative is [`Eval::dsignal`]), so an
+    /// integrator adds one differential unknown and one equation.
+    law: "dy/dt = k·u; y(0) = y0";
+    pub struct Integrator {
+        k: "any", Check::Finite, "gain (SI)", default 1.0;
+        y0: "any", Check::Finite, "initial output (SI)", default 0.0;
+    }
+}
+
+// Input and output; a transfer function's states `x1 … xn` follow from `X1` on.
+kirchhoff_model::slots! {
+    signal U, Y;
+    var X1;
 }
 
 impl Component for Integrator {
@@ -20,16 +29,16 @@ impl Component for Integrator {
         vec!["integration dy/dt = k·u"]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 1, value: self.y0, fixed: true }]
+        vec![Start::fixed(Y, self.y0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.dsignal(1) - e.signal(0) * self.k;
+        r[0] = e.dsignal(Y) - e.signal(U) * self.k;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
         // dim(y) = dim(k)·dim(u)·s; y0 has y's unit.
         let per_time = p.factor_dim("k", 0).and_then(|k| k.checked_mul(UnitRule::dim_of("s")));
-        let mut r: Vec<UnitRule> = UnitRule::scaled(1, 0, per_time).into_iter().collect();
-        r.extend(p.dim("y0", 0).map(|d| UnitRule::is(1, d)));
+        let mut r: Vec<UnitRule> = UnitRule::scaled(Y.port(), U.port(), per_time).into_iter().collect();
+        r.extend(p.dim("y0", 0).map(|d| UnitRule::is(Y.port(), d)));
         r
     }
 }
@@ -39,12 +48,9 @@ pub static INTEGRATOR: ComponentType = ComponentType {
     name: "Integrator",
     domain: "signal",
     summary: "integrates its input: dy/dt = k·u, y(0) = y0",
-    doc: "dy/dt = k·u; y(0) = y0",
-    params: &[
-        ParamSpec::with_default("k", "any", 1.0, Check::Finite, "gain (SI)"),
-        ParamSpec::with_default("y0", "any", 0.0, Check::Finite, "initial output (SI)"),
-    ],
-    build: |p| Ok(Box::new(Integrator { k: p.get("k"), y0: p.get("y0") }) as Box<dyn Model>),
+    doc: Integrator::LAW,
+    params: Integrator::PARAMS,
+    build: |p| Ok(Box::new(Integrator::from_params(p)) as Box<dyn Model>),
 };
 
 /// Highest order of a [`TransferFunction`]: its states are own variables, and a component has at
@@ -58,23 +64,26 @@ const STATE_NAMES: [&str; MAX_ORDER] = [
     "x47", "x48", "x49", "x50", "x51", "x52", "x53", "x54", "x55", "x56", "x57", "x58", "x59", "x60",
 ];
 
-/// `Y(s)/U(s) = (b0·s^n + … + bn)/(a0·s^n + … + an)`, coefficients highest power first, proper
-/// (numerator degree ≤ denominator degree), zero initial state. Leading zero coefficients are
-/// ignored.
-///
-/// Realised in controllable canonical form with the denominator made monic (`a_k ← a_k/a0`,
-/// `b_k ← b_k/a0`, numerator padded to `n + 1` coefficients): states `x1 … xn` with
-/// `x_k' = x_{k+1}` for `k < n`, `x_n' = u − a_n·x1 − … − a_1·x_n`, and output
-/// `y = (b_n − a_n·b0)·x1 + … + (b_1 − a_1·b0)·x_n + b0·u`. A zero-order function (`den` of one
-/// coefficient) is a static gain `y = (b0/a0)·u`.
-#[derive(Debug)]
-pub struct TransferFunction {
-    /// Monic denominator `a1 … an` (without the leading 1).
-    a: Vec<f64>,
-    /// Output weights of `x1 … xn`.
-    c: Vec<f64>,
-    /// Direct feedthrough.
-    d: f64,
+kirchhoff_model::with_law! {
+    /// `Y(s)/U(s) = (b0·s^n + … + bn)/(a0·s^n + … + an)`, coefficients highest power first, proper
+    /// (numerator degree ≤ denominator degree), zero initial state. Leading zero coefficients are
+    /// ignored.
+    ///
+    /// Realised in controllable canonical form with the denominator made monic (`a_k ← a_k/a0`,
+    /// `b_k ← b_k/a0`, numerator padded to `n + 1` coefficients): states `x1 … xn` with
+    /// `x_k' = x_{k+1}` for `k < n`, `x_n' = u − a_n·x1 − … − a_1·x_n`, and output
+    /// `y = (b_n − a_n·b0)·x1 + … + (b_1 − a_1·b0)·x_n + b0·u`. A zero-order function (`den` of one
+    /// coefficient) is a static gain `y = (b0/a0)·u`.
+    #[derive(Debug)]
+    law: "Y(s)/U(s) = (num[0]·s^m + … + num[m])/(den[0]·s^n + … + den[n]), m ≤ n ≤ 60, zero initial state; controllable canonical form with states x1 … xn";
+    pub struct TransferFunction {
+        /// Monic denominator `a1 … an` (without the leading 1).
+        a: Vec<f64>,
+        /// Output weights of `x1 … xn`.
+        c: Vec<f64>,
+        /// Direct feedthrough.
+        d: f64,
+    }
 }
 
 impl TransferFunction {
@@ -128,26 +137,27 @@ impl Component for TransferFunction {
         eqs
     }
     fn starts(&self) -> Vec<Start> {
-        (0..self.order()).map(|j| Start { slot: 2 + j, value: 0.0, fixed: true }).collect()
+        (0..self.order()).map(|j| Start::fixed(X1.offset(j), 0.0)).collect()
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         let n = self.order();
-        let u = e.signal(0);
+        let x = |j: usize| X1.offset(j);
+        let u = e.signal(U);
         for (j, rj) in r.iter_mut().enumerate().take(n.saturating_sub(1)) {
-            *rj = e.der(j) - e.var(j + 1);
+            *rj = e.der(x(j)) - e.var(x(j + 1));
         }
         if n > 0 {
             let mut acc = u;
             for j in 0..n {
-                acc -= e.var(j) * self.a[n - j - 1];
+                acc -= e.var(x(j)) * self.a[n - j - 1];
             }
-            r[n - 1] = e.der(n - 1) - acc;
+            r[n - 1] = e.der(x(n - 1)) - acc;
         }
         let mut y = u * self.d;
         for j in 0..n {
-            y += e.var(j) * self.c[j];
+            y += e.var(x(j)) * self.c[j];
         }
-        r[n] = e.signal(1) - y;
+        r[n] = e.signal(Y) - y;
     }
 }
 
@@ -156,14 +166,18 @@ pub static TRANSFER_FUNCTION: ComponentType = ComponentType {
     name: "TransferFunction",
     domain: "signal",
     summary: "linear transfer function num(s)/den(s), coefficients highest power first",
-    doc: "Y(s)/U(s) = (num[0]·s^m + … + num[m])/(den[0]·s^n + … + den[n]), m ≤ n ≤ 60, zero initial state; controllable canonical form with states x1 … xn",
+    doc: TransferFunction::LAW,
     params: &[
         ParamSpec::list("num", "1", None, Check::Finite, "numerator coefficients, highest power of s first"),
-        ParamSpec::list("den", "1", None, Check::Finite, "denominator coefficients, highest power of s first"),
+        ParamSpec::list(
+            "den",
+            "1",
+            None,
+            Check::Finite,
+            "denominator coefficients, highest power of s first",
+        ),
     ],
-    build: |p| {
-        TransferFunction::new(p.list("num"), p.list("den")).map(|tf| Box::new(tf) as Box<dyn Model>)
-    },
+    build: |p| TransferFunction::new(p.list("num"), p.list("den")).map(|tf| Box::new(tf) as Box<dyn Model>),
 };
 
 #[cfg(test)]

@@ -1,15 +1,27 @@
 //! Static blocks: gain, sum, product, division, power and saturation.
 
-use super::band::{Band, ABOVE, BELOW};
+use super::band::{band_modes, Band, ABOVE, BELOW};
 use kirchhoff_model::units::Dimension;
 use kirchhoff_model::{
     Check, Component, ComponentType, Direction, Eval, Limit, Model, ParamSpec, Params, Port, Scalar, Start,
     UnitRule,
 };
 
-/// `y = k·u`.
-pub struct Gain {
-    k: f64,
+// The single-input blocks (gain, saturation, power): input `u`, output `y`. Sum and product:
+// inputs `u1 … un` from `U` on, then the output. Division: `u1`, `u2`, `y`.
+kirchhoff_model::slots! {
+    signal U, Y;
+}
+kirchhoff_model::slots! {
+    signal NUMERATOR, DENOMINATOR, QUOTIENT;
+}
+
+kirchhoff_model::parameters! {
+    /// Gain block.
+    law: "y = k·u";
+    pub struct Gain {
+        k: "any", Check::Finite, "gain (SI)";
+    }
 }
 
 impl Component for Gain {
@@ -20,10 +32,10 @@ impl Component for Gain {
         vec!["gain"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(1) - e.signal(0) * self.k;
+        r[0] = e.signal(Y) - e.signal(U) * self.k;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        UnitRule::scaled(1, 0, p.factor_dim("k", 0)).into_iter().collect()
+        UnitRule::scaled(Y.port(), U.port(), p.factor_dim("k", 0)).into_iter().collect()
     }
 }
 
@@ -32,17 +44,20 @@ pub static GAIN: ComponentType = ComponentType {
     name: "Gain",
     domain: "signal",
     summary: "multiplies its input by a constant",
-    doc: "y = k·u",
-    params: &[ParamSpec::required("k", "any", Check::Finite, "gain (SI)")],
-    build: |p| Ok(Box::new(Gain { k: p.get("k") }) as Box<dyn Model>),
+    doc: Gain::LAW,
+    params: Gain::PARAMS,
+    build: |p| Ok(Box::new(Gain::from_params(p)) as Box<dyn Model>),
 };
 
 /// Input port names of [`Sum`].
 const INPUTS: [&str; 8] = ["u1", "u2", "u3", "u4", "u5", "u6", "u7", "u8"];
 
-/// `y = Σ signs[k]·u_k`.
-pub struct Sum {
-    signs: Vec<f64>,
+kirchhoff_model::with_law! {
+    /// Weighted sum of the inputs `u1 … un`.
+    law: "y = Σ signs[k]·u(k+1)";
+    pub struct Sum {
+        signs: Vec<f64>,
+    }
 }
 
 impl Component for Sum {
@@ -56,16 +71,18 @@ impl Component for Sum {
         vec!["sum"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        // The output follows the n inputs.
         let n = self.signs.len();
-        let mut s = e.signal(n);
+        let mut s = e.signal(U.offset(n));
         for (k, &g) in self.signs.iter().enumerate() {
-            s -= e.signal(k) * g;
+            s -= e.signal(U.offset(k)) * g;
         }
         r[0] = s;
     }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
         let n = self.signs.len();
-        (0..n).filter_map(|k| UnitRule::scaled(n, k, p.factor_dim("signs", k))).collect()
+        let y = U.offset(n).port();
+        (0..n).filter_map(|k| UnitRule::scaled(y, U.offset(k).port(), p.factor_dim("signs", k))).collect()
     }
 }
 
@@ -74,7 +91,7 @@ pub static SUM: ComponentType = ComponentType {
     name: "Sum",
     domain: "signal",
     summary: "weighted sum of up to 8 inputs u1, u2, … (a feedback comparator with signs [1, -1])",
-    doc: "y = Σ signs[k]·u(k+1)",
+    doc: Sum::LAW,
     params: &[ParamSpec::list(
         "signs",
         "any",
@@ -91,9 +108,12 @@ pub static SUM: ComponentType = ComponentType {
     },
 };
 
-/// `y = min(max(u, lo), hi)`, with both kinks located as events. Mode 0 linear, 1 at `hi`, 2 at `lo`.
-pub struct Saturation {
-    band: Band,
+kirchhoff_model::with_law! {
+    /// Saturation, both kinks located as events. Mode 0 linear, 1 at `max`, 2 at `min`.
+    law: "y = min(max(u, min), max)";
+    pub struct Saturation {
+        band: Band,
+    }
 }
 
 impl Component for Saturation {
@@ -105,40 +125,19 @@ impl Component for Saturation {
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = match e.mode(0) {
-            ABOVE => e.signal(1) - self.band.hi,
-            BELOW => e.signal(1) - self.band.lo,
-            _ => e.signal(1) - e.signal(0),
+            ABOVE => e.signal(Y) - self.band.hi,
+            BELOW => e.signal(Y) - self.band.lo,
+            _ => e.signal(Y) - e.signal(U),
         };
     }
-    fn n_modes(&self) -> usize {
-        1
-    }
-    fn mode_values(&self, _m: usize) -> Vec<i32> {
-        Band::mode_values()
-    }
-    fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = self.band.mode_of(e.signal(0));
-    }
-    fn surfaces(&self) -> Vec<&'static str> {
-        vec!["upper limit", "lower limit"]
-    }
-    fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        self.band.surfaces(e.signal(0), g);
-    }
     fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
-        Band::unit_rules(p)
+        Band::unit_rules(p, U, Y)
     }
-    fn on_surface(
-        &self,
-        s: usize,
-        dir: Direction,
-        _e: &Eval<f64>,
-        modes: &mut [i32],
-    ) -> Option<&'static str> {
-        let (new, k) = Band::switch(s, dir, modes[0])?;
-        modes[0] = new;
-        Some(["saturate high", "leave high", "saturate low", "leave low"][k])
-    }
+    band_modes!(
+        U,
+        surfaces: ["upper limit", "lower limit"],
+        switches: ["saturate high", "leave high", "saturate low", "leave low"]
+    );
 }
 
 /// Saturation.
@@ -146,7 +145,7 @@ pub static SATURATION: ComponentType = ComponentType {
     name: "Saturation",
     domain: "signal",
     summary: "limits a signal to [min, max]; the kinks are located as events",
-    doc: "y = min(max(u, min), max)",
+    doc: Saturation::LAW,
     params: &[
         ParamSpec::required("max", "any", Check::Finite, "upper limit (SI)"),
         ParamSpec::required("min", "any", Check::Finite, "lower limit (SI)"),
@@ -154,9 +153,12 @@ pub static SATURATION: ComponentType = ComponentType {
     build: |p| Ok(Box::new(Saturation { band: Band::from_params(p)? }) as Box<dyn Model>),
 };
 
-/// `y = u1·u2·…·un` for `n` inputs (2 by default, at most 8).
-pub struct Product {
-    n: usize,
+kirchhoff_model::with_law! {
+    /// Product of `n` inputs (2 by default, at most 8).
+    law: "y = u1·u2·…·un";
+    pub struct Product {
+        n: usize,
+    }
 }
 
 impl Component for Product {
@@ -169,15 +171,16 @@ impl Component for Product {
         vec!["product"]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        let mut y = e.signal(0);
+        // The output follows the n inputs.
+        let mut y = e.signal(U);
         for k in 1..self.n {
-            y *= e.signal(k);
+            y *= e.signal(U.offset(k));
         }
-        r[0] = e.signal(self.n) - y;
+        r[0] = e.signal(U.offset(self.n)) - y;
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
-        let mut terms: Vec<(usize, i8)> = (0..self.n).map(|k| (k, -1)).collect();
-        terms.push((self.n, 1));
+        let mut terms: Vec<(usize, i8)> = (0..self.n).map(|k| (U.offset(k).port(), -1)).collect();
+        terms.push((U.offset(self.n).port(), 1));
         vec![UnitRule { terms, dim: Dimension::NONE }]
     }
 }
@@ -187,7 +190,7 @@ pub static PRODUCT: ComponentType = ComponentType {
     name: "Product",
     domain: "signal",
     summary: "product of 2 to 8 inputs u1, u2, …",
-    doc: "y = u1·u2·…·un",
+    doc: Product::LAW,
     params: &[ParamSpec::with_default("n", "1", 2.0, Check::Range(2.0, 8.0), "number of inputs")],
     build: |p| {
         let n = p.get("n");
@@ -198,22 +201,25 @@ pub static PRODUCT: ComponentType = ComponentType {
     },
 };
 
-/// `y = u1/u2`, in the quotient form `y − u1/u2 = 0`.
-///
-/// The quotient form is explicit in `y`, so the compiler computes `y` in causal order instead of
-/// leaving it (and what depends on it) to IDA's Newton iteration: a block diagram then compiles to
-/// the same states as the physical model it describes. Before the consistent initialisation the
-/// block guesses 1 for its denominator if nothing else initialises it (a guess only: a state's
-/// initial value always wins), which keeps the quotient finite there.
-///
-/// Near zero: no regularisation, because a regularised quotient would be a different model. The
-/// denominator is a zero-crossing surface; when it reaches zero the block's residual becomes not
-/// finite and the run stops there with an error naming this block's equation, the results up to
-/// that time kept. A quotient that grows without bound before that (`u1` not going to zero with
-/// `u2`) makes IDA shrink its steps until it gives up, naming the largest local error. A model
-/// whose denominator may reach zero needs its own limit in front of the division (a
-/// [`Saturation`] or a `Max` with a floor).
-pub struct Division;
+kirchhoff_model::with_law! {
+    /// Division, in the quotient form `y − u1/u2 = 0`.
+    ///
+    /// The quotient form is explicit in `y`, so the compiler computes `y` in causal order instead of
+    /// leaving it (and what depends on it) to IDA's Newton iteration: a block diagram then compiles to
+    /// the same states as the physical model it describes. Before the consistent initialisation the
+    /// block guesses 1 for its denominator if nothing else initialises it (a guess only: a state's
+    /// initial value always wins), which keeps the quotient finite there.
+    ///
+    /// Near zero: no regularisation, because a regularised quotient would be a different model. The
+    /// denominator is a zero-crossing surface; when it reaches zero the block's residual becomes not
+    /// finite and the run stops there with an error naming this block's equation, the results up to
+    /// that time kept. A quotient that grows without bound before that (`u1` not going to zero with
+    /// `u2`) makes IDA shrink its steps until it gives up, naming the largest local error. A model
+    /// whose denominator may reach zero needs its own limit in front of the division (a
+    /// [`Saturation`] or a `Max` with a floor).
+    law: "y = u1/u2; the run stops with an error where u2 reaches 0 (no regularisation)";
+    pub struct Division;
+}
 
 /// Dividing with a positive denominator.
 const DIVIDING: i32 = 0;
@@ -234,17 +240,20 @@ impl Component for Division {
         vec!["quotient y = u1/u2 (the run stops where u2 reaches 0)"]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 1, value: 1.0, fixed: false }]
+        vec![Start::guess(DENOMINATOR, 1.0)]
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
         // dim(y) = dim(u1)/dim(u2)
-        vec![UnitRule { terms: vec![(2, 1), (0, -1), (1, 1)], dim: Dimension::NONE }]
+        vec![UnitRule {
+            terms: vec![(QUOTIENT.port(), 1), (NUMERATOR.port(), -1), (DENOMINATOR.port(), 1)],
+            dim: Dimension::NONE,
+        }]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
         r[0] = if e.mode(0) == ZERO_DENOMINATOR {
             S::cst(f64::NAN)
         } else {
-            e.signal(2) - e.signal(0) / e.signal(1)
+            e.signal(QUOTIENT) - e.signal(NUMERATOR) / e.signal(DENOMINATOR)
         };
     }
     fn n_modes(&self) -> usize {
@@ -255,13 +264,13 @@ impl Component for Division {
         vec![DIVIDING, DIVIDING_NEGATIVE]
     }
     fn init_modes(&self, e: &Eval<f64>, modes: &mut [i32]) {
-        modes[0] = if e.signal(1) < 0.0 { DIVIDING_NEGATIVE } else { DIVIDING };
+        modes[0] = if e.signal(DENOMINATOR) < 0.0 { DIVIDING_NEGATIVE } else { DIVIDING };
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["denominator"]
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        g[0] = e.signal(1);
+        g[0] = e.signal(DENOMINATOR);
     }
     fn on_surface(
         &self,
@@ -287,17 +296,20 @@ pub static DIVISION: ComponentType = ComponentType {
     domain: "signal",
     summary:
         "quotient of two inputs; a denominator reaching zero stops the run with an error naming the block",
-    doc: "y = u1/u2; the run stops with an error where u2 reaches 0 (no regularisation)",
+    doc: Division::LAW,
     params: &[],
     build: |_| Ok(Box::new(Division) as Box<dyn Model>),
 };
 
-/// `y = u^p`. For a non-integer exponent the input must stay positive: a negative input makes
-/// the residual not finite and the run stops with an error naming this block. Like [`Division`],
-/// the block guesses 1 for its input before the consistent initialisation (0 would be singular for
-/// a negative or fractional exponent).
-pub struct Power {
-    p: f64,
+kirchhoff_model::parameters! {
+    /// Power block. For a non-integer exponent the input must stay positive: a negative input makes
+    /// the residual not finite and the run stops with an error naming this block. Like [`Division`],
+    /// the block guesses 1 for its input before the consistent initialisation (0 would be singular for
+    /// a negative or fractional exponent).
+    law: "y = u^exponent";
+    pub struct Power {
+        exponent: "1", Check::Finite, "exponent";
+    }
 }
 
 impl Component for Power {
@@ -308,13 +320,13 @@ impl Component for Power {
         vec!["power y = u^exponent"]
     }
     fn starts(&self) -> Vec<Start> {
-        vec![Start { slot: 0, value: 1.0, fixed: false }]
+        vec![Start::guess(U, 1.0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.signal(1) - e.signal(0).powf(self.p);
+        r[0] = e.signal(Y) - e.signal(U).powf(self.exponent);
     }
     fn surfaces(&self) -> Vec<&'static str> {
-        if self.p.fract() == 0.0 {
+        if self.exponent.fract() == 0.0 {
             Vec::new()
         } else {
             vec!["base (must stay ≥ 0 for a non-integer exponent)"]
@@ -324,8 +336,8 @@ impl Component for Power {
         Some(Limit::Hard)
     }
     fn surface_values<S: Scalar>(&self, e: &Eval<S>, g: &mut [S]) {
-        if self.p.fract() != 0.0 {
-            g[0] = e.signal(0);
+        if self.exponent.fract() != 0.0 {
+            g[0] = e.signal(U);
         }
     }
     fn unit_rules(&self, _p: &Params) -> Vec<UnitRule> {
@@ -333,11 +345,13 @@ impl Component for Power {
         // √ of a pressure difference leaves y unknown (Pa^½ is no unit) but does not conflict.
         // An exponent that is no such fraction, or too large, says nothing.
         let fraction = (1..=16i64).find_map(|b| {
-            let a = self.p * b as f64;
+            let a = self.exponent * b as f64;
             ((a - a.round()).abs() <= 1e-12 * a.abs().max(1.0)).then_some((a.round() as i64, b))
         });
         match fraction.and_then(|(a, b)| Some((i8::try_from(-a).ok()?, i8::try_from(b).ok()?))) {
-            Some((minus_a, b)) => vec![UnitRule { terms: vec![(1, b), (0, minus_a)], dim: Dimension::NONE }],
+            Some((minus_a, b)) => {
+                vec![UnitRule { terms: vec![(Y.port(), b), (U.port(), minus_a)], dim: Dimension::NONE }]
+            }
             None => Vec::new(),
         }
     }
@@ -348,7 +362,7 @@ pub static POWER: ComponentType = ComponentType {
     name: "Power",
     domain: "signal",
     summary: "raises its input to a constant exponent (input > 0 unless the exponent is whole)",
-    doc: "y = u^exponent",
-    params: &[ParamSpec::required("exponent", "1", Check::Finite, "exponent")],
-    build: |p| Ok(Box::new(Power { p: p.get("exponent") }) as Box<dyn Model>),
+    doc: Power::LAW,
+    params: Power::PARAMS,
+    build: |p| Ok(Box::new(Power::from_params(p)) as Box<dyn Model>),
 };
