@@ -1,13 +1,33 @@
 //! Kirchhoff's compiler: a [`Netlist`](kirchhoff_netlist::Netlist) becomes one [`Dae`] — nodes
 //! joined (across equal, through summing to zero), aliases and constants eliminated, the structure
-//! checked (balance, matching, index 1) and the exact Jacobian's sparsity fixed.
+//! checked (balance, matching, index 1) and the exact Jacobian's sparsity fixed. The stages, in
+//! order: [`compile`] (the pipeline), `instantiate`, `connect` (with `signals`), `equations`,
+//! `check`, `emit` (with `outputs`), then `reduce` and the runtime [`dae`].
 #![warn(missing_docs)]
 
+mod check;
 mod compile;
+mod connect;
 pub mod dae;
+mod emit;
+mod equations;
+mod instantiate;
+mod outputs;
 mod reduce;
+mod signals;
 pub mod structure;
+mod union_find;
 mod units;
 
-pub use compile::{compile, compile_with, variable_paths, CompileOptions};
+pub use compile::{compile, compile_with, CompileOptions};
 pub use dae::{Dae, Origin, SlotRef, StructureStats};
+pub use outputs::variable_paths;
+
+/// A diagnostic of the compiler, in the netlist's file.
+pub(crate) fn err(
+    code: &'static str,
+    message: String,
+    netlist: &kirchhoff_netlist::Netlist,
+) -> kirchhoff_netlist::Diagnostic {
+    kirchhoff_netlist::Diagnostic::new(code, message).in_file(&netlist.source)
+}

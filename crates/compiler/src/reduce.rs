@@ -10,8 +10,8 @@
 
 use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 
-use crate::compile::decode_modes;
 use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, SlotRef};
+use crate::equations::decode_modes;
 use crate::structure::Rows;
 
 /// Most reduced unknowns a substituted unknown may depend on (keeps the reduced Jacobian sparse).

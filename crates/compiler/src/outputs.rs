@@ -1,0 +1,113 @@
+//! The outputs of the runtime model: the variables a netlist names in `outputs`, or every
+//! variable of every component in file order.
+//!
+//! Contract: [`resolve_outputs`] returns each output's name, [`SlotRef`](crate::SlotRef) and unit, or reports
+//! the first output that names no component or no variable of its component
+//! (`kirchhoff::unknown_output`, with the nearest name and the variables available).
+
+use kirchhoff_model::Domain;
+use kirchhoff_netlist::{did_you_mean, Diagnostic, Netlist};
+
+use crate::dae::{CompiledComponent, Output};
+use crate::err;
+use crate::instantiate::dotted;
+
+/// Every variable path of a component: signal ports, `port.across`, `port.through`, own variables,
+/// then the other names of slots it documents ([`kirchhoff_model::View`]).
+pub fn variable_paths(c: &CompiledComponent) -> Vec<(String, usize, &'static str)> {
+    let mut out = Vec::new();
+    for_each_variable(c, |a, b, k, unit| out.push((dotted(&[a, b]), k, unit)));
+    out
+}
+
+/// Calls `f(a, b, slot, unit)` for every variable path `a` or `a.b` (`b` empty) of `c`, in the
+/// order of [`variable_paths`].
+fn for_each_variable(
+    c: &CompiledComponent,
+    mut f: impl FnMut(&'static str, &'static str, usize, &'static str),
+) {
+    for (pi, p) in c.model.ports().iter().enumerate() {
+        let k = c.port_slot[pi] as usize;
+        if p.domain == Domain::Signal {
+            f(p.name, "", k, c.signal_units.get(pi).copied().unwrap_or("1"));
+        } else {
+            let (a, au) = p.domain.across();
+            f(p.name, a, k, au);
+            if let Some((t, tu)) = p.domain.through() {
+                f(p.name, t, k + 1, tu);
+            }
+        }
+    }
+    for (vi, v) in c.model.variables().iter().enumerate() {
+        f(v.name, "", c.var_base + vi, v.unit);
+    }
+    for v in c.model.views() {
+        f(v.name, "", v.slot, v.unit);
+    }
+}
+
+/// The outputs the model names, or every variable of every component in file order.
+/// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component.
+pub(crate) fn resolve_outputs(
+    netlist: &Netlist,
+    comps: &[CompiledComponent],
+    file_order: &[usize],
+) -> Result<Vec<Output>, Diagnostic> {
+    let mut outputs = Vec::new();
+    if netlist.outputs.is_empty() {
+        for &ci in file_order {
+            let c = &comps[ci];
+            for_each_variable(c, |a, b, k, unit| {
+                outputs.push(Output { name: dotted(&[&c.name, a, b]), slot: c.slots[k], unit });
+            });
+        }
+        return Ok(outputs);
+    }
+    for o in &netlist.outputs {
+        let (comp, rest) = o.path.split_once('.').unwrap_or((o.path.as_str(), ""));
+        let Ok(ci) = comps.binary_search_by(|c| c.name.as_str().cmp(comp)) else {
+            let mut d = err(
+                "kirchhoff::unknown_output",
+                format!("output `{}`: no component `{comp}`", o.name),
+                netlist,
+            )
+            .label(o.span.clone(), "unknown component");
+            if let Some(s) = did_you_mean(comp, netlist.components.iter().map(|c| c.name.as_str())) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        // Matched piece by piece: no string is built for the variables not asked for.
+        let mut found = None;
+        for_each_variable(&comps[ci], |a, b, k, unit| {
+            let is = if b.is_empty() {
+                rest == a
+            } else {
+                rest.len() == a.len() + 1 + b.len()
+                    && rest.starts_with(a)
+                    && rest.ends_with(b)
+                    && rest.as_bytes()[a.len()] == b'.'
+            };
+            if is && found.is_none() {
+                found = Some((k, unit));
+            }
+        });
+        let Some((k, unit)) = found else {
+            let paths = variable_paths(&comps[ci]);
+            let all: Vec<String> = paths.iter().map(|(p, _, _)| format!("{comp}.{p}")).collect();
+            let help = match did_you_mean(rest, paths.iter().map(|(p, _, _)| p.as_str())) {
+                Some(s) => format!("did you mean `{comp}.{s}`? available: {}", all.join(", ")),
+                None => format!("available: {}", all.join(", ")),
+            };
+            return Err(err(
+                "kirchhoff::unknown_output",
+                format!("output `{}`: {} `{comp}` has no variable `{rest}`", o.name, comps[ci].type_name),
+                netlist,
+            )
+            .label(o.span.clone(), "unknown variable")
+            .help(help));
+        };
+        outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[k], unit });
+    }
+    Ok(outputs)
+}
