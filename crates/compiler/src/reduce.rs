@@ -8,11 +8,14 @@
 //! forward-mode dual numbers pushed through the substitution chain, one pass per colour of a
 //! greedy column colouring of the reduced sparsity pattern.
 
+use std::ops::ControlFlow;
+
 use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 
 use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, SlotRef};
 use crate::equations::decode_modes;
 use crate::structure::Rows;
+use crate::union_find::UnionFind;
 
 /// Most reduced unknowns a substituted unknown may depend on (keeps the reduced Jacobian sparse).
 const MAX_DEPENDENCE: usize = 12;
@@ -27,6 +30,29 @@ const MAX_COMBOS: usize = 4096;
 /// All mode combinations of a component, or `None` beyond [`MAX_COMBOS`].
 fn mode_combos(values: &[Vec<i32>]) -> Option<usize> {
     values.iter().try_fold(1usize, |acc, v| acc.checked_mul(v.len().max(1))).filter(|&n| n <= MAX_COMBOS)
+}
+
+/// Calls `f(modes)` with component `c`'s modes set to each of their combinations in turn (the
+/// first mode fastest; the other components' modes as they are) until `f` breaks, then puts
+/// `c`'s modes back. `None`, without calling `f`, when `c` has more than [`MAX_COMBOS`]
+/// combinations. The row analyses below probe components numerically this way.
+fn for_each_mode_combo(
+    c: &CompiledComponent,
+    modes: &mut [i32],
+    mut f: impl FnMut(&[i32]) -> ControlFlow<()>,
+) -> Option<()> {
+    let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
+    let combos = mode_combos(&values)?;
+    let own = c.mode0..c.mode0 + c.nmodes;
+    let saved = modes[own.clone()].to_vec();
+    for combo in 0..combos {
+        decode_modes(&values, combo, &mut modes[own.clone()]);
+        if f(modes).is_break() {
+            break;
+        }
+    }
+    modes[own].copy_from_slice(&saved);
+    Some(())
 }
 
 /// Most colours of the reduced Jacobian; beyond, substitution is not worth it.
@@ -270,18 +296,8 @@ fn subsystems(
     steps: &[Step],
     n: usize,
 ) -> Vec<u32> {
-    fn root(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            p[i as usize] = p[p[i as usize] as usize];
-            i = p[i as usize];
-        }
-        i
-    }
-    let mut p: Vec<u32> = (0..n as u32).collect();
-    let join = |p: &mut Vec<u32>, a: u32, b: u32| {
-        let (ra, rb) = (root(p, a), root(p, b));
-        p[ra as usize] = rb;
-    };
+    let mut p = UnionFind::new(n);
+    let join = |p: &mut UnionFind, a: u32, b: u32| p.union(a as usize, b as usize);
     for row in rows.iter() {
         for w in row.windows(2) {
             join(&mut p, w[0].0, w[1].0);
@@ -303,7 +319,7 @@ fn subsystems(
             join(&mut p, st.u, from);
         }
     }
-    (0..n as u32).map(|i| root(&mut p, i)).collect()
+    (0..n).map(|i| p.find(i) as u32).collect()
 }
 
 /// Groups a chain's operations by independent subsystem, in the order the subsystems first
@@ -1184,7 +1200,6 @@ impl Dae {
         let mut out = Vec::new();
         let mut w: Work<Dual> = self.sample_work(rows.len());
         let mut rand = uniform(0xA076_1D64_78BD_642Fu64);
-        let saved_modes = self.modes.clone();
         // Per row of the current component: its affine form so far, or `None` once disproved.
         let mut cand: Vec<Option<Lin>> = Vec::new();
         for (ci, c) in self.comps.iter().enumerate() {
@@ -1196,17 +1211,14 @@ impl Dae {
             cand.extend(
                 (0..c.neq).map(|_| Some(Lin { terms: Vec::new(), dterms: Vec::new(), c0: f64::NAN })),
             );
-            let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
-            let Some(combos) = mode_combos(&values) else { continue };
             let mut first = true;
-            for combo in 0..combos {
-                decode_modes(&values, combo, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
+            let y0 = &self.y0;
+            let probed = for_each_mode_combo(c, &mut self.modes, |modes| {
                 for _point in 0..4 {
-                    random_point(c, &self.y0, &mut w, &mut rand, 0.5, 1.0);
+                    random_point(c, y0, &mut w, &mut rand, 0.5, 1.0);
                     let t = 10.0 * (rand() + 0.5);
-                    eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    eval_comp(c, modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                     let r0: Vec<f64> = w.rc[..c.neq].iter().map(|d| d.v).collect();
-                    let modes = &self.modes;
                     let pass = |w: &mut Work<Dual>, u: u32, der: bool| -> Vec<f64> {
                         if der {
                             w.zp[u as usize].d = 1.0;
@@ -1254,9 +1266,11 @@ impl Dae {
                     }
                     first = false;
                 }
+                ControlFlow::Continue(())
+            });
+            if probed.is_none() {
+                continue;
             }
-            self.modes[c.mode0..c.mode0 + c.nmodes]
-                .copy_from_slice(&saved_modes[c.mode0..c.mode0 + c.nmodes]);
             if cand.iter().any(Option::is_some) {
                 // The constant exactly: the row's value where every unknown and rate is zero.
                 for &s in &c.slots {
@@ -1291,7 +1305,6 @@ impl Dae {
         let mut out = Vec::new();
         let mut w: Work<Dual> = self.sample_work(rows.len());
         let mut rand = uniform(0x3C6E_F372_FE94_F82Bu64);
-        let saved_modes = self.modes.clone();
         for (j, row) in rows.iter().enumerate() {
             let Src::Comp { comp } = src[j] else { continue };
             let (x, v) = match row {
@@ -1303,34 +1316,34 @@ impl Dae {
             }
             let c = &self.comps[comp as usize];
             let jl = j - c.row0;
-            let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
-            let Some(combos) = mode_combos(&values) else { continue };
             let mut ab: Option<(f64, f64)> = None;
             let mut ok = true;
-            'combos: for combo in 0..combos {
-                decode_modes(&values, combo, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
+            let y0 = &self.y0;
+            let probed = for_each_mode_combo(c, &mut self.modes, |modes| {
                 for _point in 0..3 {
-                    random_point(c, &self.y0, &mut w, &mut rand, 0.5, 1.0);
+                    random_point(c, y0, &mut w, &mut rand, 0.5, 1.0);
                     let t = 10.0 * (rand() + 0.5);
                     w.zp[x as usize].d = 1.0;
-                    eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    eval_comp(c, modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                     w.zp[x as usize].d = 0.0;
                     let (a, r) = (w.rc[jl].d, w.rc[jl].v);
                     w.z[v as usize].d = 1.0;
-                    eval_comp(c, &self.modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                    eval_comp(c, modes, t, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                     w.z[v as usize].d = 0.0;
                     let b = w.rc[jl].d;
                     let (xd, vv) = (w.zp[x as usize].v, w.z[v as usize].v);
                     let linear = (r - (a * xd + b * vv)).abs() <= 1e-12 * ((a * xd).abs() + (b * vv).abs());
                     if a == 0.0 || !linear || ab.is_some_and(|p| p != (a, b)) {
                         ok = false;
-                        break 'combos;
+                        return ControlFlow::Break(());
                     }
                     ab = Some((a, b));
                 }
+                ControlFlow::Continue(())
+            });
+            if probed.is_none() {
+                continue;
             }
-            self.modes[c.mode0..c.mode0 + c.nmodes]
-                .copy_from_slice(&saved_modes[c.mode0..c.mode0 + c.nmodes]);
             if let (true, Some((a, b))) = (ok, ab) {
                 out.push((j, x, v, -b / a));
             }
@@ -1366,22 +1379,14 @@ impl Dae {
         }
         let mut w: Work<Dual> = self.sample_work(rows.len());
         let mut rand = uniform(0x2545_F491_4F6C_DD1Du64);
-        let saved_modes = self.modes.clone();
-        for (ci, c) in self.comps.iter().enumerate() {
+        for c in self.comps.iter() {
             if c.neq == 0 {
                 continue;
             }
-            let values: Vec<Vec<i32>> = (0..c.nmodes).map(|m| c.model.mode_values(m)).collect();
-            let Some(combos) = mode_combos(&values) else {
-                for j in 0..c.neq {
-                    out[c.row0 + j].iter_mut().for_each(|o| *o = None);
-                }
-                continue;
-            };
-            for combo in 0..combos {
-                decode_modes(&values, combo, &mut self.modes[c.mode0..c.mode0 + c.nmodes]);
+            let y0 = &self.y0;
+            let probed = for_each_mode_combo(c, &mut self.modes, |modes| {
                 for _point in 0..3 {
-                    random_point(c, &self.y0, &mut w, &mut rand, 0.05, 1e-3);
+                    random_point(c, y0, &mut w, &mut rand, 0.05, 1e-3);
                     for j in 0..c.neq {
                         let row = c.row0 + j;
                         for k in 0..rows[row].len() {
@@ -1391,7 +1396,7 @@ impl Dae {
                             }
                             let u = rows[row][k].0 as usize;
                             w.z[u].d = 1.0;
-                            eval_comp(c, &self.modes, 0.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
+                            eval_comp(c, modes, 0.0, &w.z, &w.zp, &mut w.x, &mut w.dx, &mut w.rc);
                             w.z[u].d = 0.0;
                             let d = w.rc[j].d;
                             out[row][k] = match prev {
@@ -1402,10 +1407,13 @@ impl Dae {
                         }
                     }
                 }
+                ControlFlow::Continue(())
+            });
+            if probed.is_none() {
+                for j in 0..c.neq {
+                    out[c.row0 + j].iter_mut().for_each(|o| *o = None);
+                }
             }
-            let _ = ci;
-            self.modes[c.mode0..c.mode0 + c.nmodes]
-                .copy_from_slice(&saved_modes[c.mode0..c.mode0 + c.nmodes]);
         }
         out.into_iter().map(|r| r.into_iter().map(|s| s.filter(|v| !v.is_nan())).collect()).collect()
     }
