@@ -37,7 +37,7 @@ pub fn compile_with(netlist: &Netlist, options: CompileOptions) -> Result<Dae, D
     let flat = crate::connect::connect(netlist, instances)?;
     let equations = crate::equations::equations(netlist, flat)?;
     let checked = crate::check::check(netlist, equations)?;
-    crate::emit::emit(netlist, checked, options)
+    crate::emit::emit(netlist, checked, options.substitute)
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Stage 5 → 6, emitting the runtime model: the exact Jacobian's sparse pattern, the outputs,
-//! the statistics, then [`Dae::assemble`] and, with substitution on, [`Dae::reduce`].
+//! the statistics, then [`Dae::assemble`] and, with `substitute`, [`Dae::reduce`].
 //!
 //! Contract: [`emit`] consumes the [`CheckedStructure`]; it reports only outputs that name no
 //! variable (`kirchhoff::unknown_output`, see [`crate::outputs`]). The CSC pattern has one entry
@@ -9,7 +9,6 @@
 use kirchhoff_netlist::{Diagnostic, Netlist};
 
 use crate::check::CheckedStructure;
-use crate::compile::CompileOptions;
 use crate::dae::{Csc, Dae, StructureStats};
 use crate::equations::Equations;
 use crate::outputs::resolve_outputs;
@@ -19,7 +18,7 @@ use crate::structure::Rows;
 pub(crate) fn emit(
     netlist: &Netlist,
     checked: CheckedStructure,
-    options: CompileOptions,
+    substitute: bool,
 ) -> Result<Dae, Diagnostic> {
     let CheckedStructure { eqs, differential } = checked;
     let Equations {
@@ -100,7 +99,7 @@ pub(crate) fn emit(
         stats,
     );
     dae.warnings = warnings;
-    if options.substitute {
+    if substitute {
         dae.reduce(&rows);
     }
     Ok(dae)

@@ -17,6 +17,7 @@ use crate::connect::FlatSystem;
 use crate::dae::{CompiledComponent, NodeSum, Origin, SlotRef, SurfaceInfo, TimeEvent};
 use crate::err;
 use crate::instantiate::{raw_slot_name, slot_unit, Inst, Instances};
+use crate::modes::decode_modes;
 use crate::structure::Rows;
 use crate::union_find::{same_value, Classes};
 
@@ -369,17 +370,6 @@ fn short(v: f64) -> String {
         format!("{v:e}")
     } else {
         format!("{v}")
-    }
-}
-
-/// Mode combination number `combo` of a component whose modes take the `values`, into `out`
-/// (mixed-radix digits, the first mode fastest).
-pub(crate) fn decode_modes(values: &[Vec<i32>], combo: usize, out: &mut [i32]) {
-    let mut rest = combo;
-    for (m, vals) in values.iter().enumerate() {
-        let l = vals.len().max(1);
-        out[m] = vals.get(rest % l).copied().unwrap_or(0);
-        rest /= l;
     }
 }
 

@@ -12,6 +12,7 @@ pub mod dae;
 mod emit;
 mod equations;
 mod instantiate;
+mod modes;
 mod outputs;
 mod reduce;
 mod signals;

@@ -13,7 +13,7 @@ use std::ops::ControlFlow;
 use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 
 use crate::dae::{CompiledComponent, Csc, Dae, NodeSum, SlotRef};
-use crate::equations::decode_modes;
+use crate::modes::decode_modes;
 use crate::structure::Rows;
 use crate::union_find::UnionFind;
 
