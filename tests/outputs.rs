@@ -113,3 +113,25 @@ fn every_internal_step_output_is_consistent_too() {
         assert!((y[k] - 2.0 * 3.0 * m.t[k]).abs() <= 1e-9, "t = {}: y = {}", m.t[k], y[k]);
     }
 }
+
+#[test]
+fn regression_the_last_row_is_at_the_stop_time() {
+    // An output step of 3 s over a 5 s run wrote rows at 0 and 3 s only; the stop time's row is
+    // v(5) = 10·(1 − e^(−5)) (τ = RC = 1 s).
+    let m = run(
+        "rc3.ron",
+        r#"(
+            version: 1,
+            components: {
+                "source": VoltageSource(v: "10 V", v_before: "0 V", step_time: "0 s"),
+                "r": Resistor(r: "1 kOhm"), "c": Capacitor(c: "1 mF", v0: "0 V"), "gnd": Ground,
+            },
+            connections: [["source.p", "r.p"], ["r.n", "c.p"], ["c.n", "source.n", "gnd.p"]],
+            outputs: { "v": "c.v" },
+            simulation: (stop: 5, output_step: "3 s", rtol: 1e-10, atol: 1e-12),
+        )"#,
+    );
+    assert_eq!(m.t, vec![0.0, 3.0, 5.0]);
+    let v = column(&m, "v");
+    assert!((v[2] - 10.0 * (1.0 - (-5.0f64).exp())).abs() < 1e-8, "v(5 s) = {}", v[2]);
+}

@@ -32,9 +32,8 @@ impl Run<'_> {
         // A reversal within a few nanoseconds of the surface's last switch is round-off at the
         // restart point (|g| ~ 1e-7 of its scale after re-initialisation), not physics: ignore it.
         // The mode stays as switched; the next genuine crossing is found as usual.
-        let flicker = 1e-9 * (self.opts.settings.stop - self.opts.settings.start).abs().max(1.0);
         if let Some(&(tl, dl)) = self.last_switch.get(&s) {
-            if dl != d && t - tl < flicker {
+            if dl != d && t - tl < self.flicker_window() {
                 self.summary.flickers_ignored += 1;
                 return Ok(false);
             }
@@ -53,6 +52,12 @@ impl Run<'_> {
         }
         self.log(Event { t, component, event: what.to_string(), direction: d.sign() })?;
         Ok(true)
+    }
+
+    /// How soon after a switch a reversal of the same surface is taken for round-off at the
+    /// restart point: 1e-9 of the run's length (at least 1 ns).
+    pub(crate) fn flicker_window(&self) -> f64 {
+        1e-9 * (self.opts.settings.stop - self.opts.settings.start).abs().max(1.0)
     }
 
     /// Limit surface `s` is below zero at `t`: an error, or for a pressure that the run allows

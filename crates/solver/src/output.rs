@@ -54,8 +54,8 @@ impl Run<'_> {
             self.ida.dky(t, 0, &mut row.y).map_err(bad)?;
             self.ida.dky(t, 1, &mut row.yp).map_err(bad)?;
         }
-        self.outputs_at(t, row);
         if first || t > self.summary.t_end {
+            self.outputs_at(t, row);
             self.write_row(t, row)?;
         }
         Ok(())
@@ -113,7 +113,6 @@ impl Run<'_> {
         }
         self.sink.row(t, &row.vals).map_err(|e| (SolveError::Io(e), None))?;
         self.summary.rows += 1;
-        self.last_row_t = t;
         self.summary.t_last_row = t;
         Ok(())
     }
@@ -122,21 +121,18 @@ impl Run<'_> {
     /// run (or is longer than it).
     pub(crate) fn last_row(&mut self) -> Result<(), Fail> {
         let stop = self.opts.settings.stop;
-        if self.opts.settings.output_step.is_none() || self.t < stop || self.last_row_t >= stop {
+        if self.opts.settings.output_step.is_none() || self.t < stop || self.summary.t_last_row >= stop {
             return Ok(());
         }
-        let mut vals = vec![0.0; self.ida.problem().dae.outputs.len()];
-        let (mut y, mut yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
-        let dae = &mut self.ida.problem_mut().dae;
-        if let Some(p) = self.projection.as_mut() {
-            p.apply(dae, stop, &mut y, &mut yp);
-        }
-        dae.output_values(stop, &y, &yp, &mut vals);
-        check_outputs(dae, stop, &vals)?;
-        self.sink.row(stop, &vals).map_err(|e| (e.into(), None))?;
-        self.summary.rows += 1;
-        self.last_row_t = stop;
-        self.summary.t_last_row = stop;
+        let mut row = std::mem::take(&mut self.out_buf);
+        row.vals.resize(self.ida.problem().dae.outputs.len(), 0.0);
+        row.y.clear();
+        row.y.extend_from_slice(self.ida.y());
+        row.yp.clear();
+        row.yp.extend_from_slice(self.ida.yp());
+        self.outputs_at(stop, &mut row);
+        self.write_row(stop, &row)?;
+        self.out_buf = row;
         Ok(())
     }
 }

@@ -23,6 +23,8 @@ pub(crate) struct Projection {
     j0: Vec<f64>,
     j1: Vec<f64>,
     r: Vec<f64>,
+    /// The point as it came in, to return to when the iteration breaks down.
+    start: (Vec<f64>, Vec<f64>),
 }
 
 /// Newton iterations at most; from an interpolated point (relative error ~1e-7) two reach
@@ -54,21 +56,23 @@ impl Projection {
             j0: vec![0.0; nnz],
             j1: vec![0.0; nnz],
             r: vec![0.0; n],
+            start: (vec![0.0; n], vec![0.0; n]),
         })
     }
 
     /// Makes `(y, yp)` at `t` consistent: `y_a` and `ẏ_d` solved from `F = 0` with `y_d` fixed.
-    /// A singular matrix or a residual that is not finite leaves the point as it was (the row is
-    /// then what IDA's interpolant gives, as before).
+    /// A singular matrix, or a residual or step that is not finite, leaves the point as it came
+    /// in (the row is then what IDA's interpolant gives).
     pub(crate) fn apply(&mut self, dae: &mut Dae, t: f64, y: &mut [f64], yp: &mut [f64]) {
-        let (y0, yp0) = (y.to_vec(), yp.to_vec());
+        self.start.0.copy_from_slice(y);
+        self.start.1.copy_from_slice(yp);
         for _ in 0..ITERATIONS {
             dae.residual(t, y, yp, &mut self.r);
             if self.r.iter().all(|&v| v == 0.0) {
                 return;
             }
             if !self.r.iter().all(|v| v.is_finite()) {
-                break;
+                return self.restore(y, yp);
             }
             // ∂F/∂y from cj = 0, ∂F/∂ẏ = J(cj = 1) − J(cj = 0); a state's column is ∂F/∂ẏ, an
             // algebraic unknown's ∂F/∂y (index 1: it has no derivative in the equations).
@@ -89,17 +93,14 @@ impl Projection {
                 }
             }
             if self.symbolic.is_none() {
-                match SymbolicLu::try_new(self.pattern.as_ref()) {
-                    Ok(s) => self.symbolic = Some(s),
-                    Err(_) => break,
-                }
+                self.symbolic = SymbolicLu::try_new(self.pattern.as_ref()).ok();
             }
-            let Some(symbolic) = self.symbolic.clone() else { break };
+            let Some(symbolic) = self.symbolic.clone() else { return self.restore(y, yp) };
             let m = SparseColMatRef::new(self.pattern.as_ref(), &self.j1);
-            let Ok(lu) = Lu::try_new_with_symbolic(symbolic, m) else { break };
+            let Ok(lu) = Lu::try_new_with_symbolic(symbolic, m) else { return self.restore(y, yp) };
             lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut self.r, dae.n, 1));
             if !self.r.iter().all(|v| v.is_finite()) {
-                break;
+                return self.restore(y, yp);
             }
             let mut largest = 0.0f64;
             for (j, &d) in self.differential.iter().enumerate() {
@@ -111,10 +112,13 @@ impl Projection {
                 return;
             }
         }
-        // A step that is not finite: keep the interpolated point rather than a broken one.
-        if !self.r.iter().all(|v| v.is_finite()) {
-            y.copy_from_slice(&y0);
-            yp.copy_from_slice(&yp0);
-        }
+        // Four iterations without reaching rounding: the last iterate is still the better point.
+    }
+
+    /// The iteration broke down (a residual or step that is not finite, a singular matrix):
+    /// the point as it came in rather than a half-way one.
+    fn restore(&self, y: &mut [f64], yp: &mut [f64]) {
+        y.copy_from_slice(&self.start.0);
+        yp.copy_from_slice(&self.start.1);
     }
 }

@@ -10,6 +10,7 @@
 //!     crossings in the step, earliest first             crossings_in_step, scan.rs
 //!         a switch inside it: restart there             restart.rs
 //!     rows up to the step's end                         output.rs
+//!     the last restart's switches still hold?           verify_switches
 //!     time events at its end: switch, restart           events.rs
 //! last row at the stop time                             output.rs
 //! ```
@@ -56,8 +57,6 @@ pub(crate) struct Run<'a> {
     pub(crate) out_k: u64,
     /// Output, state and derivative buffers of `emit_upto`.
     pub(crate) out_buf: RowBuffers,
-    /// Time of the last row written.
-    pub(crate) last_row_t: f64,
     /// Output points made consistent with the equations ([`crate::project`]), where they need it.
     pub(crate) projection: Option<Projection>,
     /// Time and direction of each surface's last switch.
@@ -134,7 +133,6 @@ pub(crate) fn solve(
         acc: Stats::default(),
         out_k: 0,
         out_buf: RowBuffers::default(),
-        last_row_t: f64::NEG_INFINITY,
         projection,
         last_switch: HashMap::default(),
         warned: Vec::new(),
@@ -388,9 +386,7 @@ impl Run<'_> {
     /// saturation that has to jump, a relay with hysteresis): an error, not a result. Returns
     /// whether the run restarted here (at a time event's step the switches join `end_fired`).
     fn verify_switches(&mut self, step: Step, target: f64, end_fired: &mut Vec<usize>) -> Result<bool, Fail> {
-        let o = &self.opts.settings;
-        let flicker = 1e-9 * (o.stop - o.start).abs().max(1.0);
-        if self.verify.1.is_empty() || step.t - self.verify.0 <= flicker {
+        if self.verify.1.is_empty() || step.t - self.verify.0 <= self.flicker_window() {
             return Ok(false);
         }
         let (_, pending) = std::mem::take(&mut self.verify);
