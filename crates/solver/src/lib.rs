@@ -13,16 +13,16 @@
 //! | `scan` | event location: crossings at and inside a step, one bisection on IDA's interpolant |
 //! | `events` | a crossing offered to its component, limits, chattering, time events |
 //! | `restart` | consistent initialisation at the start and after every switch |
+//! | `session` | [`Session`]: the run loop advanced on request (an FMU's co-simulation) |
 //! | `output`, `project` | the rows: sampling, projection onto the equations, the last row at the stop |
 #![warn(missing_docs)]
 // The error of the run loop carries IDA's message and the statistics up to the failure; it is
 // returned once per run, so its size is irrelevant and boxing it would only add noise.
 #![allow(clippy::result_large_err)]
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use kirchhoff_compiler::Dae;
-use sundials_wrapper::Stats;
 
 mod error;
 mod events;
@@ -33,11 +33,13 @@ mod project;
 mod restart;
 mod run;
 mod scan;
+mod session;
 mod sink;
 mod summary;
 
 pub use error::{Failure, SolveError};
 pub use options::{ErrorControl, LinearSolver, Options, Settings, KLU_THRESHOLD};
+pub use session::Session;
 pub use sink::{Memory, Sink};
 pub use summary::{Event, FinalState, Summary};
 
@@ -54,24 +56,8 @@ pub fn make_consistent(dae: &mut Dae, t: f64, y: &mut [f64], yp: &mut [f64]) -> 
 /// Simulates `dae` with `opts`, streaming to `sink`.
 pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary, Box<Failure>> {
     let wall0 = Instant::now();
-    let n = dae.n;
-    let ls = opts.linear_solver_for(n);
-    let mut summary = Summary {
-        stats: Stats::default(),
-        events: Vec::new(),
-        wall: Duration::ZERO,
-        linear_solver: ls,
-        n,
-        t_end: opts.settings.start,
-        t_last_row: f64::NEG_INFINITY,
-        rows: 0,
-        interior_events: 0,
-        flickers_ignored: 0,
-        steps_scanned: 0,
-        warnings: Vec::new(),
-        final_state: None,
-    };
-    let result = run::solve(dae, ls, opts, sink, &mut summary);
+    let ls = opts.linear_solver_for(dae.n);
+    let (result, mut summary) = run::solve(dae, ls, opts.clone(), Box::new(&mut *sink));
     let _ = sink.finish();
     summary.wall = wall0.elapsed();
     match result {

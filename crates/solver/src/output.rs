@@ -12,9 +12,9 @@ use crate::SolveError;
 /// Buffers for one row, kept across calls: rows are written after every step.
 #[derive(Default)]
 pub(crate) struct RowBuffers {
-    vals: Vec<f64>,
-    y: Vec<f64>,
-    yp: Vec<f64>,
+    pub(crate) vals: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    pub(crate) yp: Vec<f64>,
 }
 
 /// Every output value must be finite: a row with NaN or inf ends the run before it is written.
@@ -28,6 +28,10 @@ impl Run<'_> {
     /// where `t` is its time (`at_solution`; not so at an event located inside the last step).
     /// Without an output step, a row at every step's end (and at `t` itself when `first`).
     pub(crate) fn emit_upto(&mut self, t: f64, first: bool, at_solution: bool) -> Result<(), Fail> {
+        if !self.sink.wants_rows() {
+            self.summary.t_end = t;
+            return Ok(());
+        }
         // An error drops the buffers: the next call starts from fresh ones.
         let mut row = std::mem::take(&mut self.out_buf);
         let dae = &self.ida.problem().dae;
@@ -99,7 +103,7 @@ impl Run<'_> {
     }
 
     /// The outputs at `(t, row.y, row.yp)`, after the projection where there is one.
-    fn outputs_at(&mut self, t: f64, row: &mut RowBuffers) {
+    pub(crate) fn outputs_at(&mut self, t: f64, row: &mut RowBuffers) {
         let dae = &mut self.ida.problem_mut().dae;
         if let Some(p) = self.projection.as_mut() {
             let _ = p.apply(dae, t, &mut row.y, &mut row.yp);

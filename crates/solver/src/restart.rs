@@ -13,7 +13,7 @@ impl Run<'_> {
     /// At the start: consistent initial values, modes that agree with them, the limits the start
     /// is already past, and the first row.
     pub(crate) fn initialise(&mut self) -> Result<(), Fail> {
-        let o = &self.opts.settings;
+        let o = self.opts.settings.clone();
         let nsurf = self.g_prev.len();
         let first_target = self.next_target();
         let tout1 = o.start + (first_target - o.start).min(o.output_step.unwrap_or(f64::INFINITY));

@@ -49,9 +49,9 @@ pub(crate) type RunResult = Result<Stats, Fail>;
 /// the loop between steps.
 pub(crate) struct Run<'a> {
     pub(crate) ida: Ida<Problem>,
-    pub(crate) opts: &'a Options,
-    pub(crate) sink: &'a mut dyn Sink,
-    pub(crate) summary: &'a mut Summary,
+    pub(crate) opts: Options,
+    pub(crate) sink: Box<dyn Sink + 'a>,
+    pub(crate) summary: Summary,
     /// Counters of IDA runs before the last re-initialisation (IDAReInit resets them).
     pub(crate) acc: Stats,
     /// Index of the next output sample (with an output step).
@@ -71,7 +71,7 @@ pub(crate) struct Run<'a> {
     pub(crate) next_te: usize,
     /// Time reached, and the time from which the current step is searched for crossings.
     pub(crate) t: f64,
-    t_last: f64,
+    pub(crate) t_last: f64,
     pub(crate) scan: Scan,
     /// Surfaces at the last step end (or restart point), at the new one, and at the start of the
     /// part of the step still to be searched.
@@ -108,57 +108,110 @@ enum Crossing {
     Restarted,
 }
 
-/// Simulates `dae` from the options' start to their stop with the linear solver `ls`.
-pub(crate) fn solve(
-    mut dae: Dae,
+/// A run's summary before its first step.
+pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
+    Summary {
+        stats: Stats::default(),
+        events: Vec::new(),
+        wall: std::time::Duration::ZERO,
+        linear_solver: ls,
+        n,
+        t_end: start,
+        t_last_row: f64::NEG_INFINITY,
+        rows: 0,
+        interior_events: 0,
+        flickers_ignored: 0,
+        steps_scanned: 0,
+        warnings: Vec::new(),
+        final_state: None,
+    }
+}
+
+/// Simulates `dae` from the options' start to their stop with the linear solver `ls`; the run's
+/// summary comes back whatever the result.
+pub(crate) fn solve<'a>(
+    dae: Dae,
     ls: LinearSolver,
-    opts: &Options,
-    sink: &mut dyn Sink,
-    summary: &mut Summary,
-) -> RunResult {
-    let projection = Projection::for_model(&dae);
-    let names: Vec<String> = dae.outputs.iter().map(|o| o.name.clone()).collect();
-    let units: Vec<String> = dae.outputs.iter().map(|o| o.unit.to_string()).collect();
-    sink.header(&names, &units).map_err(|e| (e.into(), None))?;
-    // Modes at the start: time events at or before the start have happened.
-    let (n, nsurf, y0) = (dae.n, dae.surfaces.len(), dae.y0.clone());
-    dae.init_modes(opts.settings.start, &y0, &vec![0.0; n]);
-    let time_events: Vec<f64> = dae.time_events.iter().map(|e| e.t).collect();
-    let next_te = time_events.partition_point(|&t| t <= opts.settings.start);
-    let ida = integrator(dae, ls, &opts.settings)?;
-    let mut run = Run {
-        ida,
-        opts,
-        sink,
-        summary,
-        acc: Stats::default(),
-        out_k: 0,
-        out_buf: RowBuffers::default(),
-        projection,
-        last_switch: HashMap::default(),
-        warned: Vec::new(),
-        recent: vec![Vec::new(); nsurf],
-        time_events,
-        next_te,
-        t: opts.settings.start,
-        t_last: opts.settings.start,
-        scan: Scan::new(n, nsurf),
-        g_prev: vec![0.0; nsurf],
-        g_end: vec![0.0; nsurf],
-        g_from: vec![0.0; nsurf],
-        stalled: 0,
-        progress: (opts.settings.start, 0),
-        verify: (opts.settings.start, Vec::new()),
+    opts: Options,
+    sink: Box<dyn Sink + 'a>,
+) -> (RunResult, Summary) {
+    let summary = new_summary(dae.n, ls, opts.settings.start);
+    let mut run = match Run::new(dae, ls, opts, sink, summary) {
+        Ok(run) => run,
+        Err((e, summary)) => return (Err(e), summary),
     };
-    run.go()
+    let result = run.go();
+    (result, run.summary)
+}
+
+impl<'a> Run<'a> {
+    /// The run of `dae` before its initialisation: the integrator, the header written.
+    pub(crate) fn new(
+        mut dae: Dae,
+        ls: LinearSolver,
+        opts: Options,
+        mut sink: Box<dyn Sink + 'a>,
+        summary: Summary,
+    ) -> Result<Self, (Fail, Summary)> {
+        let projection = Projection::for_model(&dae);
+        let names: Vec<String> = dae.outputs.iter().map(|o| o.name.clone()).collect();
+        let units: Vec<String> = dae.outputs.iter().map(|o| o.unit.to_string()).collect();
+        if let Err(e) = sink.header(&names, &units) {
+            return Err(((e.into(), None), summary));
+        }
+        // Modes at the start: time events at or before the start have happened.
+        let (n, nsurf, y0) = (dae.n, dae.surfaces.len(), dae.y0.clone());
+        dae.init_modes(opts.settings.start, &y0, &vec![0.0; n]);
+        let time_events: Vec<f64> = dae.time_events.iter().map(|e| e.t).collect();
+        let next_te = time_events.partition_point(|&t| t <= opts.settings.start);
+        let ida = match integrator(dae, ls, &opts.settings) {
+            Ok(ida) => ida,
+            Err(e) => return Err((e, summary)),
+        };
+        let start = opts.settings.start;
+        Ok(Run {
+            ida,
+            opts,
+            sink,
+            summary,
+            acc: Stats::default(),
+            out_k: 0,
+            out_buf: RowBuffers::default(),
+            projection,
+            last_switch: HashMap::default(),
+            warned: Vec::new(),
+            recent: vec![Vec::new(); nsurf],
+            time_events,
+            next_te,
+            t: start,
+            t_last: start,
+            scan: Scan::new(n, nsurf),
+            g_prev: vec![0.0; nsurf],
+            g_end: vec![0.0; nsurf],
+            g_from: vec![0.0; nsurf],
+            stalled: 0,
+            progress: (start, 0),
+            verify: (start, Vec::new()),
+        })
+    }
 }
 
 impl Run<'_> {
     fn go(&mut self) -> RunResult {
         self.initialise()?;
-        while self.t < self.opts.settings.stop {
+        let stop = self.opts.settings.stop;
+        self.advance_to(stop, false)?;
+        self.last_row()?;
+        self.finish()
+    }
+
+    /// Integrates from the time reached to `t_to` (at most the stop time), with every event on
+    /// the way, and can go on from there. With `stop_there` IDA stops at `t_to`; otherwise it may
+    /// step past it (as it steps past output times).
+    pub(crate) fn advance_to(&mut self, t_to: f64, stop_there: bool) -> Result<(), Fail> {
+        while self.t < t_to {
             self.check_interrupt()?;
-            let target = self.next_target();
+            let target = if stop_there { self.next_target().min(t_to) } else { self.next_target() };
             self.ida.set_stop_time(target).map_err(|e| self.fail(e))?;
             let step = self.ida.solve(target, Task::OneStep).map_err(|e| self.fail(e))?;
             self.check_step()?;
@@ -176,7 +229,11 @@ impl Run<'_> {
                 self.time_events_at_stop(&end_fired)?;
             }
         }
-        self.last_row()?;
+        Ok(())
+    }
+
+    /// The end of the run at the time reached: the final state and the counters.
+    pub(crate) fn finish(&mut self) -> RunResult {
         self.summary.t_end = self.t;
         let p = self.ida.problem();
         self.summary.final_state = Some(FinalState {

@@ -12,9 +12,32 @@ pub trait Sink {
     fn event(&mut self, _e: &Event) -> std::io::Result<()> {
         Ok(())
     }
+    /// Whether the sink takes rows at all (a [`crate::Session`] computes outputs on request
+    /// instead). Default: true.
+    fn wants_rows(&self) -> bool {
+        true
+    }
     /// The run ended (successfully or not): flush.
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
+    }
+}
+
+impl<S: Sink + ?Sized> Sink for &mut S {
+    fn header(&mut self, names: &[String], units: &[String]) -> std::io::Result<()> {
+        (**self).header(names, units)
+    }
+    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
+        (**self).row(t, values)
+    }
+    fn event(&mut self, e: &Event) -> std::io::Result<()> {
+        (**self).event(e)
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        (**self).finish()
+    }
+    fn wants_rows(&self) -> bool {
+        (**self).wants_rows()
     }
 }
 
