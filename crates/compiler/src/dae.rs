@@ -325,6 +325,14 @@ impl Dae {
         &self.full.comps
     }
 
+    /// Sets the value of input `comp` (an index into [`Dae::components`]; an `Input`, as the
+    /// netlist's `inputs` declare) to `value` (SI), seen from the next evaluation of the residual
+    /// on. Returns false, changing nothing, when `comp` is not an input or out of range. The
+    /// caller restarts the integration when the value jumps (a time event).
+    pub fn set_input(&mut self, comp: usize, value: f64) -> bool {
+        self.full.comps.get_mut(comp).is_some_and(|c| c.model.set_input(value))
+    }
+
     /// The components' node sums.
     pub fn node_sums(&self) -> &[NodeSum] {
         &self.full.node_sums

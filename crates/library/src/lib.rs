@@ -46,6 +46,7 @@ pub static REGISTRY: Registry = &[
     &sensors::VOLTAGE_SENSOR,
     &sensors::CURRENT_SENSOR,
     &signal::CONSTANT,
+    &signal::INPUT,
     &signal::STEP,
     &signal::table::TABLE,
     &signal::math::GAIN,

@@ -476,6 +476,13 @@ pub trait Component: Send + Sync {
     fn opaque(&self) -> bool {
         false
     }
+    /// For an input whose value an FMU importer or a caller sets between steps (the netlist's
+    /// `inputs`): takes the new value (SI) and returns true. Returns false, changing nothing,
+    /// for every other component. Such a component is [`Component::opaque`], so that its row
+    /// stays in IDA's system and the new value is seen at the next evaluation. Default: false.
+    fn set_input(&mut self, _value: f64) -> bool {
+        false
+    }
     /// Times at which the component switches by itself (steps, table breakpoints), sorted.
     fn time_events(&self) -> Vec<f64> {
         Vec::new()

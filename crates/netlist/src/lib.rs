@@ -43,6 +43,13 @@ pub struct Netlist {
     pub connections: Vec<Connection>,
     /// Named outputs in file order.
     pub outputs: Vec<OutputDecl>,
+    /// Signals driven from outside (`inputs`), in file order. Each is also a component of type
+    /// `Input` named after it, among [`Netlist::components`] (after the file's), connected to its
+    /// port among [`Netlist::connections`]: the compiler sees an ordinary component.
+    pub inputs: Vec<InputDecl>,
+    /// Parameters tunable from outside (`parameters`), in file order (`"all"`: components in
+    /// file order, each one's scalar parameters in declaration order).
+    pub parameters: Vec<ParamExport>,
     /// Simulation settings.
     pub simulation: Settings,
     /// The file, for diagnostics.
@@ -88,6 +95,33 @@ pub struct OutputDecl {
     /// Variable path: `component.variable` or `component.port.variable`.
     pub path: String,
     /// Span of the path string.
+    pub span: Span,
+}
+
+/// A signal driven from outside the model: `inputs: { "U": "drive.v" }` or
+/// `"U": (port: "drive.v", start: "12 V")`. Its value is that of component `name` (an `Input`,
+/// whose parameter `start` holds the start value), connected to `port`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputDecl {
+    /// The input's name, which is also its component's.
+    pub name: String,
+    /// The signal input it drives, `component.port` (`"drive.v"`).
+    pub port: String,
+    /// Span of the name in the file.
+    pub span: Span,
+}
+
+/// A parameter tunable from outside: `parameters: ["cylinder.bulk_modulus"]` or `"all"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamExport {
+    /// `component.parameter` (`"cylinder.bulk_modulus"`).
+    pub path: String,
+    /// Its value (SI), kept up to date by [`Netlist::set_parameter`].
+    pub value: f64,
+    /// Its SI unit as the compiler prints units (`"Pa"`, `"V/m"`), `"1"` when dimensionless or,
+    /// for a value of any unit written as a bare number, unknown.
+    pub unit: String,
+    /// Span of its name (or of `"all"`) in the file.
     pub span: Span,
 }
 
@@ -254,39 +288,76 @@ impl Netlist {
 
     /// Applies `--set component.parameter=value` (value: SI number or string with unit).
     pub fn set_parameter(&mut self, assignment: &str) -> Result<(), Diagnostic> {
-        let bad = |m: String| Diagnostic::new("kirchhoff::bad_override", m);
-        let (path, value) = assignment
-            .split_once('=')
-            .ok_or_else(|| bad(format!("`--set {assignment}`: expected component.parameter=value")))?;
-        let (comp, param) = path
-            .trim()
-            .split_once('.')
-            .ok_or_else(|| bad(format!("`--set {assignment}`: expected component.parameter=value")))?;
-        let names: Vec<String> = self.components.iter().map(|c| c.name.clone()).collect();
-        let Some(decl) = self.components.iter_mut().find(|c| c.name == comp) else {
-            let mut d = bad(format!("`--set {assignment}`: no component `{comp}` in the model"));
-            if let Some(s) = did_you_mean(comp, names.iter().map(String::as_str)) {
-                d = d.help(format!("did you mean `{s}`?"));
-            }
-            return Err(d);
-        };
-        let Some(spec) = decl.ty.params.iter().find(|s| s.name == param) else {
-            let mut d =
-                bad(format!("`--set {assignment}`: {} `{comp}` has no parameter `{param}`", decl.ty.name));
-            if let Some(s) = did_you_mean(param, decl.ty.params.iter().map(|s| s.name)) {
-                d = d.help(format!("did you mean `{s}`?"));
-            }
-            return Err(d);
-        };
+        let (path, value) = assignment.split_once('=').ok_or_else(|| {
+            bad_override(format!("`--set {assignment}`: expected component.parameter=value"))
+        })?;
+        let what = format!("`--set {assignment}`");
+        let (k, param, spec) = self.scalar_parameter(path.trim(), &what)?;
         let (v, dim) = parse::scalar_from_text(value.trim(), spec)
-            .map_err(|m| bad(format!("`--set {assignment}`: {m}")))?;
+            .map_err(|m| bad_override(format!("{what}: {m}")))?;
+        let decl = &mut self.components[k];
         // A bare number keeps the unit the file gave the value; one with a unit replaces it.
         let set = match dim {
             Some(_) => decl.params.set_with_dim(param, v, dim),
             None => decl.params.set(param, v),
         };
-        set.map_err(|m| bad(format!("`--set {assignment}`: {m}")))
+        set.map_err(|m| bad_override(format!("{what}: {m}")))?;
+        self.refresh_export(k, param);
+        Ok(())
     }
+
+    /// Sets parameter `path` (`component.parameter`) to `value` in SI, checked like a value in
+    /// the file; the unit the file gave the value is kept. For callers that hold numbers, not
+    /// text (an FMU's `fmi2SetReal`, a sweep).
+    pub fn set_parameter_si(&mut self, path: &str, value: f64) -> Result<(), Diagnostic> {
+        let what = format!("`{path}` = {value}");
+        let (k, param, _) = self.scalar_parameter(path, &what)?;
+        self.components[k].params.set(param, value).map_err(|m| bad_override(format!("{what}: {m}")))?;
+        self.refresh_export(k, param);
+        Ok(())
+    }
+
+    /// The component index, the parameter's name and its spec for `path`, or the error `what`
+    /// (the assignment as the user wrote it) explains.
+    fn scalar_parameter<'p>(
+        &self,
+        path: &'p str,
+        what: &str,
+    ) -> Result<(usize, &'p str, &'static kirchhoff_model::ParamSpec), Diagnostic> {
+        let (comp, param) = path
+            .split_once('.')
+            .ok_or_else(|| bad_override(format!("{what}: expected component.parameter=value")))?;
+        let Some(k) = self.components.iter().position(|c| c.name == comp) else {
+            let mut d = bad_override(format!("{what}: no component `{comp}` in the model"));
+            if let Some(s) = did_you_mean(comp, self.components.iter().map(|c| c.name.as_str())) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        let ty = self.components[k].ty;
+        let Some(spec) = ty.params.iter().find(|s| s.name == param) else {
+            let mut d = bad_override(format!("{what}: {} `{comp}` has no parameter `{param}`", ty.name));
+            if let Some(s) = did_you_mean(param, ty.params.iter().map(|s| s.name)) {
+                d = d.help(format!("did you mean `{s}`?"));
+            }
+            return Err(d);
+        };
+        Ok((k, param, spec))
+    }
+
+    /// Brings the exported parameter of component `k` named `param`, if it is one, up to date.
+    fn refresh_export(&mut self, k: usize, param: &str) {
+        let decl = &self.components[k];
+        for e in &mut self.parameters {
+            if e.path.split_once('.') == Some((decl.name.as_str(), param)) {
+                (e.value, e.unit) = parse::exported_value(decl, param);
+            }
+        }
+    }
+}
+
+fn bad_override(message: String) -> Diagnostic {
+    Diagnostic::new("kirchhoff::bad_override", message)
 }
 
 #[cfg(test)]

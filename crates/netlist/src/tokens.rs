@@ -194,6 +194,10 @@ pub struct Outline {
     pub conn_strs: Vec<Span>,
     /// The span of every string in `outputs`.
     pub out_strs: Vec<Span>,
+    /// The span of every string in `inputs`.
+    pub in_strs: Vec<Span>,
+    /// The span of every string in `parameters`.
+    pub par_strs: Vec<Span>,
     /// For each parameter value of `components` in file order: what it looks like.
     pub values: Vec<ValueKind>,
 }
@@ -258,6 +262,8 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
         Components,
         Connections,
         Outputs,
+        Inputs,
+        Parameters,
         Other,
     }
     let mut out = Outline::default();
@@ -270,7 +276,7 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
     // Parameter name seen (1), then its `:` (2): the next token is its value.
     let mut param_stage = 0u8;
     // Only the first of a field given twice counts (the parser rejects the second).
-    let mut seen = [false; 3];
+    let mut seen = [false; 5];
     for t in Lexer::new(text) {
         if let Some((field, first_depth)) = &mut inside {
             if (t.depth == 1 && t.tok == Tok::Punct(',')) || (t.depth == 0 && t.tok == Tok::Punct(')')) {
@@ -319,6 +325,8 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
                     }
                     Field::Connections if matches!(t.tok, Tok::Str(..)) => out.conn_strs.push(t.span.clone()),
                     Field::Outputs if matches!(t.tok, Tok::Str(..)) => out.out_strs.push(t.span.clone()),
+                    Field::Inputs if matches!(t.tok, Tok::Str(..)) => out.in_strs.push(t.span.clone()),
+                    Field::Parameters if matches!(t.tok, Tok::Str(..)) => out.par_strs.push(t.span.clone()),
                     _ => {}
                 }
             }
@@ -328,9 +336,11 @@ pub fn outline_feeding(text: &str, mut paren: impl FnMut(bool), mut value: impl 
                     "components" => (Field::Components, 0),
                     "connections" => (Field::Connections, 1),
                     "outputs" => (Field::Outputs, 2),
+                    "inputs" => (Field::Inputs, 3),
+                    "parameters" => (Field::Parameters, 4),
                     _ => (Field::Other, usize::MAX),
                 };
-                let first = k < 3 && !std::mem::replace(&mut seen[k], true);
+                let first = k < 5 && !std::mem::replace(&mut seen[k], true);
                 inside = Some((if first { field } else { Field::Other }, None));
             }
         }
@@ -422,6 +432,8 @@ mod tests {
             comp_keys,
             conn_strs: strings(field_tokens(&tokens, "connections")),
             out_strs: strings(field_tokens(&tokens, "outputs")),
+            in_strs: strings(field_tokens(&tokens, "inputs")),
+            par_strs: strings(field_tokens(&tokens, "parameters")),
             values: Vec::new(),
         }
     }

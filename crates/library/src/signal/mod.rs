@@ -23,4 +23,4 @@ pub mod nonlinear;
 pub mod sources;
 pub mod table;
 
-pub use sources::{Constant, Step, CONSTANT, STEP};
+pub use sources::{Constant, Input, Step, CONSTANT, INPUT, STEP};

@@ -1,4 +1,5 @@
-//! Sources of signals: a constant and a step (the time tables are in [`super::table`]).
+//! Sources of signals: a constant, a step and an input set from outside (the time tables are in
+//! [`super::table`]).
 
 use crate::partial::step::{step_modes, StepValue};
 use kirchhoff_model::{
@@ -91,4 +92,62 @@ pub static STEP: ComponentType = ComponentType {
             step: StepValue { before: p.get("before"), after: p.get("after"), time: p.get("time") },
         }) as Box<dyn Model>)
     },
+};
+
+/// A signal driven from outside the model: the netlist's `inputs` (an FMU's input, a caller's
+/// setpoint). It holds its value, `start` until [`Component::set_input`] changes it between
+/// steps. Its row is opaque to the compiler ([`Component::opaque`]): `y` stays one of IDA's
+/// unknowns and `y − value = 0` one of its rows, so that a new value is seen at the next
+/// evaluation, without recompiling.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Input {
+    /// The value it holds now (SI).
+    pub value: f64,
+}
+
+impl Input {
+    /// The equation in words.
+    pub const LAW: &'static str = "y = start, until changed from outside";
+}
+
+impl Component for Input {
+    fn ports(&self) -> Vec<Port> {
+        vec![Port::output("y", "the input's value")]
+    }
+    fn equations(&self) -> Vec<&'static str> {
+        vec!["input value"]
+    }
+    fn starts(&self) -> Vec<Start> {
+        // A guess, as for `Constant`.
+        vec![Start::guess(Y, self.value)]
+    }
+    fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
+        r[0] = e.signal(Y) - self.value;
+    }
+    fn unit_rules(&self, p: &Params) -> Vec<UnitRule> {
+        UnitRule::values_of(Y.port(), p, &["start"])
+    }
+    fn opaque(&self) -> bool {
+        true
+    }
+    fn set_input(&mut self, value: f64) -> bool {
+        self.value = value;
+        true
+    }
+}
+
+/// Input.
+pub static INPUT: ComponentType = ComponentType {
+    name: "Input",
+    domain: "signal",
+    summary: "signal set from outside (the netlist's `inputs`; an FMU input)",
+    doc: Input::LAW,
+    params: &[ParamSpec::with_default(
+        "start",
+        "any",
+        0.0,
+        Check::Finite,
+        "value held until set from outside (SI); its unit, if given, is the signal's",
+    )],
+    build: |p| Ok(Box::new(Input { value: p.get("start") }) as Box<dyn Model>),
 };

@@ -12,13 +12,17 @@
 //! - `components`: the `components` block, one component, its parameters;
 //! - `value`: one value with its unit, for parameters and settings;
 //! - `outputs` and `settings`: the `outputs` and `simulation` blocks;
+//! - `inputs` and `parameters`: the model's interface, read by their seeds and resolved against
+//!   the components after the parse (an input becomes a component and a connection);
 //! - `diagnose`: `ron`'s error and the pending one to a [`Diagnostic`] placed in the file.
 
 mod components;
 mod context;
 mod diagnose;
+mod inputs;
 mod netlist;
 mod outputs;
+mod parameters;
 mod settings;
 #[cfg(test)]
 mod testing;
@@ -34,6 +38,7 @@ use crate::{ComponentDecl, Connection, Netlist, OutputDecl, PortRef, Settings};
 
 use context::{Batches, Ctx, Feed};
 use netlist::NetlistSeed;
+pub(crate) use parameters::exported_value;
 pub(crate) use value::scalar_from_text;
 
 /// Files from this size on are outlined on a second thread while they are parsed.
@@ -45,6 +50,8 @@ struct Raw {
     components: Vec<(String, &'static ComponentType, Params)>,
     connections: Vec<Vec<String>>,
     outputs: Vec<(String, String)>,
+    inputs: Vec<inputs::RawInput>,
+    parameters: parameters::RawParameters,
     simulation: Settings,
 }
 
@@ -92,7 +99,7 @@ pub(crate) fn parse_with(
     };
     let (outline, first) =
         if text.len() < PARALLEL_OUTLINE { sequential() } else { threaded().unwrap_or_else(sequential) };
-    let Outline { parens, comp_keys, conn_strs, out_strs, .. } = outline;
+    let Outline { parens, comp_keys, conn_strs, out_strs, in_strs, par_strs, .. } = outline;
     // A file with an error is parsed again without the outline's hints on how values are
     // written, so that what is reported never depends on them.
     let ctx = Ctx::new(registry, Feed::of(parens), None);
@@ -104,7 +111,13 @@ pub(crate) fn parse_with(
         Ok(raw) => raw,
         Err(e) => return Err(diagnose::diagnose(&src, &e, ctx.pending.borrow_mut().take())),
     };
-    Ok(locate(raw, Outline { comp_keys, conn_strs, out_strs, ..Outline::default() }, src))
+    let mut raw = raw;
+    let raw_inputs = std::mem::take(&mut raw.inputs);
+    let raw_parameters = std::mem::take(&mut raw.parameters);
+    let mut nl = locate(raw, Outline { comp_keys, conn_strs, out_strs, ..Outline::default() }, src);
+    inputs::add_inputs(&mut nl, raw_inputs, &in_strs, registry)?;
+    parameters::export_parameters(&mut nl, raw_parameters, &par_strs)?;
+    Ok(nl)
 }
 
 /// Gives every name and port reference its span.
@@ -143,7 +156,16 @@ fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> Netlist {
         .enumerate()
         .map(|(i, (name, path))| OutputDecl { name, path, span: span_at(&out_strs, 2 * i + 1) })
         .collect();
-    Netlist { version: raw.version, components, connections, outputs, simulation: raw.simulation, source }
+    Netlist {
+        version: raw.version,
+        components,
+        connections,
+        outputs,
+        inputs: Vec::new(),
+        parameters: Vec::new(),
+        simulation: raw.simulation,
+        source,
+    }
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
-//! The top level of a model file, `(version: 1, components: {..}, connections: [..], outputs:
-//! {..}, simulation: (..))`: each field at most once, `version` required and 1, the others
+//! The top level of a model file, `(version: 1, components: {..}, connections: [..], inputs:
+//! {..}, outputs: {..}, parameters: [..], simulation: (..))`: each field at most once, `version` required and 1, the others
 //! empty or default when absent; each block read by its seed.
 
 use rustc_hash::FxHashSet as HashSet;
@@ -11,13 +11,16 @@ use crate::diagnostic::did_you_mean;
 
 use super::components::ComponentsSeed;
 use super::context::{Ctx, Key};
+use super::inputs::InputsSeed;
 use super::outputs::OutputsSeed;
+use super::parameters::ParametersSeed;
 use super::settings::SettingsSeed;
 use super::Raw;
 
 pub(super) struct NetlistSeed<'c>(pub(super) &'c Ctx);
 
-const TOP_FIELDS: &[&str] = &["version", "components", "connections", "outputs", "simulation"];
+const TOP_FIELDS: &[&str] =
+    &["version", "components", "connections", "inputs", "outputs", "parameters", "simulation"];
 
 impl<'de> DeserializeSeed<'de> for NetlistSeed<'_> {
     type Value = Raw;
@@ -37,6 +40,8 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
         let mut components = None;
         let mut connections = None;
         let mut outputs = None;
+        let mut inputs = None;
+        let mut parameters = None;
         let mut simulation = None;
         let mut seen = HashSet::default();
         while let Some(Key(key)) = map.next_key::<Key>()? {
@@ -58,6 +63,8 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
                 "components" => components = Some(map.next_value_seed(ComponentsSeed(ctx))?),
                 "connections" => connections = Some(map.next_value::<Vec<Vec<String>>>()?),
                 "outputs" => outputs = Some(map.next_value_seed(OutputsSeed(ctx))?),
+                "inputs" => inputs = Some(map.next_value_seed(InputsSeed(ctx))?),
+                "parameters" => parameters = Some(map.next_value_seed(ParametersSeed(ctx))?),
                 "simulation" => simulation = Some(map.next_value_seed(SettingsSeed(ctx))?),
                 other => {
                     let help = did_you_mean(other, TOP_FIELDS.iter().copied())
@@ -83,6 +90,8 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
             components: components.unwrap_or_default(),
             connections: connections.unwrap_or_default(),
             outputs: outputs.unwrap_or_default(),
+            inputs: inputs.unwrap_or_default(),
+            parameters: parameters.unwrap_or_default(),
             simulation: simulation.unwrap_or_default(),
         })
     }

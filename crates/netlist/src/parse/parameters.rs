@@ -1,0 +1,145 @@
+//! The `parameters` block: the parameters tunable from outside, a list of
+//! `"component.parameter"` or the string `"all"`. The seed reads its form; [`export_parameters`]
+//! resolves the names against the components after the parse, with the outline's spans. Only
+//! scalar numeric parameters are tunable: a list (a table's `times`) shapes the model and is
+//! structural, an error when named and skipped by `"all"`, as are the inputs' start values
+//! (they are the inputs' own).
+
+use std::fmt;
+
+use kirchhoff_model::Kind;
+use serde::de::{self, DeserializeSeed, Deserializer, SeqAccess, Visitor};
+
+use crate::diagnostic::{did_you_mean, Diagnostic, Span};
+use crate::{ComponentDecl, Netlist, ParamExport};
+
+use super::context::Ctx;
+
+/// `parameters` as read.
+#[derive(Default)]
+pub(super) enum RawParameters {
+    /// Not given.
+    #[default]
+    None,
+    /// `"all"`.
+    All,
+    /// The paths, in file order.
+    List(Vec<String>),
+}
+
+pub(super) struct ParametersSeed<'c>(pub(super) &'c Ctx);
+
+impl<'de> DeserializeSeed<'de> for ParametersSeed<'_> {
+    type Value = RawParameters;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for ParametersSeed<'_> {
+    type Value = RawParameters;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a list of parameters `[\"component.parameter\", ..]` or `\"all\"`")
+    }
+    fn visit_str<E: de::Error>(self, s: &str) -> Result<RawParameters, E> {
+        if s == "all" {
+            return Ok(RawParameters::All);
+        }
+        Err(self.0.fail(
+            "kirchhoff::bad_parameters",
+            format!("`parameters: \"{s}\"`: expected a list of parameters or \"all\""),
+            Some("write `parameters: [\"component.parameter\", ..]` or `parameters: \"all\"`".into()),
+        ))
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<RawParameters, A::Error> {
+        let mut out = Vec::new();
+        while let Some(s) = seq.next_element::<String>()? {
+            out.push(s);
+        }
+        Ok(RawParameters::List(out))
+    }
+}
+
+/// The value (SI) of scalar parameter `param` of `decl` and its unit as the compiler prints
+/// units (`"1"` when dimensionless or unknown).
+pub(crate) fn exported_value(decl: &ComponentDecl, param: &str) -> (f64, String) {
+    let unit = decl.params.dim(param, 0).map_or("1", |d| d.symbol());
+    (decl.params.get(param), unit.to_string())
+}
+
+/// Resolves `raw` against the components of `nl` into [`Netlist::parameters`]. `strs`: the
+/// spans of the strings of `parameters` in file order.
+pub(super) fn export_parameters(nl: &mut Netlist, raw: RawParameters, strs: &[Span]) -> Result<(), Diagnostic> {
+    let span_at = |i: usize| strs.get(i).cloned().unwrap_or(0..0);
+    let is_input = |name: &str| nl.inputs.iter().any(|i| i.name == name);
+    let mut out: Vec<ParamExport> = Vec::new();
+    match raw {
+        RawParameters::None => {}
+        RawParameters::All => {
+            let span = span_at(0);
+            for decl in nl.components.iter().filter(|d| !is_input(&d.name)) {
+                for spec in decl.ty.params.iter().filter(|s| s.kind == Kind::Scalar) {
+                    let (value, unit) = exported_value(decl, spec.name);
+                    let path = format!("{}.{}", decl.name, spec.name);
+                    out.push(ParamExport { path, value, unit, span: span.clone() });
+                }
+            }
+        }
+        RawParameters::List(paths) => {
+            for (k, path) in paths.into_iter().enumerate() {
+                let span = span_at(k);
+                let fail = |code, message: String, help: Option<String>| {
+                    let d = Diagnostic::new(code, message).label(span.clone(), "this parameter");
+                    let d = match help {
+                        Some(h) => d.help(h),
+                        None => d,
+                    };
+                    d.in_file(&nl.source)
+                };
+                if let Some(first) = out.iter().find(|e| e.path == path) {
+                    return Err(fail("kirchhoff::duplicate_parameter", format!("`{path}` is listed twice"), None)
+                        .label(first.span.clone(), "first listed here"));
+                }
+                let (value, unit) = resolve(nl, &path).map_err(|(code, m, h)| fail(code, m, h))?;
+                out.push(ParamExport { path, value, unit, span });
+            }
+        }
+    }
+    nl.parameters = out;
+    Ok(())
+}
+
+/// The value and unit of the tunable parameter `path`, or why it is none: code, message, help.
+fn resolve(nl: &Netlist, path: &str) -> Result<(f64, String), (&'static str, String, Option<String>)> {
+    let Some((comp, param)) = path.split_once('.') else {
+        let help = Some("name a parameter as `component.parameter`, such as \"load.m\"".into());
+        return Err(("kirchhoff::bad_parameter_path", format!("`{path}` is not `component.parameter`"), help));
+    };
+    let Some(decl) = nl.component(comp) else {
+        let help = did_you_mean(comp, nl.components.iter().map(|c| c.name.as_str()))
+            .map(|s| format!("did you mean `{s}`?"));
+        return Err(("kirchhoff::unknown_component", format!("no component `{comp}` in this model"), help));
+    };
+    let specs = decl.ty.params;
+    let Some(spec) = specs.iter().find(|s| s.name == param) else {
+        let names: Vec<&str> = specs.iter().map(|s| s.name).collect();
+        let has = if names.is_empty() { "none".to_string() } else { names.join(", ") };
+        let help = match did_you_mean(param, names.iter().copied()) {
+            Some(s) => format!("did you mean `{s}`? {} takes: {has}", decl.ty.name),
+            None => format!("{} takes: {has}", decl.ty.name),
+        };
+        let message = format!("{} `{comp}` has no parameter `{param}`", decl.ty.name);
+        return Err(("kirchhoff::unknown_parameter", message, Some(help)));
+    };
+    if nl.inputs.iter().any(|i| i.name == comp) {
+        let message = format!("`{path}` is the start value of input `{comp}`, not a parameter");
+        let help = Some("an input's start value is the input's own: it is set with the input".into());
+        return Err(("kirchhoff::input_start_parameter", message, help));
+    }
+    if spec.kind != Kind::Scalar {
+        let message = format!("`{path}` is a list: it shapes the model and cannot be tuned from outside");
+        let help = Some("only parameters of one number are tunable".into());
+        return Err(("kirchhoff::structural_parameter", message, help));
+    }
+    Ok(exported_value(decl, param))
+}
