@@ -293,8 +293,8 @@ impl Netlist {
         })?;
         let what = format!("`--set {assignment}`");
         let (k, param, spec) = self.scalar_parameter(path.trim(), &what)?;
-        let (v, dim) = parse::scalar_from_text(value.trim(), spec)
-            .map_err(|m| bad_override(format!("{what}: {m}")))?;
+        let (v, dim) =
+            parse::scalar_from_text(value.trim(), spec).map_err(|m| bad_override(format!("{what}: {m}")))?;
         let decl = &mut self.components[k];
         // A bare number keeps the unit the file gave the value; one with a unit replaces it.
         let set = match dim {

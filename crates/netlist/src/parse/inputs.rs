@@ -232,7 +232,10 @@ pub(super) fn add_inputs(
         if let Some(driver) = drivers.driver(nl, port) {
             return Err(err(
                 "kirchhoff::input_already_driven",
-                format!("input `{name}`: `{port}` is already driven by `{}.{}`", driver.component, driver.port),
+                format!(
+                    "input `{name}`: `{port}` is already driven by `{}.{}`",
+                    driver.component, driver.port
+                ),
                 at,
                 "this port",
             )
@@ -344,4 +347,152 @@ fn is_output(nl: &Netlist, r: &PortRef) -> bool {
     let Some(decl) = nl.component(&r.component) else { return false };
     let ports = (decl.ty.build)(&decl.params).map(|m| m.ports()).unwrap_or_default();
     ports.iter().any(|p| p.name == r.port && p.causality == Causality::Output)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::parse::testing::{at, error, labels};
+
+    use crate::{parse, InputDecl};
+
+    /// An RC circuit charged through a signal-driven voltage source, its command an input.
+    const RC: &str = r#"(
+    version: 1,
+    components: {
+        "drive": SignalVoltageSource,
+        "r": Resistor(r: "1 kOhm"),
+        "c": Capacitor(c: "1 mF"),
+        "gnd": Ground,
+        "k": Constant(k: 2),
+    },
+    connections: [["drive.p", "r.p"], ["r.n", "c.p"], ["c.n", "drive.n", "gnd.p"]],
+    inputs: { "U": "drive.v" },
+    simulation: (stop: 1),
+)"#;
+
+    fn ok(text: &str) -> crate::Netlist {
+        parse("m.ron", text, kirchhoff_library::REGISTRY).map_err(|d| d.render()).unwrap()
+    }
+
+    #[test]
+    fn an_input_is_a_component_connected_to_its_port() {
+        let nl = ok(RC);
+        let span = {
+            let (l, c) = at(RC, r#""U""#);
+            nl.source.offset(l, c)..nl.source.offset(l, c) + 3
+        };
+        assert_eq!(nl.inputs, vec![InputDecl { name: "U".into(), port: "drive.v".into(), span }]);
+        let u = nl.component("U").expect("the input's component");
+        assert_eq!((u.ty.name, u.params.get("start")), ("Input", 0.0));
+        let last = nl.connections.last().unwrap();
+        let ports: Vec<String> = last.ports.iter().map(|p| format!("{}.{}", p.component, p.port)).collect();
+        assert_eq!(ports, ["U.y", "drive.v"]);
+        // The long form: the start value in SI, with the unit it was written with.
+        let long = ok(&RC.replace(r#""drive.v" }"#, r#"(start: "12 mV", port: "drive.v") }"#));
+        let u = long.component("U").unwrap();
+        assert_eq!(u.params.get("start"), 12e-3);
+        assert_eq!(u.params.dim("start", 0).map(|d| d.symbol()), Some("V"));
+        assert_eq!(long.inputs[0].port, "drive.v");
+        let bare = ok(&RC.replace(r#""drive.v" }"#, r#"(port: "drive.v", start: 5) }"#));
+        assert_eq!(bare.component("U").unwrap().params.get("start"), 5.0);
+    }
+
+    /// Each error of an input, at its place in the file.
+    #[test]
+    fn input_errors_point_at_the_input() {
+        let cases: &[(&str, &str, &str, &str)] = &[
+            // (replacement of the inputs block, code, message, where the first label points)
+            (
+                r#"{ "k": "drive.v" }"#,
+                "input_name_taken",
+                "input `k` has the name of a component",
+                r#""k": "d"#,
+            ),
+            (
+                r#"{ "U": "drive" }"#,
+                "bad_input_port",
+                "input `U`: `drive` is not `component.port`",
+                r#""drive" }"#,
+            ),
+            (
+                r#"{ "U": "drove.v" }"#,
+                "unknown_component",
+                "input `U`: no component `drove` in this model",
+                r#""drove.v""#,
+            ),
+            (
+                r#"{ "U": "drive.w" }"#,
+                "unknown_port",
+                "input `U`: SignalVoltageSource `drive` has no port `w`",
+                r#""drive.w""#,
+            ),
+            (
+                r#"{ "U": "drive.p" }"#,
+                "not_a_signal_input",
+                "input `U`: `drive.p` is a physical (electrical) port, not a signal input",
+                r#""drive.p" }"#,
+            ),
+            (
+                r#"{ "U": "k.y" }"#,
+                "not_a_signal_input",
+                "input `U`: `k.y` is a signal output, not a signal input",
+                r#""k.y""#,
+            ),
+            (
+                r#"{ "U": "drive.v", "V": (port: "drive.v") }"#,
+                "input_driven_twice",
+                "`drive.v` is named by two inputs, `U` and `V`",
+                r#""drive.v") }"#,
+            ),
+            (
+                r#"{ "U": "drive.v", "U": "drive.v" }"#,
+                "duplicate_input",
+                "input `U` is named twice",
+                r#""U": "drive.v" }"#,
+            ),
+            (
+                r#"{ "U": (port: "drive.v", start: "12 qV") }"#,
+                "bad_start",
+                "input `U`: start value: ",
+                r#""12 qV""#,
+            ),
+            (r#"{ "U": (start: 1) }"#, "missing_port", "input `U` names no port", r#"1) }"#),
+        ];
+        for &(block, code, message, place) in cases {
+            let text = RC.replace(r#"{ "U": "drive.v" }"#, block);
+            let Err(d) = parse("m.ron", &text, kirchhoff_library::REGISTRY) else { panic!("{block} parsed") };
+            assert_eq!(d.code, format!("kirchhoff::{code}"), "{block}: {}", d.render());
+            assert!(d.message.starts_with(message), "{block}: {}", d.message);
+            // The last occurrence: a name or port given twice is pointed at where it is repeated.
+            let off = text.rfind(place).unwrap();
+            assert_eq!(labels(&d)[0].0, line_col(&text, off), "{block}: {}", d.render());
+            assert!(d.render().contains("m.ron:"), "{}", d.render());
+        }
+    }
+
+    /// `(line, column)` of byte offset `off`, as the diagnostics count them.
+    fn line_col(text: &str, off: usize) -> (usize, usize) {
+        let line = text[..off].matches('\n').count() + 1;
+        let start = text[..off].rfind('\n').map_or(0, |k| k + 1);
+        (line, text[start..off].chars().count() + 1)
+    }
+
+    /// A port already written by a connection: the error names the driver and points at it,
+    /// also when the driver reaches the port through another connection of the same node.
+    #[test]
+    fn an_input_to_a_driven_port_names_the_driver() {
+        let text = RC.replace(r#"["drive.p", "r.p"]"#, r#"["k.y", "drive.v"], ["drive.p", "r.p"]"#);
+        let d = error(&text);
+        assert_eq!(d.code, "kirchhoff::input_already_driven");
+        assert_eq!(d.message, "input `U`: `drive.v` is already driven by `k.y`");
+        let l = labels(&d);
+        assert_eq!(l[1], (at(&text, r#""k.y""#), "its driver".to_string()));
+        // Through a second connection of the node: k.y → g.u, and g.u with drive.v.
+        let text = RC
+            .replace(r#""k": Constant(k: 2),"#, r#""k": Constant(k: 2), "g": Gain(k: 1),"#)
+            .replace(r#"["drive.p", "r.p"]"#, r#"["g.y", "drive.v"], ["k.y", "g.u"], ["drive.p", "r.p"]"#)
+            .replace(r#"inputs: { "U": "drive.v" }"#, r#"inputs: { "U": "g.u" }"#);
+        let d = error(&text);
+        assert_eq!(d.message, "input `U`: `g.u` is already driven by `k.y`");
+    }
 }

@@ -69,7 +69,11 @@ pub(crate) fn exported_value(decl: &ComponentDecl, param: &str) -> (f64, String)
 
 /// Resolves `raw` against the components of `nl` into [`Netlist::parameters`]. `strs`: the
 /// spans of the strings of `parameters` in file order.
-pub(super) fn export_parameters(nl: &mut Netlist, raw: RawParameters, strs: &[Span]) -> Result<(), Diagnostic> {
+pub(super) fn export_parameters(
+    nl: &mut Netlist,
+    raw: RawParameters,
+    strs: &[Span],
+) -> Result<(), Diagnostic> {
     let span_at = |i: usize| strs.get(i).cloned().unwrap_or(0..0);
     let is_input = |name: &str| nl.inputs.iter().any(|i| i.name == name);
     let mut out: Vec<ParamExport> = Vec::new();
@@ -97,8 +101,12 @@ pub(super) fn export_parameters(nl: &mut Netlist, raw: RawParameters, strs: &[Sp
                     d.in_file(&nl.source)
                 };
                 if let Some(first) = out.iter().find(|e| e.path == path) {
-                    return Err(fail("kirchhoff::duplicate_parameter", format!("`{path}` is listed twice"), None)
-                        .label(first.span.clone(), "first listed here"));
+                    return Err(fail(
+                        "kirchhoff::duplicate_parameter",
+                        format!("`{path}` is listed twice"),
+                        None,
+                    )
+                    .label(first.span.clone(), "first listed here"));
                 }
                 let (value, unit) = resolve(nl, &path).map_err(|(code, m, h)| fail(code, m, h))?;
                 out.push(ParamExport { path, value, unit, span });
@@ -113,7 +121,11 @@ pub(super) fn export_parameters(nl: &mut Netlist, raw: RawParameters, strs: &[Sp
 fn resolve(nl: &Netlist, path: &str) -> Result<(f64, String), (&'static str, String, Option<String>)> {
     let Some((comp, param)) = path.split_once('.') else {
         let help = Some("name a parameter as `component.parameter`, such as \"load.m\"".into());
-        return Err(("kirchhoff::bad_parameter_path", format!("`{path}` is not `component.parameter`"), help));
+        return Err((
+            "kirchhoff::bad_parameter_path",
+            format!("`{path}` is not `component.parameter`"),
+            help,
+        ));
     };
     let Some(decl) = nl.component(comp) else {
         let help = did_you_mean(comp, nl.components.iter().map(|c| c.name.as_str()))
@@ -142,4 +154,113 @@ fn resolve(nl: &Netlist, path: &str) -> Result<(f64, String), (&'static str, Str
         return Err(("kirchhoff::structural_parameter", message, help));
     }
     Ok(exported_value(decl, param))
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::parse;
+    use crate::parse::testing::{at, labels, BASE};
+
+    /// The base model with a table and a gain, and `parameters` as given.
+    fn with(parameters: &str) -> String {
+        BASE.replace(
+            r#""gnd": Ground,"#,
+            r#""gnd": Ground, "t": Table(times: [0, 1], values: ["1 V", "2 V"]), "g": Gain(k: "7400 V/m"),"#,
+        )
+        .replace("    simulation:", &format!("    parameters: {parameters},\n    simulation:"))
+    }
+
+    fn parsed(text: &str) -> Result<crate::Netlist, crate::Diagnostic> {
+        parse("m.ron", text, kirchhoff_library::REGISTRY)
+    }
+
+    #[test]
+    fn listed_parameters_in_file_order_with_si_values_and_units() {
+        let text = with(r#"["c.c", "g.k", "r.r"]"#);
+        let nl = parsed(&text).map_err(|d| d.render()).unwrap();
+        let got: Vec<(&str, f64, &str)> =
+            nl.parameters.iter().map(|p| (p.path.as_str(), p.value, p.unit.as_str())).collect();
+        // 1 mF, 7400 V/m and 1 kΩ in SI.
+        assert_eq!(got, [("c.c", 1e-3, "F"), ("g.k", 7400.0, "V/m"), ("r.r", 1e3, "Ohm")]);
+        assert_eq!(nl.source.line_col(nl.parameters[1].span.start), at(&text, r#""g.k""#));
+    }
+
+    /// `"all"`: every scalar parameter, components in file order, parameters in declaration
+    /// order; the table's lists are structural and left out.
+    #[test]
+    fn all_lists_every_scalar_parameter() {
+        let nl = parsed(&with(r#""all""#)).map_err(|d| d.render()).unwrap();
+        let mut want = Vec::new();
+        for d in &nl.components {
+            for s in d.ty.params.iter().filter(|s| s.kind == kirchhoff_model::Kind::Scalar) {
+                want.push(format!("{}.{}", d.name, s.name));
+            }
+        }
+        let got: Vec<&str> = nl.parameters.iter().map(|p| p.path.as_str()).collect();
+        assert_eq!(got, want);
+        assert!(got.contains(&"r.r") && got.contains(&"t.before") && !got.contains(&"t.times"), "{got:?}");
+        assert!(got.iter().position(|p| *p == "source.v") < got.iter().position(|p| *p == "r.r"));
+    }
+
+    /// `--set` and `set_parameter_si` keep the exported value up to date.
+    #[test]
+    fn setting_an_exported_parameter_updates_it() {
+        let mut nl = parsed(&with(r#"["r.r", "g.k"]"#)).unwrap();
+        nl.set_parameter("r.r=2 kOhm").map_err(|d| d.render()).unwrap();
+        assert_eq!(nl.parameters[0].value, 2e3);
+        nl.set_parameter_si("g.k", 5.0).map_err(|d| d.render()).unwrap();
+        assert_eq!((nl.parameters[1].value, nl.parameters[1].unit.as_str()), (5.0, "V/m"));
+        assert_eq!(nl.component("g").unwrap().params.get("k"), 5.0);
+        // A bare SI number through `--set` too.
+        nl.set_parameter("r.r=1500").unwrap();
+        assert_eq!(nl.parameters[0].value, 1500.0);
+        let d = nl.set_parameter_si("r.r", -1.0).unwrap_err();
+        assert!(d.message.contains("must be > 0"), "{}", d.message);
+        assert!(nl.set_parameter_si("r.x", 1.0).is_err() && nl.set_parameter_si("rr", 1.0).is_err());
+    }
+
+    #[test]
+    fn parameter_errors_point_at_the_name() {
+        let cases: &[(&str, &str, &str, &str)] = &[
+            (r#"["rr.r"]"#, "unknown_component", "no component `rr` in this model", r#""rr.r""#),
+            (r#"["r.x"]"#, "unknown_parameter", "Resistor `r` has no parameter `x`", r#""r.x""#),
+            (r#"["r"]"#, "bad_parameter_path", "`r` is not `component.parameter`", r#""r"]"#),
+            (r#"["r.r", "c.c", "r.r"]"#, "duplicate_parameter", "`r.r` is listed twice", r#""r.r"]"#),
+            (r#"["t.times"]"#, "structural_parameter", "`t.times` is a list", r#""t.times""#),
+            (r#""some""#, "bad_parameters", "`parameters: \"some\"`", r#""some""#),
+        ];
+        for &(list, code, message, place) in cases {
+            let text = with(list);
+            let d = parsed(&text).expect_err(list);
+            assert_eq!(d.code, format!("kirchhoff::{code}"), "{list}: {}", d.render());
+            assert!(d.message.starts_with(message), "{list}: {}", d.message);
+            let off = text.rfind(place).unwrap();
+            let (line, start) = (text[..off].matches('\n').count() + 1, text[..off].rfind('\n').unwrap() + 1);
+            assert_eq!(labels(&d)[0].0, (line, text[start..off].chars().count() + 1), "{list}");
+        }
+        let d = parsed(&with(r#"["r.x"]"#)).unwrap_err();
+        assert!(d.help.as_deref().is_some_and(|h| h.ends_with("Resistor takes: r")), "{:?}", d.help);
+        let d = parsed(&with(r#"["r.r", "c.c", "r.r"]"#)).unwrap_err();
+        assert_eq!(
+            labels(&d)[1],
+            (at(&with(r#"["r.r", "c.c", "r.r"]"#), r#""r.r""#), "first listed here".into())
+        );
+    }
+
+    /// An input's start value is the input's own, not a parameter: refused when named, left
+    /// out of `"all"`.
+    #[test]
+    fn an_inputs_start_is_not_a_parameter() {
+        let text = |p: &str| {
+            BASE.replace(r#""source": VoltageSource(v: "10 V"),"#, r#""source": SignalVoltageSource,"#)
+                .replace(
+                    "    simulation:",
+                    &format!("    inputs: {{ \"U\": \"source.v\" }},\n    parameters: {p},\n    simulation:"),
+                )
+        };
+        let nl = parsed(&text(r#""all""#)).map_err(|d| d.render()).unwrap();
+        assert!(nl.parameters.iter().all(|p| !p.path.starts_with("U.")), "{:?}", nl.parameters);
+        let d = parsed(&text(r#"["U.start"]"#)).unwrap_err();
+        assert_eq!(d.code, "kirchhoff::input_start_parameter");
+    }
 }
