@@ -81,9 +81,44 @@ pub(super) fn check(model: &Path) -> ExitCode {
             .collect();
         let _ = writeln!(out, "  outputs: {}", cols.join(", "));
     }
+    print_interface(&mut out, &nl, &dae);
     // The process ends here: freeing hundreds of thousands of small allocations one by one
     // would only delay the exit (about 3 % of `check`'s instructions for a 10^5-component model).
     std::mem::forget(dae);
     std::mem::forget(nl);
     ExitCode::SUCCESS
+}
+
+/// The model's interface as its file declares it: the inputs (unit as inferred, the port each
+/// drives, the start value) and the parameters tunable from outside.
+fn print_interface(out: &mut impl Write, nl: &crate::netlist::Netlist, dae: &crate::compiler::Dae) {
+    let with_unit = |v: f64, unit: &str| {
+        let v = if v == 0.0 || (1e-3..1e6).contains(&v.abs()) { format!("{v}") } else { format!("{v:e}") };
+        if unit == "1" {
+            v
+        } else {
+            format!("{v} {unit}")
+        }
+    };
+    if !nl.inputs.is_empty() {
+        let _ = writeln!(out, "  inputs:");
+        for input in &nl.inputs {
+            let c = dae.components().iter().find(|c| c.name == input.name);
+            let unit = c.and_then(|c| c.signal_units.first().copied()).unwrap_or("1");
+            let start = nl.component(&input.name).map_or(0.0, |d| d.params.get("start"));
+            let _ = writeln!(
+                out,
+                "    {:<16} [{unit}] drives {}, start {}",
+                input.name,
+                input.port,
+                with_unit(start, unit)
+            );
+        }
+    }
+    if !nl.parameters.is_empty() {
+        let _ = writeln!(out, "  parameters:");
+        for p in &nl.parameters {
+            let _ = writeln!(out, "    {:<24} {}", p.path, with_unit(p.value, &p.unit));
+        }
+    }
 }
