@@ -53,6 +53,24 @@ pub fn make_consistent(dae: &mut Dae, t: f64, y: &mut [f64], yp: &mut [f64]) -> 
     project::Projection::new(dae).apply(dae, t, y, yp)
 }
 
+/// [`make_consistent`] kept for repeated use on one model (an FMU's derivatives at every call):
+/// the pattern and the symbolic factorisation are made once.
+pub struct Consistency(project::Projection);
+
+impl Consistency {
+    /// The scratch for `dae`.
+    pub fn new(dae: &Dae) -> Self {
+        Consistency(project::Projection::new(dae))
+    }
+
+    /// As [`make_consistent`]: the states stay, the algebraic unknowns and the states'
+    /// derivatives are solved from `F(t, y, ẏ) = 0`. Returns whether the point is consistent to
+    /// rounding; the iteration goes on from where a previous call left it.
+    pub fn apply(&mut self, dae: &mut Dae, t: f64, y: &mut [f64], yp: &mut [f64]) -> bool {
+        self.0.apply(dae, t, y, yp)
+    }
+}
+
 /// Simulates `dae` with `opts`, streaming to `sink`.
 pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary, Box<Failure>> {
     let wall0 = Instant::now();

@@ -1,0 +1,118 @@
+//! The FMU archive: `modelDescription.xml`, the shared object under `binaries/linux64/`, and the
+//! model under `resources/`.
+
+use std::io::Write;
+use std::path::Path;
+
+use kirchhoff_netlist::Netlist;
+use zip::write::SimpleFileOptions;
+
+use crate::description::{guid, model_description, Header, Kinds};
+use crate::instance::MODEL_FILE;
+use crate::structure::dependencies;
+use crate::variables::Variables;
+
+/// What an export wrote.
+#[derive(Clone, Debug)]
+pub struct Exported {
+    /// The model identifier (the shared object's name).
+    pub model_identifier: String,
+    /// The GUID.
+    pub guid: String,
+    /// The variables.
+    pub vars: Variables,
+    /// Number of event indicators.
+    pub event_indicators: usize,
+    /// The archive's size in bytes, and the shared object's.
+    pub bytes: u64,
+    /// The shared object's size in bytes.
+    pub binary_bytes: u64,
+}
+
+/// A model identifier from a file stem: a C identifier (FMI 2.0, section 2.2.1), other
+/// characters replaced by `_`.
+pub fn model_identifier(stem: &str) -> String {
+    let mut id: String =
+        stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
+    if id.is_empty() || id.starts_with(|c: char| c.is_ascii_digit()) {
+        id.insert(0, '_');
+    }
+    id
+}
+
+/// Writes the FMU of `netlist` (read from `text`) to `out`, with the runtime shared object
+/// `runtime`.
+pub fn export(
+    netlist: &Netlist,
+    text: &str,
+    runtime: &Path,
+    out: &Path,
+    kinds: Kinds,
+) -> Result<Exported, String> {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
+    let id = model_identifier(stem);
+    let mut dae = kirchhoff_compiler::compile(netlist).map_err(|d| d.to_string())?;
+    let vars = Variables::new(netlist, &dae)?;
+    let deps = dependencies(&mut dae, &vars);
+    let guid = guid(text, kinds);
+    let s = &netlist.simulation;
+    let description = text
+        .lines()
+        .map(str::trim)
+        .find_map(|l| l.strip_prefix("//").map(str::trim).filter(|l| !l.is_empty()))
+        .unwrap_or(stem)
+        .to_string();
+    let header = Header {
+        model_name: &id,
+        guid: &guid,
+        description: &description,
+        event_indicators: dae.surfaces.len(),
+        start: s.start,
+        stop: s.stop,
+        tolerance: s.rtol,
+        step: s.output_step,
+        kinds,
+    };
+    let xml = model_description(&header, &vars, &deps);
+    let binary = std::fs::read(runtime)
+        .map_err(|e| format!("cannot read the FMU runtime {}: {e}", runtime.display()))?;
+    let file = std::fs::File::create(out).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let deflate = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    let exec = deflate.unix_permissions(0o755);
+    let io = |e: std::io::Error| format!("writing {}: {e}", out.display());
+    let zerr = |e: zip::result::ZipError| format!("writing {}: {e}", out.display());
+    zip.start_file("modelDescription.xml", deflate).map_err(zerr)?;
+    zip.write_all(xml.as_bytes()).map_err(io)?;
+    zip.add_directory("binaries/", deflate).map_err(zerr)?;
+    zip.add_directory("binaries/linux64/", deflate).map_err(zerr)?;
+    zip.start_file(format!("binaries/linux64/{id}.so"), exec).map_err(zerr)?;
+    zip.write_all(&binary).map_err(io)?;
+    zip.add_directory("resources/", deflate).map_err(zerr)?;
+    zip.start_file(format!("resources/{MODEL_FILE}"), deflate).map_err(zerr)?;
+    zip.write_all(text.as_bytes()).map_err(io)?;
+    zip.finish().map_err(zerr)?;
+    let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
+    Ok(Exported {
+        model_identifier: id,
+        guid,
+        event_indicators: dae.surfaces.len(),
+        vars,
+        bytes,
+        binary_bytes: binary.len() as u64,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::model_identifier;
+
+    /// FMI 2.0 requires the model identifier to be a C identifier: letters, digits and `_`, not
+    /// starting with a digit.
+    #[test]
+    fn identifiers_are_c_identifiers() {
+        assert_eq!(model_identifier("eha_plant"), "eha_plant");
+        assert_eq!(model_identifier("eha-plant v2"), "eha_plant_v2");
+        assert_eq!(model_identifier("2eha"), "_2eha");
+    }
+}
