@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 
 use kirchhoff::solver::Memory;
 
+pub mod python;
+
 /// Path of a file in the repository.
 pub fn repo_path(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
