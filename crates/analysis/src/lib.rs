@@ -7,12 +7,14 @@
 //!   relative difference, RMS difference, time of the largest difference, tolerances; signals whose
 //!   units have different dimensions are refused.
 //! - [`step`]: rise time, overshoot, settling time and final value of step responses.
+//! - [`mat`]: results written as a MATLAB Level 5 MAT-file.
 //! - [`plot`]: PNG or SVG plots of results and of comparisons (plotters).
 //!
 //! This crate knows nothing of models or solvers: it works on numbers, names and units.
 #![warn(missing_docs)]
 
 pub mod compare;
+pub mod mat;
 pub mod plot;
 pub mod results;
 pub mod step;
