@@ -20,6 +20,7 @@ mod components;
 mod linearize;
 mod overrides;
 mod simulate;
+mod sinks;
 
 pub use compare::CompareArgs;
 pub use linearize::LinearizeArgs;
@@ -56,11 +57,12 @@ pub struct Cli {
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Simulate a model and write its outputs as CSV.
+    /// Simulate a model and write its outputs as CSV (or a MATLAB MAT file).
     Simulate {
         /// Model file (RON).
         model: PathBuf,
-        /// Results file [default: the model's name with `.csv`, in the current directory].
+        /// Results file: CSV, or a MATLAB Level 5 MAT file when it ends in `.mat` [default: the
+        /// model's name with `.csv`, in the current directory].
         #[arg(short, long)]
         output: Option<PathBuf>,
         /// Stop time [s], overriding the model's.

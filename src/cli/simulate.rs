@@ -1,4 +1,5 @@
-//! `kirchhoff simulate`: a model's run streamed to CSV (and a plot), with its summary.
+//! `kirchhoff simulate`: a model's run streamed to CSV, or written as a MAT file (`-o NAME.mat`),
+//! with its event log, a plot and its summary.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -6,9 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
+use super::sinks::{CsvSink, EventCsv, Fanout, MatSink};
 use super::{load_model, model_error, print_warnings, usage_diagnostic, usage_error, RunOverrides};
 use super::{EXIT_INTERRUPTED, EXIT_IO, EXIT_MODEL, EXIT_SOLVER};
-use crate::solver::{self, Event, Sink};
+use crate::solver::{self, Sink};
 
 pub(super) struct SimulateArgs {
     pub(super) model: PathBuf,
@@ -20,64 +22,9 @@ pub(super) struct SimulateArgs {
     pub(super) quiet: bool,
 }
 
-/// Streams rows to a CSV file and events to another.
-struct CsvSink {
-    out: csv::Writer<BufWriter<File>>,
-    events: Option<csv::Writer<BufWriter<File>>>,
-    row: Vec<String>,
-    /// Rows are flushed to the file at least once a second, so that what was computed survives a
-    /// crash or a kill.
-    last_flush: Instant,
-}
-
-impl CsvSink {
-    fn new(out: csv::Writer<BufWriter<File>>, events: Option<csv::Writer<BufWriter<File>>>) -> Self {
-        CsvSink { out, events, row: Vec::new(), last_flush: Instant::now() }
-    }
-    fn flush_now(&mut self) -> std::io::Result<()> {
-        self.out.flush()?;
-        if let Some(e) = &mut self.events {
-            e.flush()?;
-        }
-        self.last_flush = Instant::now();
-        Ok(())
-    }
-}
-
-impl Sink for CsvSink {
-    fn header(&mut self, names: &[String], _units: &[String]) -> std::io::Result<()> {
-        let mut h = vec!["t".to_string()];
-        h.extend(names.iter().cloned());
-        self.out.write_record(&h)?;
-        if let Some(e) = &mut self.events {
-            e.write_record(["t", "component", "event", "direction"])?;
-        }
-        Ok(())
-    }
-    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
-        self.row.clear();
-        self.row.push(format!("{t:.9}"));
-        self.row.extend(values.iter().map(|v| format!("{v:.12e}")));
-        self.out.write_record(&self.row)?;
-        if self.last_flush.elapsed() >= std::time::Duration::from_secs(1) {
-            self.flush_now()?;
-        }
-        Ok(())
-    }
-    fn event(&mut self, e: &Event) -> std::io::Result<()> {
-        if let Some(w) = &mut self.events {
-            let dir = match e.direction {
-                1 => "rising",
-                -1 => "falling",
-                _ => "time",
-            };
-            w.write_record([format!("{:.12}", e.t), e.component.clone(), e.event.clone(), dir.to_string()])?;
-        }
-        Ok(())
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        self.flush_now()
-    }
+/// A results file named `*.mat` (any case) is a MAT file; anything else is CSV.
+fn is_mat(p: &Path) -> bool {
+    p.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("mat"))
 }
 
 fn partial_path(p: &Path) -> PathBuf {
@@ -119,18 +66,24 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
         )
     });
     let partial = partial_path(&out);
-    let open = |p: &Path| -> Result<csv::Writer<BufWriter<File>>, String> {
-        File::create(p)
-            .map(|f| csv::Writer::from_writer(BufWriter::new(f)))
-            .map_err(|e| format!("cannot write `{}`: {e}", p.display()))
+    let create = |p: &Path| -> Result<BufWriter<File>, String> {
+        File::create(p).map(BufWriter::new).map_err(|e| format!("cannot write `{}`: {e}", p.display()))
     };
-    let mut sink = match (open(&partial), a.events.as_deref().map(open).transpose()) {
-        (Ok(out), Ok(events)) => CsvSink::new(out, events),
+    let (file, events) = match (create(&partial), a.events.as_deref().map(create).transpose()) {
+        (Ok(file), Ok(events)) => (file, events),
         (Err(e), _) | (_, Err(e)) => {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_IO);
         }
     };
+    let mut results: Box<dyn Sink> = if is_mat(&out) {
+        let what =
+            format!("Created by: Kirchhoff {}, simulate {}", env!("CARGO_PKG_VERSION"), a.model.display());
+        Box::new(MatSink::new(file, what))
+    } else {
+        Box::new(CsvSink::new(file))
+    };
+    let mut events = events.map(EventCsv::new);
     // SIGINT and SIGTERM end the run cleanly at the next step: the partial file is complete up
     // to the last output time and the exit code is 130.
     let interrupt = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -141,11 +94,12 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
     }
     opts.interrupt = Some(interrupt);
     let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
-    let result = match memory.as_mut() {
-        Some(mem) => solver::simulate(dae, &opts, &mut Tee { first: &mut sink, second: mem }),
-        None => solver::simulate(dae, &opts, &mut sink),
-    };
-    drop(sink);
+    let mut sinks: Vec<&mut dyn Sink> = vec![results.as_mut()];
+    sinks.extend(events.as_mut().map(|e| e as &mut dyn Sink));
+    sinks.extend(memory.as_mut().map(|m| m as &mut dyn Sink));
+    let result = solver::simulate(dae, &opts, &mut Fanout(sinks));
+    drop(results);
+    drop(events);
     match result {
         Ok(s) => {
             if !a.quiet {
@@ -237,31 +191,6 @@ fn print_summary(
         compile.as_secs_f64() * 1e3,
         s.wall.as_secs_f64() * 1e3
     );
-}
-
-/// Sends the run to two sinks: the CSV file and memory (for the plot).
-struct Tee<'a> {
-    first: &'a mut dyn Sink,
-    second: &'a mut dyn Sink,
-}
-
-impl Sink for Tee<'_> {
-    fn header(&mut self, names: &[String], units: &[String]) -> std::io::Result<()> {
-        self.first.header(names, units)?;
-        self.second.header(names, units)
-    }
-    fn row(&mut self, t: f64, values: &[f64]) -> std::io::Result<()> {
-        self.first.row(t, values)?;
-        self.second.row(t, values)
-    }
-    fn event(&mut self, e: &Event) -> std::io::Result<()> {
-        self.first.event(e)?;
-        self.second.event(e)
-    }
-    fn finish(&mut self) -> std::io::Result<()> {
-        self.first.finish()?;
-        self.second.finish()
-    }
 }
 
 fn plot_outputs(path: &Path, model: &Path, mem: &solver::Memory, quiet: bool) -> ExitCode {

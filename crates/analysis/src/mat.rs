@@ -41,8 +41,26 @@ const NAME_LENGTH_MAX: usize = 63;
 
 /// MATLAB's keywords (`iskeyword`): valid identifiers that cannot name a variable.
 const KEYWORDS: [&str; 20] = [
-    "break", "case", "catch", "classdef", "continue", "else", "elseif", "end", "for", "function", "global",
-    "if", "otherwise", "parfor", "persistent", "return", "spmd", "switch", "try", "while",
+    "break",
+    "case",
+    "catch",
+    "classdef",
+    "continue",
+    "else",
+    "elseif",
+    "end",
+    "for",
+    "function",
+    "global",
+    "if",
+    "otherwise",
+    "parfor",
+    "persistent",
+    "return",
+    "spmd",
+    "switch",
+    "try",
+    "while",
 ];
 
 /// A run's results, column by column, as [`write_results`] lays them out.
@@ -140,7 +158,13 @@ pub fn write_header<W: Write>(w: &mut W, description: &str) -> io::Result<()> {
 }
 
 /// A real `rows×cols` double matrix named `name`; `data` in column-major order.
-pub fn write_double<W: Write>(w: &mut W, name: &str, rows: usize, cols: usize, data: &[f64]) -> io::Result<()> {
+pub fn write_double<W: Write>(
+    w: &mut W,
+    name: &str,
+    rows: usize,
+    cols: usize,
+    data: &[f64],
+) -> io::Result<()> {
     assert_eq!(data.len(), rows * cols, "{name}: {rows}×{cols} needs {} values", rows * cols);
     let real = 8 + 8 * data.len();
     matrix_start(w, MX_DOUBLE_CLASS, &[rows, cols], name, real)?;
@@ -219,7 +243,9 @@ fn pad<W: Write>(w: &mut W, n: usize) -> io::Result<()> {
 }
 
 fn too_large(what: &str) -> io::Error {
-    io::Error::other(format!("{what} is too large for a Level 5 MAT-file (4 GiB per variable); write CSV instead"))
+    io::Error::other(format!(
+        "{what} is too large for a Level 5 MAT-file (4 GiB per variable); write CSV instead"
+    ))
 }
 
 #[cfg(test)]
@@ -286,8 +312,10 @@ mod tests {
 
     #[test]
     fn names_made_valid_and_unique() {
-        let names: Vec<String> =
-            ["P1", "cylinder_a.p", "2nd", "end", "t", "a.b", "a_b", "Ω", "_x"].iter().map(|s| s.to_string()).collect();
+        let names: Vec<String> = ["P1", "cylinder_a.p", "2nd", "end", "t", "a.b", "a_b", "Ω", "_x"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         assert_eq!(
             matlab_names(&names, &RESERVED),
             ["P1", "cylinder_a_p", "x2nd", "xEnd", "t_2", "a_b", "a_b_2", "x_", "x_x"]
@@ -300,7 +328,12 @@ mod tests {
 
     #[test]
     fn columns_must_match_t() {
-        let r = MatResults { names: vec!["x".into()], units: vec!["m".into()], t: vec![0.0], ..Default::default() };
+        let r = MatResults {
+            names: vec!["x".into()],
+            units: vec!["m".into()],
+            t: vec![0.0],
+            ..Default::default()
+        };
         assert!(write_results(Vec::new(), &r, "").is_err());
     }
 }

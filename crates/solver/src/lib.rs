@@ -72,7 +72,13 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         final_state: None,
     };
     let result = run::solve(dae, ls, opts, sink, &mut summary);
-    let _ = sink.finish();
+    // A sink that writes at the end (a MAT file) fails here: that fails a run that had succeeded;
+    // a run that had already failed keeps its first error.
+    let finished = sink.finish();
+    let result = match (result, finished) {
+        (Ok(stats), Err(e)) => Err((SolveError::Io(e), Some(stats))),
+        (r, _) => r,
+    };
     summary.wall = wall0.elapsed();
     match result {
         Ok(stats) => {

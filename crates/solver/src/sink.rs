@@ -12,7 +12,8 @@ pub trait Sink {
     fn event(&mut self, _e: &Event) -> std::io::Result<()> {
         Ok(())
     }
-    /// The run ended (successfully or not): flush.
+    /// The run ended (successfully or not): flush, or write what was buffered. An error here fails
+    /// a run that had succeeded ([`SolveError::Io`](crate::SolveError::Io)).
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
     }
