@@ -1,7 +1,7 @@
 //! `simulate -o NAME.mat` through the real binary, read back by `scipy.io.loadmat` in the
 //! environment `scripts/setup` makes: the RC charge against its closed form, the variables'
-//! MATLAB names with the original names and units beside them, the events, and an interrupted
-//! run's partial file.
+//! MATLAB names with the original names and units beside them, the events, an interrupted run's
+//! partial file, and a sink that fails when the run ends (where a MAT file is written).
 
 mod common;
 
@@ -213,4 +213,41 @@ fn an_interrupted_run_leaves_a_valid_mat_file() {
     }
     let last = t.last().unwrap();
     assert!(stderr.contains(&format!("results up to t = {last:.9} s")), "{stderr}");
+}
+
+/// A sink that takes every row and fails when the run ends, as a MAT file on a full disk would.
+struct FailsAtFinish(usize);
+
+impl kirchhoff::solver::Sink for FailsAtFinish {
+    fn header(&mut self, _names: &[String], _units: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn row(&mut self, _t: f64, _values: &[f64]) -> std::io::Result<()> {
+        self.0 += 1;
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Err(std::io::Error::other("disk full"))
+    }
+}
+
+/// The solver used to drop the error of a sink's `finish` and report success: a MAT file that
+/// could not be written would have been a successful run without results. models/rc.ron writes
+/// its 501 rows (0 to 5 s every 10 ms), then the run fails with the sink's error.
+#[test]
+fn regression_a_sink_failing_at_finish_fails_the_run() {
+    let path = common::repo_path("models/rc.ron");
+    let nl = kirchhoff::parse("rc.ron", &std::fs::read_to_string(&path).unwrap()).expect("parses");
+    let dae = kirchhoff::compiler::compile(&nl).expect("compiles");
+    let mut sink = FailsAtFinish(0);
+    let r =
+        kirchhoff::solver::simulate(dae, &kirchhoff::solver::Options::new(nl.simulation.clone()), &mut sink);
+    let f = r.expect_err("the sink's finish failed");
+    assert!(
+        matches!(&f.error, kirchhoff::solver::SolveError::Io(e) if e.to_string() == "disk full"),
+        "{}",
+        f.error
+    );
+    assert_eq!(sink.0, 501);
+    assert_eq!(f.summary.rows, 501);
 }
