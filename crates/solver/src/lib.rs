@@ -76,7 +76,13 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
     let wall0 = Instant::now();
     let ls = opts.linear_solver_for(dae.n);
     let (result, mut summary) = run::solve(dae, ls, opts.clone(), Box::new(&mut *sink));
-    let _ = sink.finish();
+    // A sink that writes at the end (a MAT file) fails here: that fails a run that had succeeded;
+    // a run that had already failed keeps its first error.
+    let finished = sink.finish();
+    let result = match (result, finished) {
+        (Ok(stats), Err(e)) => Err((SolveError::Io(e), Some(stats))),
+        (r, _) => r,
+    };
     summary.wall = wall0.elapsed();
     match result {
         Ok(stats) => {

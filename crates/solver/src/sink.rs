@@ -17,7 +17,8 @@ pub trait Sink {
     fn wants_rows(&self) -> bool {
         true
     }
-    /// The run ended (successfully or not): flush.
+    /// The run ended (successfully or not): flush, or write what was buffered. An error here fails
+    /// a run that had succeeded ([`SolveError::Io`](crate::SolveError::Io)).
     fn finish(&mut self) -> std::io::Result<()> {
         Ok(())
     }
