@@ -116,7 +116,8 @@ fn the_command_line_lists_and_sets_the_inputs() {
     let dir = std::env::temp_dir().join(format!("kirchhoff_inputs_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("rc_input.ron");
-    std::fs::write(&file, RC.replace("    simulation:", "    parameters: [\"r.r\"],\n    simulation:")).unwrap();
+    std::fs::write(&file, RC.replace("    simulation:", "    parameters: [\"r.r\"],\n    simulation:"))
+        .unwrap();
     let out = Command::new(BIN).arg("check").arg(&file).output().expect("run kirchhoff");
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
