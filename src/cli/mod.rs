@@ -17,12 +17,14 @@ use crate::solver;
 mod check;
 mod compare;
 mod components;
+mod export_fmu;
 mod linearize;
 mod overrides;
 mod simulate;
 mod sinks;
 
 pub use compare::CompareArgs;
+pub use export_fmu::ExportFmuArgs;
 pub use linearize::LinearizeArgs;
 use overrides::RunOverrides;
 use simulate::SimulateArgs;
@@ -95,6 +97,9 @@ pub enum Command {
     /// Linearize a model at an operating point: A, B, C, D, its modes, frequency response and
     /// loop margins.
     Linearize(LinearizeArgs),
+    /// Export a model as an FMI 2.0 FMU (Model Exchange and/or Co-Simulation) for Simulink,
+    /// OpenModelica, FMPy and other importers.
+    ExportFmu(ExportFmuArgs),
     /// Compile a model without solving and print its structure.
     Check {
         /// Model file (RON).
@@ -143,6 +148,7 @@ pub fn main(cli: Cli) -> ExitCode {
         }
         Command::Compare(args) => compare::compare(&args),
         Command::Linearize(args) => linearize::linearize(&args),
+        Command::ExportFmu(args) => export_fmu::export_fmu(&args),
         Command::Check { model } => check::check(&model),
         Command::Components { name } => components::components(name.as_deref()),
         Command::Generate { kind, n, output } => generate(kind, n, output.as_deref()),

@@ -50,9 +50,8 @@ impl Session {
     /// input may change there ([`Session::input_changed`]).
     pub fn start(dae: Dae, opts: Options, stop_at_points: bool) -> Result<Session, Box<Failure>> {
         let ls = opts.linear_solver_for(dae.n);
-        let mut opts = opts;
-        // A session's output is on request: no sampling grid.
-        opts.settings.output_step = None;
+        // The output step stays in the options although no rows are written: IDA's first step
+        // after each (re-)initialisation is aimed at it, as in `simulate`.
         let summary = new_summary(dae.n, ls, opts.settings.start);
         let run = Run::new(dae, ls, opts, Box::new(NoRows), summary)
             .map_err(|((error, _), summary)| Box::new(Failure { error, summary }))?;
