@@ -3,10 +3,16 @@
 //!
 //! It is [`crate::simulate`]'s run loop, stopped at the times the caller asks for instead of
 //! running to the stop time: the same consistent initialisation, event location, restarts and
-//! time events. Without inputs the steps are exactly [`crate::simulate`]'s (IDA may step past a
-//! communication point, and the values there are interpolated and projected as `simulate`'s
-//! rows are); with inputs IDA stops at every communication point, where an input that changed
-//! is a time event: the run restarts there with the new value.
+//! time events. IDA stops at every communication point (its stop time; its step history goes
+//! on), where the values are IDA's own, made consistent and turned into outputs as `simulate`'s
+//! rows are. An input that changed there is a time event: the run restarts with the new value.
+//!
+//! Letting IDA step past a communication point, as `simulate` steps past its output times, would
+//! give `simulate`'s steps exactly; but a switch located beyond the point restarts IDA there, and
+//! the solution between the point and the switch, which the next communication point may need,
+//! is then gone. The stops cost few steps where IDA's own steps are shorter than the
+//! communication step (the EHA: about four steps per millisecond), and the results agree with
+//! `simulate`'s to the solution's own error.
 
 use kirchhoff_compiler::Dae;
 use sundials_wrapper::Stats;
@@ -35,8 +41,6 @@ impl Sink for NoRows {
 /// A run that advances on request (see the module documentation).
 pub struct Session {
     run: Run<'static>,
-    /// Whether IDA must stop at every communication point (the model has inputs).
-    stop_at_points: bool,
     /// The time the caller has reached, and the values there.
     t: f64,
     here: RowBuffers,
@@ -46,9 +50,7 @@ pub struct Session {
 
 impl Session {
     /// Starts a session of `dae` at the options' start time: consistent initial values and modes.
-    /// `stop_at_points`: IDA stops at every time [`Session::advance`] is asked for, so that an
-    /// input may change there ([`Session::input_changed`]).
-    pub fn start(dae: Dae, opts: Options, stop_at_points: bool) -> Result<Session, Box<Failure>> {
+    pub fn start(dae: Dae, opts: Options) -> Result<Session, Box<Failure>> {
         let ls = opts.linear_solver_for(dae.n);
         // The output step stays in the options although no rows are written: IDA's first step
         // after each (re-)initialisation is aimed at it, as in `simulate`.
@@ -56,7 +58,7 @@ impl Session {
         let run = Run::new(dae, ls, opts, Box::new(NoRows), summary)
             .map_err(|((error, _), summary)| Box::new(Failure { error, summary }))?;
         let t = run.t;
-        let mut s = Session { run, stop_at_points, t, here: RowBuffers::default(), failed: None };
+        let mut s = Session { run, t, here: RowBuffers::default(), failed: None };
         let r = s.run.initialise();
         s.check(r)?;
         s.values_here();
@@ -115,7 +117,7 @@ impl Session {
         if t_to > settings.stop {
             settings.stop = t_to;
         }
-        let r = if self.run.t < t_to { self.run.advance_to(t_to, self.stop_at_points) } else { Ok(()) };
+        let r = self.run.advance_to(t_to, true);
         self.check(r)?;
         self.t = t_to;
         self.values_here();
@@ -141,8 +143,8 @@ impl Session {
         Ok(())
     }
 
-    /// The values at the time reached: IDA's own where it stands there, else interpolated, then
-    /// made consistent and the outputs computed as `simulate` does for its rows.
+    /// The values at the time reached: IDA's own, made consistent and the outputs computed as
+    /// `simulate` does for its rows.
     fn values_here(&mut self) {
         let t = self.t;
         let mut row = std::mem::take(&mut self.here);
@@ -150,14 +152,9 @@ impl Session {
         row.vals.resize(self.dae().outputs.len(), 0.0);
         row.y.resize(n, 0.0);
         row.yp.resize(n, 0.0);
-        if self.run.t == t {
-            row.y.copy_from_slice(self.run.ida.y());
-            row.yp.copy_from_slice(self.run.ida.yp());
-        } else {
-            let ok =
-                self.run.ida.dky(t, 0, &mut row.y).is_ok() && self.run.ida.dky(t, 1, &mut row.yp).is_ok();
-            debug_assert!(ok, "t lies within IDA's last step");
-        }
+        // IDA stands at `t` (its stop time), or at the restart there.
+        row.y.copy_from_slice(self.run.ida.y());
+        row.yp.copy_from_slice(self.run.ida.yp());
         self.run.outputs_at(t, &mut row);
         self.here = row;
     }
