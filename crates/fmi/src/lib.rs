@@ -20,6 +20,10 @@
 #![allow(unsafe_code)]
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
+// The entry points are the FMI 2.0 ABI, called from C: their pointer arguments follow the
+// standard's contract (each dereference is checked for null and commented), and marking them
+// `unsafe fn` would change nothing for a C caller.
+#![allow(clippy::not_unsafe_ptr_arg_deref)]
 
 use std::collections::HashSet;
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -28,7 +32,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use fmi_sys::fmi2::*;
-use kirchhoff_fmu::{Instance, Interface, Phase};
+use kirchhoff_fmu::{Instance, Interface};
 
 const OK: fmi2Status = fmi2Status_fmi2OK;
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
@@ -185,7 +189,7 @@ fn resource_path(uri: &str) -> Result<PathBuf, String> {
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() + 0 && i + 2 <= bytes.len() - 1 {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
             if let Ok(b) = u8::from_str_radix(&rest[i + 1..i + 3], 16) {
                 out.push(b);
                 i += 3;
@@ -492,178 +496,8 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
     unsupported(c, "fmi2GetDirectionalDerivative")
 }
 
-// ----- Model Exchange ----------------------------------------------------------------------
-
-#[no_mangle]
-pub extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2EnterEventMode", |comp| comp.instance.enter_event_mode())
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status {
-    with(c, "fmi2NewDiscreteStates", |comp| {
-        let out = slice_mut(info, 1)?;
-        let e = comp.instance.new_discrete_states()?;
-        out[0] = fmi2EventInfo {
-            newDiscreteStatesNeeded: boolean(e.new_discrete_states_needed),
-            terminateSimulation: boolean(e.terminate_simulation),
-            nominalsOfContinuousStatesChanged: 0,
-            valuesOfContinuousStatesChanged: boolean(e.values_of_continuous_states_changed),
-            nextEventTimeDefined: boolean(e.next_event_time.is_some()),
-            nextEventTime: e.next_event_time.unwrap_or(0.0),
-        };
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
-    with(c, "fmi2EnterContinuousTimeMode", |comp| comp.instance.enter_continuous_time_mode())
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2CompletedIntegratorStep(
-    c: fmi2Component,
-    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-    enterEventMode: *mut fmi2Boolean,
-    terminateSimulation: *mut fmi2Boolean,
-) -> fmi2Status {
-    with(c, "fmi2CompletedIntegratorStep", |comp| {
-        let (enter, terminate) = (slice_mut(enterEventMode, 1)?, slice_mut(terminateSimulation, 1)?);
-        enter[0] = boolean(comp.instance.completed_integrator_step()?);
-        terminate[0] = 0;
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
-    with(c, "fmi2SetTime", |comp| comp.instance.set_time(time))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, nx: usize) -> fmi2Status {
-    with(c, "fmi2SetContinuousStates", |comp| comp.instance.set_continuous_states(slice(x, nx)?))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetDerivatives(c: fmi2Component, dx: *mut fmi2Real, nx: usize) -> fmi2Status {
-    with(c, "fmi2GetDerivatives", |comp| comp.instance.get_derivatives(slice_mut(dx, nx)?))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetEventIndicators(c: fmi2Component, g: *mut fmi2Real, ni: usize) -> fmi2Status {
-    with(c, "fmi2GetEventIndicators", |comp| comp.instance.get_event_indicators(slice_mut(g, ni)?))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, nx: usize) -> fmi2Status {
-    with(c, "fmi2GetContinuousStates", |comp| comp.instance.get_continuous_states(slice_mut(x, nx)?))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetNominalsOfContinuousStates(
-    c: fmi2Component,
-    x: *mut fmi2Real,
-    nx: usize,
-) -> fmi2Status {
-    with(c, "fmi2GetNominalsOfContinuousStates", |comp| comp.instance.nominals(slice_mut(x, nx)?))
-}
-
-// ----- Co-Simulation -----------------------------------------------------------------------
-
-#[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
-) -> fmi2Status {
-    unsupported(c, "fmi2SetRealInputDerivatives")
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
-    c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
-) -> fmi2Status {
-    unsupported(c, "fmi2GetRealOutputDerivatives")
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2DoStep(
-    c: fmi2Component,
-    currentCommunicationPoint: fmi2Real,
-    communicationStepSize: fmi2Real,
-    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
-) -> fmi2Status {
-    with(c, "fmi2DoStep", |comp| comp.instance.do_step(currentCommunicationPoint, communicationStepSize))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    // fmi2DoStep never returns fmi2Pending: there is no step to cancel.
-    with(c, "fmi2CancelStep", |_| Err("no asynchronous step is running".into()))
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetStatus(c: fmi2Component, _s: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
-    with(c, "fmi2GetStatus", |comp| {
-        let out = slice_mut(value, 1)?;
-        out[0] = if comp.instance.phase() == Phase::Error { ERROR } else { OK };
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetRealStatus(c: fmi2Component, s: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
-    with(c, "fmi2GetRealStatus", |comp| {
-        let out = slice_mut(value, 1)?;
-        if s != fmi2StatusKind_fmi2LastSuccessfulTime {
-            return Err(format!("status kind {s} has no real value"));
-        }
-        out[0] = comp.instance.last_successful_time().ok_or("no step has been taken")?;
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(
-    c: fmi2Component,
-    _s: fmi2StatusKind,
-    _v: *mut fmi2Integer,
-) -> fmi2Status {
-    unsupported(c, "fmi2GetIntegerStatus")
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetBooleanStatus(
-    c: fmi2Component,
-    s: fmi2StatusKind,
-    value: *mut fmi2Boolean,
-) -> fmi2Status {
-    with(c, "fmi2GetBooleanStatus", |_| {
-        let out = slice_mut(value, 1)?;
-        if s != fmi2StatusKind_fmi2Terminated {
-            return Err(format!("status kind {s} has no boolean value"));
-        }
-        out[0] = 0;
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(
-    c: fmi2Component,
-    _s: fmi2StatusKind,
-    _v: *mut fmi2String,
-) -> fmi2Status {
-    unsupported(c, "fmi2GetStringStatus")
-}
+mod co_simulation;
+mod model_exchange;
 
 /// Keeps `c_void` in use for the documentation's `fmi2Component` type alias.
 #[allow(dead_code)]

@@ -6,7 +6,8 @@
 //! | `structure` | the outputs' and derivatives' dependencies, from the compiler's pattern |
 //! | `description` | `modelDescription.xml`, the GUID |
 //! | `archive` | the `.fmu` zip file |
-//! | `instance` | one instance behind the C functions: FMI's state machine, Model Exchange, Co-Simulation |
+//! | `instance` | one instance behind the C functions: FMI's state machine, Co-Simulation |
+//! | `me` | Model Exchange: derivatives from the states, the event iteration |
 //!
 //! The C functions themselves (`fmi2Instantiate` and the rest) are in `kirchhoff-fmi`, the
 //! shared object every FMU carries; this crate has no `unsafe`.
@@ -15,6 +16,7 @@
 mod archive;
 mod description;
 mod instance;
+mod me;
 mod structure;
 mod variables;
 
