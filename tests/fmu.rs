@@ -171,19 +171,20 @@ fn eha_model_exchange_under_cvode() {
     assert!(run.events >= 1, "the command step at 0.1 s is an event");
 }
 
-/// The duty cycle as Model Exchange: FMPy must see the valve events through the event
-/// indicators. CVode's root finding sees a sign change only at its steps' ends, where
-/// `simulate` also scans inside the steps, so it may miss a valve that opens and closes within
-/// one step: at least 95 % of simulate's events (the count reached is in docs/fmu.md).
+/// The duty cycle as Model Exchange: FMPy's CVode must see every valve event through the event
+/// indicators. At rtol 1e-10 its steps are short enough that no check-valve opening closes again
+/// within one of them (CVode compares the indicators' signs at its step ends; `simulate` also
+/// scans inside each step): all of simulate's events, and x within the same 1e-7 m.
 #[test]
-fn duty_cycle_model_exchange_sees_the_valve_events() {
+fn duty_cycle_model_exchange_sees_every_valve_event() {
     let dir = scratch("duty-me");
     let fmu = export("eha_duty", &dir, "me");
-    let run = fmpy(&fmu, "ME", &["--rtol", "1e-8", "--step", "1e-3"]);
+    let run = fmpy(&fmu, "ME", &["--rtol", "1e-10", "--step", "1e-3"]);
     assert_eq!(run.problems, 0);
-    let (_, _, events) = simulate("eha_duty", &dir);
-    assert!(run.events * 100 >= events * 95, "{} of {events} events", run.events);
-    assert!(run.events <= events + 2, "{} events, simulate logs {events}", run.events);
+    let (h, rows, events) = simulate("eha_duty", &dir);
+    assert_eq!(run.events, events, "events logged by the FMU under FMPy's CVode vs simulate's");
+    let (dx, _) = max_diff((&h, &rows), (&run.header, &run.rows), "x");
+    assert!(dx < 1e-7, "max |Δx| = {dx:e} m");
 }
 
 /// The FMU needs nothing installed but the C library: `ldd` of its binary lists no SUNDIALS,

@@ -23,12 +23,35 @@ pub(crate) struct Me {
 }
 
 /// Whether a surface that was at `a` and is at `g` has crossed zero, and in which direction: a
-/// sign change, or reaching exactly zero from a side.
+/// sign change, reaching exactly zero from a side, or leaving an exact zero. The last is the
+/// solver's rule too (`left_zero` in the run loop): a surface sits exactly at zero after the
+/// event that switched on it (a root located on the boundary), and a valve that opened there and
+/// whose pressure falls back within the importer's next step must close when it leaves zero on
+/// the negative side; left on the side its mode already has, nothing switches.
 pub(crate) fn crossing(a: f64, g: f64) -> Option<Direction> {
     match (a, g) {
         (a, g) if a < 0.0 && g >= 0.0 => Some(Direction::Rising),
         (a, g) if a > 0.0 && g <= 0.0 => Some(Direction::Falling),
+        (a, g) if a == 0.0 && g > 0.0 => Some(Direction::Rising),
+        (a, g) if a == 0.0 && g < 0.0 => Some(Direction::Falling),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::crossing;
+    use kirchhoff_model::Direction;
+
+    /// Sign changes, reaching zero and leaving zero, as the solver's run loop counts them.
+    #[test]
+    fn crossings() {
+        assert_eq!(crossing(-1.0, 1.0), Some(Direction::Rising));
+        assert_eq!(crossing(1.0, -1.0), Some(Direction::Falling));
+        assert_eq!(crossing(-1.0, 0.0), Some(Direction::Rising));
+        assert_eq!(crossing(0.0, -2.6e-6), Some(Direction::Falling));
+        assert_eq!(crossing(0.0, 0.0), None);
+        assert_eq!(crossing(1.0, 2.0), None);
     }
 }
 
