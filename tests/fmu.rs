@@ -90,6 +90,11 @@ fn fmpy(fmu: &Path, kind: &str, extra: &[&str]) -> FmpyRun {
 
 /// `kirchhoff simulate models/MODEL.ron`: the results and the number of events.
 fn simulate(model: &str, dir: &Path) -> (Vec<String>, Vec<Vec<f64>>, usize) {
+    simulate_with(model, dir, &[])
+}
+
+/// The same with `--set` assignments.
+fn simulate_with(model: &str, dir: &Path, set: &[&str]) -> (Vec<String>, Vec<Vec<f64>>, usize) {
     let csv = dir.join(format!("{model}.sim.csv"));
     let events = dir.join(format!("{model}.events.csv"));
     let out = Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
@@ -97,6 +102,7 @@ fn simulate(model: &str, dir: &Path) -> (Vec<String>, Vec<Vec<f64>>, usize) {
         .arg(&csv)
         .arg("--events")
         .arg(&events)
+        .args(set.iter().flat_map(|a| ["--set", a]))
         .current_dir(repo_path(""))
         .output()
         .unwrap();
@@ -219,6 +225,26 @@ fn the_plants_interface_in_the_model_description() {
     for o in ["x", "v", "i", "omega", "P1", "P2", "Pac"] {
         assert!(out.lines().any(|l| l.starts_with(&format!("{o} output continuous"))), "{o}: {out}");
     }
+}
+
+/// A parameter and an input set from outside before initialisation: the plant under a held
+/// U = 10 V with a bulk modulus of 8e8 Pa, as FMPy's start values, is the plant simulated by
+/// `kirchhoff simulate --set U.start=10 --set cylinder.bulk_modulus=8e8` (the same equations,
+/// the same events — the piston runs into its end stop — within the solution's error).
+#[test]
+fn parameters_and_inputs_set_from_outside() {
+    let dir = scratch("plant-set");
+    let fmu = export("eha_plant", &dir, "cs");
+    let run = fmpy(&fmu, "CS", &["--step", "1e-3", "--set", "U=10", "--set", "cylinder.bulk_modulus=8e8"]);
+    assert_eq!(run.problems, 0);
+    let (h, rows, events) = simulate_with("eha_plant", &dir, &["U.start=10", "cylinder.bulk_modulus=8e8"]);
+    assert_eq!(run.events, events);
+    let (dx, n) = max_diff((&h, &rows), (&run.header, &run.rows), "x");
+    assert_eq!(n, 2001);
+    assert!(dx < 1e-7, "max |Δx| = {dx:e} m");
+    // The run is not the file's: with the defaults (U = 0 V) the plant stays at rest.
+    let x_end = run.rows.last().unwrap()[run.header.iter().position(|n| n == "x").unwrap()];
+    assert!(x_end.abs() > 1e-3, "x(2 s) = {x_end}");
 }
 
 /// The paper's integration experiment: the plant as a Co-Simulation FMU, the controller

@@ -1,6 +1,6 @@
 """Runs an FMU with FMPy (the Modelica Association's reference Python FMI tool) for the tests.
 
-usage: fmpy_run.py FMU ME|CS OUT.csv [--rtol R] [--step H]
+usage: fmpy_run.py FMU ME|CS OUT.csv [--rtol R] [--step H] [--set NAME=VALUE]...
 
 Validates the FMU (fmpy.validation.validate_fmu), simulates it over its default experiment with
 FMPy's own master: CVode for Model Exchange at relative tolerance R, fmi2DoStep every H seconds for
@@ -22,6 +22,7 @@ ap.add_argument("kind", choices=["ME", "CS"])
 ap.add_argument("out")
 ap.add_argument("--rtol", type=float, default=None)
 ap.add_argument("--step", type=float, default=1e-3)
+ap.add_argument("--set", action="append", default=[], help="a start value NAME=VALUE (SI)")
 args = ap.parse_args()
 
 problems = validate_fmu(args.fmu)
@@ -42,6 +43,7 @@ result = simulate_fmu(
     relative_tolerance=args.rtol,
     output_interval=args.step,
     output=outputs,
+    start_values={k: float(v) for k, v in (a.split("=", 1) for a in args.set)},
     debug_logging=True,
     logger=logger,
 )
