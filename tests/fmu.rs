@@ -230,7 +230,8 @@ fn the_plants_interface_in_the_model_description() {
 /// A parameter and an input set from outside before initialisation: the plant under a held
 /// U = 10 V with a bulk modulus of 8e8 Pa, as FMPy's start values, is the plant simulated by
 /// `kirchhoff simulate --set U.start=10 --set cylinder.bulk_modulus=8e8` (the same equations,
-/// the same events — the piston runs into its end stop — within the solution's error).
+/// no events: the piston moves 9.7 mm in 2 s, short of its 40 mm stop — within the solution's
+/// error).
 #[test]
 fn parameters_and_inputs_set_from_outside() {
     let dir = scratch("plant-set");
