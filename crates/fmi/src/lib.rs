@@ -57,9 +57,15 @@ fn register(p: *mut Component) {
     live.get_or_insert_with(HashSet::new).insert(p as usize);
 }
 
+/// Removes `p`; the set itself goes with the last instance, so that a library unloaded with no
+/// instance left holds no allocation in its static memory (which dlclose would leak).
 fn unregister(p: *mut Component) -> bool {
     let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
-    live.get_or_insert_with(HashSet::new).remove(&(p as usize))
+    let removed = live.as_mut().is_some_and(|s| s.remove(&(p as usize)));
+    if live.as_ref().is_some_and(|s| s.is_empty()) {
+        *live = None;
+    }
+    removed
 }
 
 fn is_live(p: *mut Component) -> bool {

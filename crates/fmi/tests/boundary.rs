@@ -28,11 +28,12 @@ fn rc_co_simulation_is_the_closed_form_and_simulate() {
     }
     assert_eq!(inst.terminate(), OK);
 
-    // The closed form: the same error measure as tests/closed_form.rs (max error over the run
-    // relative to the signal's scale, 10 V), whose limit for rtol = 1e-8 is 1e-6.
+    // The closed form, with tests/closed_form.rs's error measure (the max error over the run
+    // relative to the signal's scale, 10 V): within ten times the model's rtol (1e-8), which
+    // bounds an adaptive BDF's global error here (it is 1.7e-8).
     let err = fmu_rows.iter().map(|&(t, v)| (v - 10.0 * (1.0 - (-t).exp())).abs()).fold(0.0, f64::max) / 10.0;
     eprintln!("rc CS: max |v − closed form| / 10 V = {err:.3e}");
-    assert!(err < 1e-6, "rc CS: relative error {err:.3e} against the closed form");
+    assert!(err < 1e-7, "rc CS: relative error {err:.3e} against the closed form");
 
     // simulate's CSV (13 significant digits): a model without inputs runs simulate's own steps.
     let csv = fmu.root.join("rc.csv");

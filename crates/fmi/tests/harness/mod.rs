@@ -166,6 +166,14 @@ impl Fmu {
         Fmu { lib, root: root.to_path_buf(), _tmp: None, guid, vars, resources: CString::new(uri).unwrap() }
     }
 
+    /// Drops everything but the library, which stays loaded to the end of the process (a leak
+    /// report made at exit can then name the frames inside it). The function table holds no
+    /// heap memory: nothing is lost but the mapping.
+    pub fn keep_loaded(self) {
+        let Fmu { lib, .. } = self;
+        std::mem::forget(lib);
+    }
+
     /// The raw function table, for calls made on purpose with bad arguments.
     pub fn lib(&self) -> &Fmi2Binding {
         &self.lib
