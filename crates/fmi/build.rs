@@ -65,13 +65,15 @@ fn main() {
         );
     }
     println!("cargo:rustc-link-search=native={}", dir.display());
-    // The archives once more, grouped, after everything that refers to them.
+    // The archives once more, grouped, after everything that refers to them: for the shared
+    // object, and for this crate's tests, examples and benchmarks, which the search path above
+    // gives the archives too (the benchmark runs `simulate` in its own process).
     let group: Vec<String> = ARCHIVES.iter().map(|n| format!("-l:lib{n}.a")).collect();
-    println!("cargo:rustc-cdylib-link-arg=-Wl,--start-group");
+    println!("cargo:rustc-link-arg=-Wl,--start-group");
     for a in &group {
-        println!("cargo:rustc-cdylib-link-arg={a}");
+        println!("cargo:rustc-link-arg={a}");
     }
-    println!("cargo:rustc-cdylib-link-arg=-Wl,--end-group");
+    println!("cargo:rustc-link-arg=-Wl,--end-group");
     // No debug information or local symbols in the FMU (the fmi2 entry points stay exported).
     println!("cargo:rustc-cdylib-link-arg=-Wl,--strip-all");
 }

@@ -40,8 +40,7 @@ pub fn release_dir() -> PathBuf {
 
 fn cargo(args: &[&str]) {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let status =
-        Command::new(cargo).args(args).current_dir(workspace()).status().expect("cargo runs");
+    let status = Command::new(cargo).args(args).current_dir(workspace()).status().expect("cargo runs");
     assert!(status.success(), "cargo {} failed", args.join(" "));
 }
 
@@ -159,7 +158,8 @@ impl Fmu {
         // libraries' (no constructors with preconditions); every symbol is then looked up by its
         // FMI 2.0 name and typed with the standard header's signature (fmi-sys's bindings).
         let lib = unsafe {
-            let library = libloading::Library::new(&so).unwrap_or_else(|e| panic!("dlopen {}: {e}", so.display()));
+            let library =
+                libloading::Library::new(&so).unwrap_or_else(|e| panic!("dlopen {}: {e}", so.display()));
             Fmi2Binding::from_library(library).expect("the fmi2 symbols")
         };
         let uri = format!("file://{}", root.join("resources").display());
@@ -215,7 +215,15 @@ impl Fmu {
         // SAFETY: every pointer is a NUL-terminated string or the callback struct, all alive for
         // the call (and the struct for the instance's life); the signature is the header's.
         let c = unsafe {
-            self.lib.fmi2Instantiate(name.as_ptr(), kind, guid.as_ptr(), self.resources.as_ptr(), &*callbacks, 0, 0)
+            self.lib.fmi2Instantiate(
+                name.as_ptr(),
+                kind,
+                guid.as_ptr(),
+                self.resources.as_ptr(),
+                &*callbacks,
+                0,
+                0,
+            )
         };
         (!c.is_null()).then_some(Instance { fmu: self, c, _callbacks: callbacks })
     }
@@ -241,7 +249,14 @@ impl Instance<'_> {
         let (td, sd) = (tolerance.is_some() as fmi2Boolean, stop.is_some() as fmi2Boolean);
         // SAFETY: see the impl block.
         unsafe {
-            self.fmu.lib.fmi2SetupExperiment(self.c, td, tolerance.unwrap_or(0.0), start, sd, stop.unwrap_or(0.0))
+            self.fmu.lib.fmi2SetupExperiment(
+                self.c,
+                td,
+                tolerance.unwrap_or(0.0),
+                start,
+                sd,
+                stop.unwrap_or(0.0),
+            )
         }
     }
 
