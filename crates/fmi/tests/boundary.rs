@@ -2,7 +2,7 @@
 //! object dlopened, every `fmi2…` function through its C signature (see `harness`).
 //!
 //! Each expected number comes from outside the runtime: the RC's closed form and
-//! `kirchhoff simulate`'s CSV for the same model, the EHA plant's rest state from its file
+//! `kirchhoff simulate`'s CSV for the same model (the RC, the EHA), the EHA plant's rest state from its file
 //! (2.5 MPa precharge, x = 0), a run of one instance alone.
 
 mod harness;
@@ -12,7 +12,8 @@ use std::sync::Mutex;
 use harness::*;
 
 /// The RC of models/rc.ron as Co-Simulation, stepped at its output step (10 ms): against the
-/// closed form v = 10·(1 − e^(−t/1 s)) V, and against `kirchhoff simulate`'s CSV at the same times.
+/// closed form v = 10·(1 − e^(−t/1 s)) V, and against `kirchhoff simulate`'s CSV at the same
+/// times, both to the solution's own error.
 #[test]
 fn rc_co_simulation_is_the_closed_form_and_simulate() {
     let fmu = export("models/rc.ron", "cs").open();
@@ -35,34 +36,60 @@ fn rc_co_simulation_is_the_closed_form_and_simulate() {
     eprintln!("rc CS: max |v − closed form| / 10 V = {err:.3e}");
     assert!(err < 1e-7, "rc CS: relative error {err:.3e} against the closed form");
 
-    // simulate's CSV (13 significant digits): a model without inputs runs simulate's own steps.
-    let csv = fmu.root.join("rc.csv");
-    let out = std::process::Command::new(build())
-        .args(["simulate", "--quiet"])
-        .arg(workspace().join("models/rc.ron"))
-        .arg("-o")
-        .arg(&csv)
-        .output()
-        .expect("kirchhoff simulate");
-    assert!(out.status.success(), "simulate: {}", String::from_utf8_lossy(&out.stderr));
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let rows: Vec<(f64, f64)> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let mut f = l.split(',').map(|x| x.parse::<f64>().unwrap());
-            (f.next().unwrap(), f.next().unwrap())
-        })
-        .collect();
+    // simulate's CSV (13 significant digits). The session stops IDA at every communication
+    // point (simulate steps past its output times), so the two take different steps: they agree
+    // to the solution's own error, the closed-form bound above, not to the last digit.
+    let (_, rows) = simulate_csv("models/rc.ron", &fmu.root);
+    let rows: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[1])).collect();
     assert_eq!(rows.len(), fmu_rows.len(), "simulate's rows and the FMU's communication points");
     let mut worst: f64 = 0.0;
     for (&(ts, vs), &(tf, vf)) in rows.iter().zip(&fmu_rows) {
         assert!((ts - tf).abs() < 1e-9, "times {ts} and {tf}");
-        let rel = (vs - vf).abs() / vs.abs().max(1e-300);
-        worst = worst.max(if vs == vf { 0.0 } else { rel });
-        assert!(vs == vf || rel <= 1e-12, "t = {ts}: simulate {vs:e}, FMU {vf:e} (relative {rel:.2e})");
+        worst = worst.max((vs - vf).abs() / 10.0);
     }
-    eprintln!("rc CS: max relative difference from simulate's CSV {worst:.2e}");
+    eprintln!("rc CS: max |v − simulate's v| / 10 V = {worst:.3e}");
+    assert!(worst < 1e-7, "rc CS: relative difference {worst:.3e} from simulate");
+}
+
+/// `kirchhoff simulate MODEL` into a CSV under `dir`: its header and rows (t first).
+fn simulate_csv(model: &str, dir: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let csv = dir.join("simulate.csv");
+    let out = std::process::Command::new(build())
+        .args(["simulate", "--quiet"])
+        .arg(workspace().join(model))
+        .arg("-o")
+        .arg(&csv)
+        .output()
+        .expect("kirchhoff simulate");
+    assert!(out.status.success(), "simulate {model}: {}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().expect("a header").split(',').map(str::to_string).collect();
+    let rows = lines.map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect()).collect();
+    (header, rows)
+}
+
+/// The EHA (models/eha.ron, its command step a time event at 0.1 s) as Co-Simulation with fixed
+/// 1 ms steps, the importer's time k·h: every step succeeds, across the time event too (the
+/// communication point the FMU sums from its steps lands a few ulps past it), and x agrees with
+/// `kirchhoff simulate` to the bound, 1e-7 m, at every millisecond.
+#[test]
+fn eha_co_simulation_with_fixed_steps_is_simulate() {
+    let fmu = export("models/eha.ron", "cs").open();
+    let (header, rows) = simulate_csv("models/eha.ron", &fmu.root);
+    let col = header.iter().position(|h| h == "x").expect("a column x");
+    let inst = fmu.instantiate("eha", CS).unwrap();
+    inst.initialise(2.0);
+    let x = fmu.vr("x");
+    let mut worst: f64 = (inst.real(x) - rows[0][col]).abs();
+    for k in 0..2000 {
+        assert_eq!(inst.do_step(k as f64 * 1e-3, 1e-3), OK, "fmi2DoStep {k}");
+        assert!((rows[k + 1][0] - (k + 1) as f64 * 1e-3).abs() < 1e-9, "simulate's rows every ms");
+        worst = worst.max((inst.real(x) - rows[k + 1][col]).abs());
+    }
+    eprintln!("eha CS: max |x − simulate's x| = {worst:.3e} m");
+    assert!(worst < 1e-7, "max |Δx| = {worst:e} m");
+    assert!((inst.real(x) - 0.01).abs() < 1e-5, "x(2 s) near the 10 mm command");
 }
 
 /// `steps` 1 ms steps of the EHA plant from step `k0`, reading x and P1 after each.

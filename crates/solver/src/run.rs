@@ -210,6 +210,13 @@ impl Run<'_> {
     /// step past it (as it steps past output times).
     pub(crate) fn advance_to(&mut self, t_to: f64, stop_there: bool) -> Result<(), Fail> {
         while self.t < t_to {
+            // A target within rounding of the time reached is reached: a communication point
+            // summed from fixed steps lands a few ulps past a time event the run has just
+            // restarted at, and IDA refuses so short an interval after a restart ("tout too
+            // close to t0").
+            if t_to - self.t <= 8.0 * f64::EPSILON * t_to.abs() {
+                break;
+            }
             self.check_interrupt()?;
             let target = if stop_there { self.next_target().min(t_to) } else { self.next_target() };
             self.ida.set_stop_time(target).map_err(|e| self.fail(e))?;
