@@ -6,6 +6,9 @@
 //! - (b) the exported CS FMU's shared object, dlopened, through its `fmi2…` functions: 2000
 //!   communication steps of 1 ms, each `fmi2DoStep` and `fmi2GetReal` of every output;
 //!
+//! - (c) what the FMU runs inside `fmi2DoStep`, `kirchhoff_solver::Session` advanced by 1 ms in
+//!   this process: (b) − (c) is the C boundary's share, (c) − (a) the session's;
+//!
 //! back to back, `KIRCHHOFF_BENCH_REPS` times (default 15), and prints the medians and the ratio.
 //! The target: a CS step costs no more than 1.2× the same stretch of `simulate`, i.e.
 //! (b)'s 2000 steps ≤ 1.2 × (a)'s solve. Also the runtime's size (target < 10 MB).
@@ -29,6 +32,10 @@ struct Times {
     init: Duration,
     steps: Duration,
     end: Duration,
+    /// (c): `kirchhoff_solver::Session` in this process, the 2000 advances the FMU makes.
+    session: Duration,
+    /// IDA's steps in (a) and (c).
+    ida_steps: (i64, i64),
 }
 
 fn simulate(nl: &kirchhoff_netlist::Netlist, t: &mut Times) -> f64 {
@@ -38,11 +45,31 @@ fn simulate(nl: &kirchhoff_netlist::Netlist, t: &mut Times) -> f64 {
     let opts = kirchhoff_solver::Options::new(nl.simulation.clone());
     let mut memory = kirchhoff_solver::Memory::default();
     let t0 = Instant::now();
-    kirchhoff_solver::simulate(dae, &opts, &mut memory).expect("eha.ron runs");
+    let summary = kirchhoff_solver::simulate(dae, &opts, &mut memory).expect("eha.ron runs");
     t.solve = t0.elapsed();
+    t.ida_steps.0 = summary.stats.steps;
     let x = memory.names.iter().position(|n| n == "x").expect("an output x");
     assert_eq!(memory.t.len(), 2001, "rows at every ms");
     memory.rows.last().expect("rows")[x]
+}
+
+/// What the FMU does inside `fmi2DoStep`, without the C boundary: the session advanced by 1 ms
+/// from the time it reached, 2000 times, its outputs read after each.
+fn session(nl: &kirchhoff_netlist::Netlist, t: &mut Times) -> f64 {
+    let dae = kirchhoff_compiler::compile(nl).expect("eha.ron compiles");
+    let opts = kirchhoff_solver::Options::new(nl.simulation.clone());
+    let mut s = kirchhoff_solver::Session::start(dae, opts).expect("a session");
+    let x = s.dae().outputs.iter().position(|o| o.name == "x").expect("an output x");
+    let mut sum = 0.0;
+    let t0 = Instant::now();
+    for _ in 0..2000 {
+        s.advance(s.time() + 1e-3).expect("advance");
+        sum += s.outputs()[x];
+    }
+    t.session = t0.elapsed();
+    t.ida_steps.1 = s.stats().steps;
+    std::hint::black_box(sum);
+    s.outputs()[x]
 }
 
 fn co_simulate(fmu: &harness::Fmu, vrs: &[u32], x_vr: u32, t: &mut Times) -> f64 {
@@ -94,28 +121,35 @@ fn main() {
     // One of each first (page faults, lazy initialisation), then the repetitions, alternating.
     let mut warm = Times::default();
     let (xa, xb) = (simulate(&nl, &mut warm), co_simulate(&fmu, &vrs, x_vr, &mut warm));
+    let xc = session(&nl, &mut warm);
     let runs: Vec<Times> = (0..reps)
         .map(|_| {
             let mut t = Times::default();
             simulate(&nl, &mut t);
             co_simulate(&fmu, &vrs, x_vr, &mut t);
+            session(&nl, &mut t);
             t
         })
         .collect();
     let m = |f: fn(&Times) -> Duration| median(runs.iter().map(f).collect());
     let (compile, solve, init, steps, end) =
         (m(|t| t.compile), m(|t| t.solve), m(|t| t.init), m(|t| t.steps), m(|t| t.end));
+    let session_time = m(|t| t.session);
+    let (steps_a, steps_c) = warm.ida_steps;
     let ratio = steps.as_secs_f64() / solve.as_secs_f64();
     let whole = (init + steps + end).as_secs_f64() / (compile + solve).as_secs_f64();
 
     println!("EHA (models/eha.ron), 0–2 s, {} outputs; medians of {reps} repetitions", outputs.len());
     println!("  x(2 s): simulate {xa:.12e} m, CS FMU {xb:.12e} m (difference {:.1e} m)", (xa - xb).abs());
+    assert_eq!(xb, xc, "the FMU is the session behind the C boundary");
     println!("  {:<58} {:>9}", "", "ms");
     println!("  {:<58} {:>9.2}", "(a) compile", ms(compile));
     println!("  {:<58} {:>9.2}", "(a) simulate 0–2 s (1 ms rows, Memory sink)", ms(solve));
     println!("  {:<58} {:>9.2}", "(b) fmi2Instantiate … fmi2ExitInitializationMode", ms(init));
     println!("  {:<58} {:>9.2}", "(b) 2000 × (fmi2DoStep 1 ms + fmi2GetReal of all outputs)", ms(steps));
     println!("  {:<58} {:>9.2}", "(b) fmi2Terminate + fmi2FreeInstance", ms(end));
+    println!("  {:<58} {:>9.2}", "(c) Session in-process: 2000 × (advance 1 ms + outputs)", ms(session_time));
+    println!("  IDA steps: simulate {steps_a}, session (stops at every ms) {steps_c}");
     println!("  per 1 ms step: simulate {:.2} µs, CS {:.2} µs", ms(solve) / 2.0, ms(steps) / 2.0);
     println!("  ratio CS steps / simulate: {ratio:.3} (target ≤ 1.2)");
     println!("  ratio CS whole lifecycle / (compile + simulate): {whole:.3}");
