@@ -58,7 +58,7 @@ fn simulate(nl: &kirchhoff_netlist::Netlist, t: &mut Times) -> f64 {
 fn session(nl: &kirchhoff_netlist::Netlist, t: &mut Times) -> f64 {
     let dae = kirchhoff_compiler::compile(nl).expect("eha.ron compiles");
     let opts = kirchhoff_solver::Options::new(nl.simulation.clone());
-    let mut s = kirchhoff_solver::Session::start(dae, opts).expect("a session");
+    let mut s = kirchhoff_solver::Session::start(dae, opts, false).expect("a session");
     let x = s.dae().outputs.iter().position(|o| o.name == "x").expect("an output x");
     let mut sum = 0.0;
     let t0 = Instant::now();
@@ -149,7 +149,7 @@ fn main() {
     println!("  {:<58} {:>9.2}", "(b) 2000 × (fmi2DoStep 1 ms + fmi2GetReal of all outputs)", ms(steps));
     println!("  {:<58} {:>9.2}", "(b) fmi2Terminate + fmi2FreeInstance", ms(end));
     println!("  {:<58} {:>9.2}", "(c) Session in-process: 2000 × (advance 1 ms + outputs)", ms(session_time));
-    println!("  IDA steps: simulate {steps_a}, session (stops at every ms) {steps_c}");
+    println!("  IDA steps: simulate {steps_a}, session {steps_c}");
     println!("  per 1 ms step: simulate {:.2} µs, CS {:.2} µs", ms(solve) / 2.0, ms(steps) / 2.0);
     println!("  ratio CS steps / simulate: {ratio:.3} (target ≤ 1.2)");
     println!("  ratio CS whole lifecycle / (compile + simulate): {whole:.3}");

@@ -366,7 +366,8 @@ impl Instance {
             return Err("the parameters set change the model's structure (its continuous states); an FMU keeps the structure it was exported with: export it with these values".into());
         }
         self.apply_inputs(&mut dae);
-        let session = Session::start(dae, opts).map_err(|f| f.error.to_string())?;
+        let inputs = self.vars.n_inputs > 0;
+        let session = Session::start(dae, opts, inputs).map_err(|f| f.error.to_string())?;
         self.core = Some(match self.interface {
             Interface::CoSimulation => Core::Cs(Box::new(session)),
             Interface::ModelExchange => {

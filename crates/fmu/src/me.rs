@@ -38,23 +38,6 @@ pub(crate) fn crossing(a: f64, g: f64) -> Option<Direction> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::crossing;
-    use kirchhoff_model::Direction;
-
-    /// Sign changes, reaching zero and leaving zero, as the solver's run loop counts them.
-    #[test]
-    fn crossings() {
-        assert_eq!(crossing(-1.0, 1.0), Some(Direction::Rising));
-        assert_eq!(crossing(1.0, -1.0), Some(Direction::Falling));
-        assert_eq!(crossing(-1.0, 0.0), Some(Direction::Rising));
-        assert_eq!(crossing(0.0, -2.6e-6), Some(Direction::Falling));
-        assert_eq!(crossing(0.0, 0.0), None);
-        assert_eq!(crossing(1.0, 2.0), None);
-    }
-}
-
 impl Me {
     /// Model Exchange of `dae`, starting from the session's consistent initial point and modes.
     pub(crate) fn new(mut dae: Dae, session: &Session) -> Result<Me, String> {
@@ -186,5 +169,22 @@ impl Me {
             self.solve()?;
         }
         Err(format!("at t = {} s the modes do not settle: each choice selects another", self.t))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::crossing;
+    use kirchhoff_model::Direction;
+
+    /// Sign changes, reaching zero and leaving zero, as the solver's run loop counts them.
+    #[test]
+    fn crossings() {
+        assert_eq!(crossing(-1.0, 1.0), Some(Direction::Rising));
+        assert_eq!(crossing(1.0, -1.0), Some(Direction::Falling));
+        assert_eq!(crossing(-1.0, 0.0), Some(Direction::Rising));
+        assert_eq!(crossing(0.0, -2.6e-6), Some(Direction::Falling));
+        assert_eq!(crossing(0.0, 0.0), None);
+        assert_eq!(crossing(1.0, 2.0), None);
     }
 }

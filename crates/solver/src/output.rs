@@ -9,8 +9,23 @@ use crate::error::Fail;
 use crate::run::Run;
 use crate::SolveError;
 
-/// Buffers for one row, kept across calls: rows are written after every step.
+/// What a session keeps while the run goes ([`crate::session`]): the values at the expected
+/// communication points (`next`, `next + h`, … as IDA passes them, from its interpolant before
+/// any restart), and the state at every point the rows were emitted up to (step ends, located
+/// switches) for a communication point no one expected.
 #[derive(Default)]
+pub(crate) struct Capture {
+    /// The next expected communication point and their spacing.
+    pub(crate) next: f64,
+    pub(crate) h: f64,
+    /// Values at the expected points.
+    pub(crate) rows: Vec<(f64, RowBuffers)>,
+    /// `(t, y, ẏ)` at each emitted point, in time order.
+    pub(crate) knots: Vec<(f64, Vec<f64>, Vec<f64>)>,
+}
+
+/// Buffers for one row, kept across calls: rows are written after every step.
+#[derive(Default, Clone)]
 pub(crate) struct RowBuffers {
     pub(crate) vals: Vec<f64>,
     pub(crate) y: Vec<f64>,
@@ -28,6 +43,9 @@ impl Run<'_> {
     /// where `t` is its time (`at_solution`; not so at an event located inside the last step).
     /// Without an output step, a row at every step's end (and at `t` itself when `first`).
     pub(crate) fn emit_upto(&mut self, t: f64, first: bool, at_solution: bool) -> Result<(), Fail> {
+        if self.capture.is_some() {
+            self.capture_upto(t, at_solution)?;
+        }
         if !self.sink.wants_rows() {
             self.summary.t_end = t;
             return Ok(());
@@ -46,6 +64,39 @@ impl Run<'_> {
         }
         self.out_buf = row;
         self.summary.t_end = t;
+        Ok(())
+    }
+
+    /// A session's values up to `t` (see [`Capture`]), from IDA's solution or its interpolant.
+    fn capture_upto(&mut self, t: f64, at_solution: bool) -> Result<(), Fail> {
+        let Some(mut c) = self.capture.take() else { return Ok(()) };
+        let n = self.ida.n();
+        let nout = self.ida.problem().dae.outputs.len();
+        let bad = |tk: f64| move |e| (SolveError::Ida { t: tk, source: e, hint: None }, None);
+        while c.h > 0.0 && c.next <= t {
+            let tk = c.next;
+            let mut row = RowBuffers { vals: vec![0.0; nout], y: vec![0.0; n], yp: vec![0.0; n] };
+            if at_solution && tk == t {
+                row.y.copy_from_slice(self.ida.y());
+                row.yp.copy_from_slice(self.ida.yp());
+            } else {
+                self.ida.dky(tk, 0, &mut row.y).map_err(bad(tk))?;
+                self.ida.dky(tk, 1, &mut row.yp).map_err(bad(tk))?;
+            }
+            self.outputs_at(tk, &mut row);
+            c.rows.push((tk, row));
+            c.next += c.h;
+        }
+        let (mut y, mut yp) = (vec![0.0; n], vec![0.0; n]);
+        if at_solution {
+            y.copy_from_slice(self.ida.y());
+            yp.copy_from_slice(self.ida.yp());
+        } else {
+            self.ida.dky(t, 0, &mut y).map_err(bad(t))?;
+            self.ida.dky(t, 1, &mut yp).map_err(bad(t))?;
+        }
+        c.knots.push((t, y, yp));
+        self.capture = Some(c);
         Ok(())
     }
 

@@ -58,6 +58,7 @@ impl Run<'_> {
 
     /// The loop's surfaces and the scan's history start again at `t`, IDA's current point.
     pub(crate) fn restarted_at(&mut self, t: f64) {
+        self.last_restart = t;
         self.g_prev = self.surfaces_at_solution(t);
         self.scan.seed(t, &self.g_prev);
     }

@@ -60,6 +60,10 @@ pub(crate) struct Run<'a> {
     pub(crate) out_buf: RowBuffers,
     /// Output points made consistent with the equations ([`crate::project`]), where they need it.
     pub(crate) projection: Option<Projection>,
+    /// The time of the last (re-)initialisation: IDA's interpolant reaches no further back.
+    pub(crate) last_restart: f64,
+    /// A session's captured values ([`crate::session`]); `None` in `simulate`.
+    pub(crate) capture: Option<crate::output::Capture>,
     /// Time and direction of each surface's last switch.
     pub(crate) last_switch: HashMap<usize, (f64, Direction)>,
     /// Limit surfaces already warned about.
@@ -177,6 +181,8 @@ impl<'a> Run<'a> {
             acc: Stats::default(),
             out_k: 0,
             out_buf: RowBuffers::default(),
+            capture: None,
+            last_restart: start,
             projection,
             last_switch: HashMap::default(),
             warned: Vec::new(),

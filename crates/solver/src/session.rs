@@ -3,16 +3,20 @@
 //!
 //! It is [`crate::simulate`]'s run loop, stopped at the times the caller asks for instead of
 //! running to the stop time: the same consistent initialisation, event location, restarts and
-//! time events. IDA stops at every communication point (its stop time; its step history goes
-//! on), where the values are IDA's own, made consistent and turned into outputs as `simulate`'s
-//! rows are. An input that changed there is a time event: the run restarts with the new value.
+//! time events.
 //!
-//! Letting IDA step past a communication point, as `simulate` steps past its output times, would
-//! give `simulate`'s steps exactly; but a switch located beyond the point restarts IDA there, and
-//! the solution between the point and the switch, which the next communication point may need,
-//! is then gone. The stops cost few steps where IDA's own steps are shorter than the
-//! communication step (the EHA: about four steps per millisecond), and the results agree with
-//! `simulate`'s to the solution's own error.
+//! Without inputs IDA steps past a communication point as `simulate` steps past its output
+//! times, and the values there come from its interpolant, made consistent and turned into
+//! outputs as `simulate`'s rows are: the steps are `simulate`'s, and so are the values. A switch
+//! located beyond the point restarts IDA there, and the solution between the point and the
+//! switch would be gone for the next point; so while the run goes, the values at the next points
+//! expected (the last spacing repeated: a master with a fixed step) are taken from the
+//! interpolant before any restart. A point no one expected that falls in such a stretch is
+//! interpolated (cubic Hermite) between the states at the step ends and switches around it.
+//!
+//! With inputs IDA stops at every communication point, where an input that changed is a time
+//! event: the run restarts there with the new value (and a switch beyond the point must not have
+//! changed the modes already).
 
 use kirchhoff_compiler::Dae;
 use sundials_wrapper::Stats;
@@ -41,6 +45,8 @@ impl Sink for NoRows {
 /// A run that advances on request (see the module documentation).
 pub struct Session {
     run: Run<'static>,
+    /// Whether IDA stops at every communication point (the model has inputs).
+    stop_at_points: bool,
     /// The time the caller has reached, and the values there.
     t: f64,
     here: RowBuffers,
@@ -50,7 +56,9 @@ pub struct Session {
 
 impl Session {
     /// Starts a session of `dae` at the options' start time: consistent initial values and modes.
-    pub fn start(dae: Dae, opts: Options) -> Result<Session, Box<Failure>> {
+    /// `stop_at_points`: IDA stops at every time [`Session::advance`] is asked for, so that an
+    /// input may change there ([`Session::input_changed`]).
+    pub fn start(dae: Dae, opts: Options, stop_at_points: bool) -> Result<Session, Box<Failure>> {
         let ls = opts.linear_solver_for(dae.n);
         // The output step stays in the options although no rows are written: IDA's first step
         // after each (re-)initialisation is aimed at it, as in `simulate`.
@@ -58,7 +66,7 @@ impl Session {
         let run = Run::new(dae, ls, opts, Box::new(NoRows), summary)
             .map_err(|((error, _), summary)| Box::new(Failure { error, summary }))?;
         let t = run.t;
-        let mut s = Session { run, t, here: RowBuffers::default(), failed: None };
+        let mut s = Session { run, stop_at_points, t, here: RowBuffers::default(), failed: None };
         let r = s.run.initialise();
         s.check(r)?;
         s.values_here();
@@ -117,11 +125,40 @@ impl Session {
         if t_to > settings.stop {
             settings.stop = t_to;
         }
-        let r = self.run.advance_to(t_to, true);
-        self.check(r)?;
+        let h = t_to - self.t;
+        let taken = self.take_captured(t_to);
+        if !taken {
+            if self.run.t < t_to {
+                // Expect the next points at the same spacing.
+                let capture = self.run.capture.get_or_insert_with(Default::default);
+                capture.rows.clear();
+                capture.next = t_to;
+                capture.h = h;
+                let r = self.run.advance_to(t_to, self.stop_at_points);
+                self.check(r)?;
+            }
+            if !self.take_captured(t_to) {
+                self.values_at(t_to);
+            }
+        }
         self.t = t_to;
-        self.values_here();
+        // The knots before the time reached are no longer needed but the last one.
+        if let Some(c) = self.run.capture.as_mut() {
+            let keep = c.knots.partition_point(|k| k.0 <= t_to).saturating_sub(1);
+            c.knots.drain(..keep);
+        }
         Ok(())
+    }
+
+    /// The values at `t_to` taken while the run passed it, if they were.
+    fn take_captured(&mut self, t_to: f64) -> bool {
+        let Some(c) = self.run.capture.as_mut() else { return false };
+        let close = |t: f64| (t - t_to).abs() <= 1e-12 * t_to.abs().max(1.0);
+        let Some(k) = c.rows.iter().position(|r| close(r.0)) else { return false };
+        let (_, row) = c.rows.swap_remove(k);
+        c.rows.retain(|r| r.0 > t_to);
+        self.here = row;
+        true
     }
 
     /// An input changed at the time reached: the run restarts there, as at a time event.
@@ -146,17 +183,65 @@ impl Session {
     /// The values at the time reached: IDA's own, made consistent and the outputs computed as
     /// `simulate` does for its rows.
     fn values_here(&mut self) {
-        let t = self.t;
+        self.values_at(self.t);
+    }
+
+    /// The values at `t`, which the run has reached or passed: IDA's own where it stands there,
+    /// its interpolant where `t` lies in its last step (no restart since), else cubic Hermite
+    /// interpolation between the emitted points around `t`; then made consistent and the
+    /// outputs computed.
+    fn values_at(&mut self, t: f64) {
         let mut row = std::mem::take(&mut self.here);
         let n = self.run.ida.n();
         row.vals.resize(self.dae().outputs.len(), 0.0);
         row.y.resize(n, 0.0);
         row.yp.resize(n, 0.0);
-        // IDA stands at `t` (its stop time), or at the restart there.
-        row.y.copy_from_slice(self.run.ida.y());
-        row.yp.copy_from_slice(self.run.ida.yp());
+        let (tn, h) = self.run.ida.last_interval().unwrap_or((self.run.t, 0.0));
+        let last_restart = self.run.last_restart;
+        if self.run.t == t || (t - self.run.t).abs() <= 8.0 * f64::EPSILON * t.abs() {
+            row.y.copy_from_slice(self.run.ida.y());
+            row.yp.copy_from_slice(self.run.ida.yp());
+        } else if t >= tn - h && t >= last_restart && t <= tn && self.run.t == tn {
+            let ok =
+                self.run.ida.dky(t, 0, &mut row.y).is_ok() && self.run.ida.dky(t, 1, &mut row.yp).is_ok();
+            if !ok {
+                self.hermite(t, &mut row);
+            }
+        } else {
+            self.hermite(t, &mut row);
+        }
         self.run.outputs_at(t, &mut row);
         self.here = row;
+    }
+
+    /// Cubic Hermite interpolation at `t` between the emitted points around it.
+    fn hermite(&self, t: f64, row: &mut RowBuffers) {
+        let Some(c) = self.run.capture.as_ref() else { return };
+        let k = c.knots.partition_point(|k| k.0 < t).clamp(1, c.knots.len().max(1));
+        let (Some(a), Some(b)) = (c.knots.get(k - 1), c.knots.get(k).or(c.knots.get(k - 1))) else { return };
+        let h = b.0 - a.0;
+        if h <= 0.0 {
+            row.y.copy_from_slice(&a.1);
+            row.yp.copy_from_slice(&a.2);
+            return;
+        }
+        let s = ((t - a.0) / h).clamp(0.0, 1.0);
+        let (h00, h10, h01, h11) = (
+            2.0 * s.powi(3) - 3.0 * s * s + 1.0,
+            s.powi(3) - 2.0 * s * s + s,
+            -2.0 * s.powi(3) + 3.0 * s * s,
+            s.powi(3) - s * s,
+        );
+        let (d00, d10, d01, d11) = (
+            6.0 * s * s - 6.0 * s,
+            3.0 * s * s - 4.0 * s + 1.0,
+            -6.0 * s * s + 6.0 * s,
+            3.0 * s * s - 2.0 * s,
+        );
+        for i in 0..row.y.len() {
+            row.y[i] = h00 * a.1[i] + h10 * h * a.2[i] + h01 * b.1[i] + h11 * h * b.2[i];
+            row.yp[i] = (d00 * a.1[i] + d01 * b.1[i]) / h + d10 * a.2[i] + d11 * b.2[i];
+        }
     }
 
     /// A step's result: a failure ends the session (its summary goes with the error).
