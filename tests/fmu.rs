@@ -128,9 +128,9 @@ fn max_diff(a: (&[String], &[Vec<f64>]), b: (&[String], &[Vec<f64>]), name: &str
 
 /// The EHA as a Co-Simulation FMU with 1 ms communication steps, run by FMPy, agrees with
 /// `kirchhoff simulate models/eha.ron` to the solution's own error: the bound is
-/// x within 1e-7 m (the run's rtol is 1e-6 on a 10 mm stroke). Both are IDA on the same
-/// equations; the FMU stops IDA at every communication point, which changes its steps, not
-/// its error control. FMPy validates the archive without a problem.
+/// x within 1e-7 m (the run's rtol is 1e-6 on a 10 mm stroke). Without inputs the FMU takes
+/// simulate's steps and interpolates as simulate does, so here they agree to the CSV's 13
+/// digits (x to 1e-14 m). FMPy validates the archive without a problem.
 #[test]
 fn eha_co_simulation_agrees_with_simulate() {
     let dir = scratch("eha-cs");
@@ -140,7 +140,7 @@ fn eha_co_simulation_agrees_with_simulate() {
     let (h, rows, _) = simulate("eha", &dir);
     let (dx, n) = max_diff((&h, &rows), (&run.header, &run.rows), "x");
     assert_eq!(n, 2001, "every 1 ms row of 0–2 s compared");
-    assert!(dx < 1e-7, "max |Δx| = {dx:e} m");
+    assert!(dx < 1e-14, "max |Δx| = {dx:e} m");
     // The final value: 10 mm commanded, reached to within the proportional loop's offset.
     let x_end = run.rows.last().unwrap()[run.header.iter().position(|n| n == "x").unwrap()];
     assert!((x_end - 0.01).abs() < 1e-5, "x(2 s) = {x_end}");
