@@ -2,7 +2,7 @@
 //! the setup's `.venv`) validates and simulates `kirchhoff export-fmu`'s archives, and its
 //! results are set against `kirchhoff simulate` of the same model file.
 //!
-//! `cargo test` does not build the FMU runtime (a cdylib): the tests build it with cargo first.
+//! The FMU runtime is the test build's `target/release/deps/libkirchhoff_fmi.so` (see `runtime`).
 
 mod common;
 
@@ -13,17 +13,20 @@ use std::sync::OnceLock;
 use common::python::python;
 use common::repo_path;
 
-/// Builds `libkirchhoff_fmi.so` next to the `kirchhoff` binary, once per test binary.
+/// The FMU runtime `libkirchhoff_fmi.so`, once per test binary. `cargo test --workspace` builds
+/// it (a `cdylib` and `rlib`, in `deps/` as a dependency of kirchhoff-fmi's own tests);
+/// `cargo build --workspace --tests` is then a no-op, and builds it with the same features when
+/// only this test runs.
 fn runtime() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
         let st = Command::new(env!("CARGO"))
-            .args(["build", "--release", "-p", "kirchhoff-fmi"])
+            .args(["build", "--release", "--workspace", "--tests"])
             .current_dir(repo_path(""))
             .status()
             .expect("run cargo");
         assert!(st.success(), "building the FMU runtime failed");
-        let p = Path::new(env!("CARGO_BIN_EXE_kirchhoff")).with_file_name("libkirchhoff_fmi.so");
+        let p = Path::new(env!("CARGO_BIN_EXE_kirchhoff")).with_file_name("deps").join("libkirchhoff_fmi.so");
         assert!(p.is_file(), "{} was not built", p.display());
         p
     })

@@ -64,9 +64,11 @@ fn find_runtime(given: Option<&Path>) -> Result<PathBuf, String> {
     }
     let exe = std::env::current_exe().map_err(|e| format!("cannot locate the kirchhoff executable: {e}"))?;
     let dir = exe.parent().unwrap_or(Path::new("."));
-    let here = dir.join(RUNTIME);
-    if here.is_file() {
-        return Ok(here);
+    // `cargo build` puts it beside the executable; a test build leaves it in `deps/`.
+    for here in [dir.join(RUNTIME), dir.join("deps").join(RUNTIME)] {
+        if here.is_file() {
+            return Ok(here);
+        }
     }
     Err(format!(
         "the FMU runtime {RUNTIME} is not next to {} : build it with `cargo build --release -p kirchhoff-fmi` \

@@ -86,7 +86,7 @@ fn valgrind_finds_no_definite_leak() {
     build();
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let status = Command::new(cargo)
-        .args(["build", "--release", "-p", "kirchhoff-fmi", "--example", "lifecycle"])
+        .args(["build", "--release", "--workspace", "--tests", "--examples"])
         .current_dir(workspace())
         .status()
         .expect("cargo runs");

@@ -1,7 +1,7 @@
 //! A small harness over an exported FMU's shared object, shared by the boundary tests, the leak
 //! check, the `lifecycle` example and the `cs_cost` benchmark.
 //!
-//! [`export`] builds the runtime (`cargo build --release -p kirchhoff-fmi`, once per process) and
+//! [`export`] builds the runtime (`cargo build --release --workspace --tests`, once per process) and
 //! the `kirchhoff` binary if it is missing, runs `kirchhoff export-fmu`, and unpacks the archive
 //! into a temporary folder; [`Fmu::open`] dlopens `binaries/linux64/NAME.so` and reads the value
 //! references from `modelDescription.xml`. Every `fmi2…` function is called through its C
@@ -44,18 +44,23 @@ fn cargo(args: &[&str]) {
     assert!(status.success(), "cargo {} failed", args.join(" "));
 }
 
-/// Builds the FMU runtime (always: cargo decides whether it is up to date) and the `kirchhoff`
-/// binary (when it is missing), once per process. Returns the binary.
+/// Builds the FMU runtime and the `kirchhoff` binary, once per process, and returns the binary.
+/// `cargo build --workspace --tests` is what `cargo test --workspace` has just built (the
+/// runtime, a `cdylib` and `rlib`, lands in `deps/` as a dependency of this crate's tests, with
+/// the test build's features): a no-op there, and a build with the same features when a single
+/// test runs. (`cargo build -p kirchhoff-fmi` would resolve other features and rebuild half the
+/// dependency tree.)
 pub fn build() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        cargo(&["build", "--release", "-p", "kirchhoff-fmi"]);
-        let bin = release_dir().join("kirchhoff");
-        if !bin.is_file() {
-            cargo(&["build", "--release", "--bin", "kirchhoff"]);
-        }
-        bin
+        cargo(&["build", "--release", "--workspace", "--tests"]);
+        release_dir().join("kirchhoff")
     })
+}
+
+/// The runtime shared object the test build made.
+pub fn runtime() -> PathBuf {
+    release_dir().join("deps").join("libkirchhoff_fmi.so")
 }
 
 /// An unpacked FMU in a temporary folder (removed when dropped).
@@ -70,7 +75,7 @@ pub fn export(model: &str, kind: &str) -> Unpacked {
     let name = Path::new(model).file_stem().unwrap().to_string_lossy().into_owned();
     let dir = tempfile::Builder::new().prefix("kirchhoff-fmi-").tempdir().expect("a temporary folder");
     let fmu = dir.path().join(format!("{name}.fmu"));
-    let runtime = release_dir().join("libkirchhoff_fmi.so");
+    let runtime = runtime();
     let out = Command::new(bin)
         .arg("export-fmu")
         .arg(workspace().join(model))
