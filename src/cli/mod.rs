@@ -88,6 +88,10 @@ pub enum Command {
         /// Plot the outputs, one panel per output (`.png` or `.svg`).
         #[arg(long, value_name = "FILE")]
         plot: Option<PathBuf>,
+        /// Write each component's activity (energy exchanged, ∫|P| dt, and its share of the
+        /// total: Amesim's activity index) as CSV.
+        #[arg(long, value_name = "FILE")]
+        activity: Option<PathBuf>,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -135,17 +139,28 @@ pub enum GenerateKind {
 /// Runs the parsed command line.
 pub fn main(cli: Cli) -> ExitCode {
     match cli.command {
-        Command::Simulate { model, output, stop, rtol, atol, set, linear_solver, events, plot, quiet } => {
-            simulate::simulate(SimulateArgs {
-                model,
-                output,
-                overrides: RunOverrides { stop, rtol, atol, linear_solver },
-                set,
-                events,
-                plot,
-                quiet,
-            })
-        }
+        Command::Simulate {
+            model,
+            output,
+            stop,
+            rtol,
+            atol,
+            set,
+            linear_solver,
+            events,
+            plot,
+            activity,
+            quiet,
+        } => simulate::simulate(SimulateArgs {
+            model,
+            output,
+            overrides: RunOverrides { stop, rtol, atol, linear_solver },
+            set,
+            events,
+            plot,
+            activity,
+            quiet,
+        }),
         Command::Compare(args) => compare::compare(&args),
         Command::Linearize(args) => linearize::linearize(&args),
         Command::ExportFmu(args) => export_fmu::export_fmu(&args),

@@ -19,6 +19,7 @@ pub(super) struct SimulateArgs {
     pub(super) set: Vec<String>,
     pub(super) events: Option<PathBuf>,
     pub(super) plot: Option<PathBuf>,
+    pub(super) activity: Option<PathBuf>,
     pub(super) quiet: bool,
 }
 
@@ -93,6 +94,7 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
         let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
     }
     opts.interrupt = Some(interrupt);
+    opts.activity = a.activity.is_some();
     let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
     let mut sinks: Vec<&mut dyn Sink> = vec![results.as_mut()];
     sinks.extend(events.as_mut().map(|e| e as &mut dyn Sink));
@@ -113,6 +115,12 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
             }
             if !a.quiet {
                 print_summary(&a.model, &out, &s, t_parse, t_compile, t0.elapsed());
+            }
+            if let Some(path) = &a.activity {
+                if let Err(e) = write_activity(path, &s.activity, a.quiet) {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(EXIT_IO);
+                }
             }
             if let (Some(path), Some(mem)) = (&a.plot, &memory) {
                 return plot_outputs(path, &a.model, mem, a.quiet);
@@ -214,4 +222,32 @@ fn plot_outputs(path: &Path, model: &Path, mem: &solver::Memory, quiet: bool) ->
             ExitCode::from(EXIT_IO)
         }
     }
+}
+
+/// The activity index as CSV (`component,type,energy [J],share [%]`, largest first) and, unless
+/// quiet, the components that exchanged the most.
+fn write_activity(path: &Path, activity: &[solver::Activity], quiet: bool) -> Result<(), String> {
+    let total: f64 = activity.iter().map(|a| a.energy).sum();
+    let mut rows: Vec<&solver::Activity> =
+        activity.iter().filter(|a| a.energy > 0.0 || total == 0.0).collect();
+    rows.sort_by(|a, b| b.energy.total_cmp(&a.energy).then(a.component.cmp(&b.component)));
+    let share = |e: f64| if total > 0.0 { 100.0 * e / total } else { 0.0 };
+    let mut text = String::from("component,type,energy [J],share [%]\n");
+    for a in &rows {
+        text.push_str(&format!("{},{},{:e},{:.6}\n", a.component, a.type_name, a.energy, share(a.energy)));
+    }
+    std::fs::write(path, text).map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    if !quiet {
+        println!("  activity (∫|P| dt, {:.6e} J in all) written to {}:", total, path.display());
+        for a in rows.iter().take(8) {
+            println!(
+                "    {:<16} {:<20} {:>12.4e} J {:>7.2} %",
+                a.component,
+                a.type_name,
+                a.energy,
+                share(a.energy)
+            );
+        }
+    }
+    Ok(())
 }

@@ -405,6 +405,9 @@ fn names(dae: &compiler::Dae, first_model_output: usize, model: &Netlist) -> Vec
         }
     };
     for (o, d) in dae.outputs[first_model_output..].iter().zip(&model.outputs[first_model_output..]) {
+        if o.times.is_some() {
+            continue; // a power names no unknown
+        }
         offer(o.slot, (0, 0), &|| d.path.clone());
     }
     // The file's order (the compiled components are in name order).

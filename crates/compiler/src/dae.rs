@@ -196,6 +196,19 @@ pub struct Output {
     pub slot: SlotRef,
     /// SI unit.
     pub unit: &'static str,
+    /// For a product of two slots (a port's power, `port.power` = across × through, positive
+    /// into the component): the second factor.
+    pub times: Option<SlotRef>,
+}
+
+impl Output {
+    /// The output's value from the full unknowns `z`.
+    pub fn value(&self, z: &[f64]) -> f64 {
+        match self.times {
+            None => self.slot.value(z),
+            Some(b) => self.slot.value(z) * b.value(z),
+        }
+    }
 }
 
 /// Compressed sparse column pattern of the Jacobian.

@@ -29,7 +29,7 @@ mod units;
 pub use compile::{compile, compile_with, CompileOptions};
 pub use dae::{Dae, Origin, SlotRef, StructureStats};
 pub use full::Full;
-pub use outputs::variable_paths;
+pub use outputs::{component_power, power_slots, variable_paths};
 pub use system::System;
 
 /// A diagnostic of the compiler, in the netlist's file.

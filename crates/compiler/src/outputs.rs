@@ -58,7 +58,7 @@ pub(crate) fn resolve_outputs(
         for &ci in file_order {
             let c = &comps[ci];
             for_each_variable(c, |a, b, k, unit| {
-                outputs.push(Output { name: dotted(&[&c.name, a, b]), slot: c.slots[k], unit });
+                outputs.push(Output { name: dotted(&[&c.name, a, b]), slot: c.slots[k], unit, times: None });
             });
         }
         return Ok(outputs);
@@ -92,6 +92,12 @@ pub(crate) fn resolve_outputs(
                 found = Some((k, unit));
             }
         });
+        if found.is_none() {
+            if let Some((across, through)) = power_slots(&comps[ci], rest) {
+                outputs.push(Output { name: o.name.clone(), slot: across, unit: "W", times: Some(through) });
+                continue;
+            }
+        }
         let Some((k, unit)) = found else {
             let paths = variable_paths(&comps[ci]);
             let all: Vec<String> = paths.iter().map(|(p, _, _)| format!("{comp}.{p}")).collect();
@@ -107,7 +113,31 @@ pub(crate) fn resolve_outputs(
             .label(o.span.clone(), "unknown variable")
             .help(help));
         };
-        outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[k], unit });
+        outputs.push(Output { name: o.name.clone(), slot: comps[ci].slots[k], unit, times: None });
     }
     Ok(outputs)
+}
+
+/// `port.power` of a physical port of `c`: the slots of its across and through variables (their
+/// product is the power into the component, W, in every domain: V·A, Pa·m³/s, N·m/s, N·m·rad/s).
+pub fn power_slots(c: &CompiledComponent, path: &str) -> Option<(crate::SlotRef, crate::SlotRef)> {
+    let port = path.strip_suffix(".power")?;
+    let (pi, p) = c.model.ports().into_iter().enumerate().find(|(_, p)| p.name == port)?;
+    p.domain.through()?;
+    let k = c.port_slot[pi] as usize;
+    Some((c.slots[k], c.slots[k + 1]))
+}
+
+/// The net power into component `c` at the full unknowns `z`: the sum over its physical ports of
+/// across × through (positive into the component: what it dissipates or stores; negative for
+/// what it delivers).
+pub fn component_power(c: &CompiledComponent, z: &[f64]) -> f64 {
+    let mut p = 0.0;
+    for (pi, port) in c.model.ports().iter().enumerate() {
+        if port.domain.through().is_some() {
+            let k = c.port_slot[pi] as usize;
+            p += c.slots[k].value(z) * c.slots[k + 1].value(z);
+        }
+    }
+    p
 }

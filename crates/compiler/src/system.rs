@@ -175,7 +175,7 @@ impl System for Dae {
     fn output_values(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) {
         let (z, _) = self.form.expand(&self.full, t, y, yp, Need::Outputs);
         for (o, v) in self.outputs.iter().zip(out) {
-            *v = o.slot.value(z);
+            *v = o.value(z);
         }
     }
 
@@ -202,17 +202,27 @@ impl System for Dae {
         yp: &[f64],
         mut put: impl FnMut(usize, usize, f64, f64),
     ) {
+        // A product output (a port's power) is a · b: its derivative b·da + a·db, the factors'
+        // values at the point.
+        let products = self.outputs.iter().any(|o| o.times.is_some());
+        let z =
+            if products { self.form.expand(&self.full, t, y, yp, Need::All).0.to_vec() } else { Vec::new() };
         let mut wanted = Vec::new();
         let mut of = Vec::new();
         for (o, out) in self.outputs.iter().enumerate() {
+            let other = |s: Option<SlotRef>| s.map_or(1.0, |s| s.value(&z));
             if let SlotRef::Var { idx, sign } = out.slot {
                 wanted.push(idx as usize);
-                of.push((o, sign));
+                of.push((o, sign * other(out.times)));
+            }
+            if let Some(SlotRef::Var { idx, sign }) = out.times {
+                wanted.push(idx as usize);
+                of.push((o, sign * out.slot.value(&z)));
             }
         }
         self.form.outputs_jacobian(&self.full, t, y, yp, &wanted, &mut |k, c, a, b| {
-            let (o, sign) = of[k];
-            put(o, c, sign * a, sign * b);
+            let (o, scale) = of[k];
+            put(o, c, scale * a, scale * b);
         });
     }
 }

@@ -14,6 +14,7 @@
 //! | `events` | a crossing offered to its component, limits, chattering, time events |
 //! | `restart` | consistent initialisation at the start and after every switch |
 //! | `session` | [`Session`]: the run loop advanced on request (an FMU's co-simulation) |
+//! | `activity` | each component's ∫\|P\| dt, Amesim's activity index |
 //! | `output`, `project` | the rows: sampling, projection onto the equations, the last row at the stop |
 #![warn(missing_docs)]
 // The error of the run loop carries IDA's message and the statistics up to the failure; it is
@@ -24,6 +25,7 @@ use std::time::Instant;
 
 use kirchhoff_compiler::Dae;
 
+mod activity;
 mod error;
 mod events;
 mod ida;
@@ -41,7 +43,7 @@ pub use error::{Failure, SolveError};
 pub use options::{ErrorControl, LinearSolver, Options, Settings, KLU_THRESHOLD};
 pub use session::Session;
 pub use sink::{Memory, Sink};
-pub use summary::{Event, FinalState, Summary};
+pub use summary::{Activity, Event, FinalState, Summary};
 
 /// Makes `(y, yp)` at `t` consistent with `dae`'s equations in its current modes, as the rows are
 /// made before they are written: the states stay, the algebraic unknowns and the states'

@@ -31,12 +31,22 @@ pub struct Options {
     pub interior_scan: bool,
     /// Set from outside (a signal handler) to end the run cleanly at the next step.
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Account each component's activity, ∫|P| dt of the net power into it
+    /// ([`crate::Summary::activity`]).
+    pub activity: bool,
 }
 
 impl Options {
     /// The options of a run with `settings`, the guards at their defaults.
     pub fn new(settings: Settings) -> Self {
-        Options { settings, chatter_count: 50, chatter_window: 1e-6, interior_scan: true, interrupt: None }
+        Options {
+            settings,
+            chatter_count: 50,
+            chatter_window: 1e-6,
+            interior_scan: true,
+            interrupt: None,
+            activity: false,
+        }
     }
 
     /// The linear solver for a system of `n` unknowns: the one asked for, or by size

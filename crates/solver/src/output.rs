@@ -46,6 +46,9 @@ impl Run<'_> {
         if self.capture.is_some() {
             self.capture_upto(t, at_solution)?;
         }
+        if self.activity.is_some() {
+            self.account_activity(t, at_solution, false)?;
+        }
         if !self.sink.wants_rows() {
             self.summary.t_end = t;
             return Ok(());

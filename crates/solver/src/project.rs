@@ -43,11 +43,14 @@ impl Projection {
         // Outputs that are states (or constants) are exact as interpolated: the projection keeps
         // the states. (An RC ladder's capacitor voltages: its ground node's balance, a row of
         // every capacitor, made the projection's sparse LU nearly dense, 190 s for 10⁴ sections.)
-        let state = |o: &kirchhoff_compiler::dae::Output| match o.slot {
-            kirchhoff_compiler::SlotRef::Const(_) => true,
-            kirchhoff_compiler::SlotRef::Var { idx, .. } => {
-                dae.reduced_index(idx as usize).is_some_and(|r| dae.differential[r])
-            }
+        let state = |o: &kirchhoff_compiler::dae::Output| {
+            o.times.is_none()
+                && match o.slot {
+                    kirchhoff_compiler::SlotRef::Const(_) => true,
+                    kirchhoff_compiler::SlotRef::Var { idx, .. } => {
+                        dae.reduced_index(idx as usize).is_some_and(|r| dae.differential[r])
+                    }
+                }
         };
         if dae.differential.iter().all(|&d| d) || dae.outputs.iter().all(state) {
             return None;

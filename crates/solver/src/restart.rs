@@ -59,6 +59,10 @@ impl Run<'_> {
     /// The loop's surfaces and the scan's history start again at `t`, IDA's current point.
     pub(crate) fn restarted_at(&mut self, t: f64) {
         self.last_restart = t;
+        if self.activity.is_some() {
+            // The powers after the switch start a new segment (the jump takes no time).
+            let _ = self.account_activity(t, true, true);
+        }
         self.g_prev = self.surfaces_at_solution(t);
         self.scan.seed(t, &self.g_prev);
     }

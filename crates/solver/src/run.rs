@@ -62,6 +62,8 @@ pub(crate) struct Run<'a> {
     pub(crate) projection: Option<Projection>,
     /// The time of the last (re-)initialisation: IDA's interpolant reaches no further back.
     pub(crate) last_restart: f64,
+    /// The activity accounts, when asked for ([`crate::activity`]).
+    pub(crate) activity: Option<crate::activity::Accounts>,
     /// A session's captured values ([`crate::session`]); `None` in `simulate`.
     pub(crate) capture: Option<crate::output::Capture>,
     /// Time and direction of each surface's last switch.
@@ -127,6 +129,7 @@ pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
         flickers_ignored: 0,
         steps_scanned: 0,
         warnings: Vec::new(),
+        activity: Vec::new(),
         final_state: None,
     }
 }
@@ -173,6 +176,8 @@ impl<'a> Run<'a> {
             Err(e) => return Err((e, summary)),
         };
         let start = opts.settings.start;
+        let activity =
+            opts.activity.then(|| crate::activity::Accounts::new(ida.problem().dae.components().len()));
         Ok(Run {
             ida,
             opts,
@@ -183,6 +188,7 @@ impl<'a> Run<'a> {
             out_buf: RowBuffers::default(),
             capture: None,
             last_restart: start,
+            activity,
             projection,
             last_switch: HashMap::default(),
             warned: Vec::new(),
@@ -256,6 +262,9 @@ impl Run<'_> {
             modes: p.dae.modes().to_vec(),
         });
         self.summary.steps_scanned = self.scan.scanned;
+        if let Some(a) = self.activity.take() {
+            self.summary.activity = a.into_activity(self.ida.problem().dae.components());
+        }
         let last = self.ida.stats().map_err(|e| self.fail(e))?;
         Ok(add_stats(self.acc, last))
     }

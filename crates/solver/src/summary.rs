@@ -46,9 +46,25 @@ pub struct Summary {
     pub steps_scanned: usize,
     /// Warnings (a negative pressure that the run allows), in order.
     pub warnings: Vec<String>,
+    /// Each component's activity when asked for ([`crate::Options::activity`]), in the
+    /// model's component order: Amesim's activity index.
+    pub activity: Vec<Activity>,
     /// The state where the run ended (at the stop time when it completed), for an operating
     /// point: IDA's unknowns, their derivatives and the modes in force.
     pub final_state: Option<FinalState>,
+}
+
+/// A component's activity: the energy it exchanged over the run, ∫|P| dt of the net power
+/// into it (the sum over its physical ports of across × through: what a resistor dissipates,
+/// what a capacitor stores and gives back, what a source delivers).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Activity {
+    /// Component name.
+    pub component: String,
+    /// Its type.
+    pub type_name: &'static str,
+    /// ∫|P| dt [J].
+    pub energy: f64,
 }
 
 /// The state of a run at its end ([`Summary::final_state`]).

@@ -116,8 +116,10 @@ pub(crate) fn reduce(dae: &mut Dae, rows: &Rows<(u32, bool, bool)>) {
     let surface_steps = closure(&steps, rows, &mut wanted);
     let mut wanted = vec![false; n];
     for o in &dae.outputs {
-        if let SlotRef::Var { idx, .. } = o.slot {
-            wanted[idx as usize] = true;
+        for slot in std::iter::once(o.slot).chain(o.times) {
+            if let SlotRef::Var { idx, .. } = slot {
+                wanted[idx as usize] = true;
+            }
         }
     }
     let output_steps = closure(&steps, rows, &mut wanted);
