@@ -65,3 +65,34 @@ fn the_activity_index_of_an_rc_charge() {
     let shares: f64 = rows.iter().map(|r| r.2).sum();
     assert!((shares - 100.0).abs() < 1e-4, "{shares}");
 }
+
+/// `simulate --outputs all`: every variable of every component by its path — the RC's
+/// capacitor voltage is the closed form 10·(1 − e^(−t)) V and the current through the resistor's
+/// pin `p` and into the capacitor's pin `p` is 10 mA·e^(−t), to the run's tolerance (rtol 1e-8).
+#[test]
+fn every_variable_on_request() {
+    let dir = std::env::temp_dir().join(format!("kirchhoff-all-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("all.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
+        .args(["simulate", "models/rc.ron", "-q", "--outputs", "all", "-o"])
+        .arg(&csv)
+        .current_dir(repo_path(""))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for name in ["source.p.v", "r.p.i", "c.v", "c.i", "c.p.i", "gnd.p.v"] {
+        assert!(header.contains(&name), "{name} in {header:?}");
+    }
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    for line in lines.skip(1) {
+        let f: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        let e = (-f[0]).exp();
+        assert!((f[col("c.v")] - 10.0 * (1.0 - e)).abs() < 1e-6, "c.v at {}", f[0]);
+        assert!((f[col("r.p.i")] - 1e-2 * e).abs() < 1e-9, "r.p.i at {}", f[0]);
+        assert!((f[col("c.p.i")] - 1e-2 * e).abs() < 1e-9, "c.p.i at {}", f[0]);
+    }
+}

@@ -92,6 +92,11 @@ pub enum Command {
         /// total: Amesim's activity index) as CSV.
         #[arg(long, value_name = "FILE")]
         activity: Option<PathBuf>,
+        /// Which variables to write: the model's declared `outputs`, or `all` — every variable
+        /// of every component (ports' across and through variables, own variables) by its path,
+        /// with its unit.
+        #[arg(long, value_enum, default_value = "declared")]
+        outputs: OutputSet,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -127,6 +132,15 @@ pub enum Command {
     },
 }
 
+/// Which variables `simulate` writes.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum OutputSet {
+    /// The model's `outputs`.
+    Declared,
+    /// Every variable of every component.
+    All,
+}
+
 /// A generated model (see [`crate::generate`]).
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum GenerateKind {
@@ -150,6 +164,7 @@ pub fn main(cli: Cli) -> ExitCode {
             events,
             plot,
             activity,
+            outputs,
             quiet,
         } => simulate::simulate(SimulateArgs {
             model,
@@ -159,6 +174,7 @@ pub fn main(cli: Cli) -> ExitCode {
             events,
             plot,
             activity,
+            all_outputs: outputs == OutputSet::All,
             quiet,
         }),
         Command::Compare(args) => compare::compare(&args),

@@ -20,6 +20,8 @@ pub(super) struct SimulateArgs {
     pub(super) events: Option<PathBuf>,
     pub(super) plot: Option<PathBuf>,
     pub(super) activity: Option<PathBuf>,
+    /// Every variable instead of the declared outputs (`--outputs all`).
+    pub(super) all_outputs: bool,
     pub(super) quiet: bool,
 }
 
@@ -47,6 +49,10 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
     }
     if let Err(m) = a.overrides.apply(&mut nl.simulation) {
         return usage_error(m);
+    }
+    if a.all_outputs {
+        // Without declared outputs the compiler writes every variable of every component.
+        nl.outputs.clear();
     }
     if let Some(Err(e)) = a.plot.as_deref().map(crate::analysis::plot::check_path) {
         return usage_error(format!("--plot: {e}"));
