@@ -74,6 +74,9 @@ pub struct Diagnostic {
     pub source: Option<Arc<SourceFile>>,
     /// A warning (the model is used as it is) rather than an error.
     pub warning: bool,
+    /// Where the file of the spans is included (`main.ron:12:5`), innermost first; empty for
+    /// the top file.
+    pub included_from: Vec<String>,
 }
 
 impl Diagnostic {
@@ -86,6 +89,7 @@ impl Diagnostic {
             help: None,
             source: None,
             warning: false,
+            included_from: Vec::new(),
         }
     }
     /// Makes it a warning: rendered as `warning: …`, and the model is used as it is.
@@ -127,6 +131,9 @@ impl Diagnostic {
             // miette prints `[file:line:col]`; keep a plain first line for grep-friendly logs too.
             let kind = if self.warning { "warning" } else { "error" };
             out = format!("{kind}: {loc}: {}\n{out}", self.message);
+        }
+        for site in &self.included_from {
+            out.push_str(&format!("  included from {site}\n"));
         }
         out
     }

@@ -50,6 +50,13 @@ pub struct Netlist {
     /// Parameters tunable from outside (`parameters`), in file order (`"all"`: components in
     /// file order, each one's scalar parameters in declaration order).
     pub parameters: Vec<ParamExport>,
+    /// Named parameters (`parameters: { "name": ["component.parameter", ..] }`), each setting the
+    /// parameters it lists: what a `Submodel` of this file may be given.
+    pub parameter_groups: Vec<ParamGroup>,
+    /// Ports declared for use as a sub-model (`ports: { "a": "cylinder.a" }`), in file order.
+    pub ports: Vec<PortDecl>,
+    /// The sub-models this file includes, in file order, each with its own.
+    pub submodels: Vec<SubmodelInfo>,
     /// Simulation settings.
     pub simulation: Settings,
     /// The file, for diagnostics.
@@ -123,6 +130,37 @@ pub struct ParamExport {
     pub unit: String,
     /// Span of its name (or of `"all"`) in the file.
     pub span: Span,
+}
+
+/// A named parameter of a model used as a sub-model: `"bulk_modulus": ["cylinder.bulk_modulus"]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamGroup {
+    /// Its name, as a `Submodel(..)` gives it.
+    pub name: String,
+    /// The `component.parameter` paths it sets, all to the same value.
+    pub sets: Vec<String>,
+    /// Span of the name.
+    pub span: Span,
+}
+
+/// A port of a model used as a sub-model: `ports: { "a": "cylinder.a" }`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PortDecl {
+    /// The name the including model connects to (`plant.a`).
+    pub name: String,
+    /// The inner port, `component.port`.
+    pub target: String,
+}
+
+/// One included sub-model, for `kirchhoff check`'s tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubmodelInfo {
+    /// Its flattened name (`plant`, `plant.pump_unit`).
+    pub name: String,
+    /// Its file as read.
+    pub file: String,
+    /// Its own sub-models.
+    pub children: Vec<SubmodelInfo>,
 }
 
 /// Which linear solver IDA uses: `linear_solver` in a model's `simulation` block, `--linear-solver`
@@ -325,7 +363,7 @@ impl Netlist {
         what: &str,
     ) -> Result<(usize, &'p str, &'static kirchhoff_model::ParamSpec), Diagnostic> {
         let (comp, param) = path
-            .split_once('.')
+            .rsplit_once('.')
             .ok_or_else(|| bad_override(format!("{what}: expected component.parameter=value")))?;
         let Some(k) = self.components.iter().position(|c| c.name == comp) else {
             let mut d = bad_override(format!("{what}: no component `{comp}` in the model"));
@@ -349,7 +387,7 @@ impl Netlist {
     fn refresh_export(&mut self, k: usize, param: &str) {
         let decl = &self.components[k];
         for e in &mut self.parameters {
-            if e.path.split_once('.') == Some((decl.name.as_str(), param)) {
+            if e.path.rsplit_once('.') == Some((decl.name.as_str(), param)) {
                 (e.value, e.unit) = parse::exported_value(decl, param);
             }
         }

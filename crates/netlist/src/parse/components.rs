@@ -13,25 +13,26 @@ use serde::de::{self, DeserializeSeed, Deserializer, EnumAccess, MapAccess, Vari
 use crate::diagnostic::did_you_mean;
 
 use super::context::{Anchor, Ctx, Feed, Key};
+use super::submodel::{RawSub, SubSeed, SUBMODEL};
 use super::value::{Owner, ValueSeed};
 
 pub(super) struct ComponentsSeed<'c>(pub(super) &'c Ctx);
 
 impl<'de> DeserializeSeed<'de> for ComponentsSeed<'_> {
-    type Value = Vec<(String, &'static ComponentType, Params)>;
+    type Value = Vec<(String, Parsed)>;
     fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         d.deserialize_map(self)
     }
 }
 
 impl<'de> Visitor<'de> for ComponentsSeed<'_> {
-    type Value = Vec<(String, &'static ComponentType, Params)>;
+    type Value = Vec<(String, Parsed)>;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
         f.write_str("a map of component names to components, `{ \"r1\": Resistor(r: \"1 kOhm\"), .. }`")
     }
     fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
         let ctx = self.0;
-        let mut out: Vec<(String, &'static ComponentType, Params)> = Vec::new();
+        let mut out: Vec<(String, Parsed)> = Vec::new();
         // A set, not a scan of `out`: a scan made parsing quadratic (27 s for 100,000 components).
         let mut seen: HashSet<String> = HashSet::default();
         while let Some(name) = map.next_key::<String>()? {
@@ -50,8 +51,8 @@ impl<'de> Visitor<'de> for ComponentsSeed<'_> {
                     Some("use letters, digits and `_`, without dots or spaces".into()),
                 ));
             }
-            let (ty, params) = map.next_value_seed(ComponentSeed { ctx, name: &name })?;
-            out.push((name, ty, params));
+            let parsed = map.next_value_seed(ComponentSeed { ctx, name: &name })?;
+            out.push((name, parsed));
         }
         Ok(out)
     }
@@ -62,21 +63,33 @@ struct ComponentSeed<'c> {
     name: &'c str,
 }
 
+/// One entry of `components`: a component of the registry, or a sub-model.
+pub(super) enum Parsed {
+    /// A component type with its parameters.
+    Leaf(&'static ComponentType, Params),
+    /// `Submodel(file: .., ..)`.
+    Sub(RawSub),
+}
+
 impl<'de> DeserializeSeed<'de> for ComponentSeed<'_> {
-    type Value = (&'static ComponentType, Params);
+    type Value = Parsed;
     fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
         d.deserialize_enum("Component", &[], self)
     }
 }
 
 impl<'de> Visitor<'de> for ComponentSeed<'_> {
-    type Value = (&'static ComponentType, Params);
+    type Value = Parsed;
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
         f.write_str("a component such as `Resistor(r: \"1 kOhm\")`")
     }
     fn visit_enum<A: EnumAccess<'de>>(self, data: A) -> Result<Self::Value, A::Error> {
         let ctx = self.ctx;
         let (Key(type_name), variant): (Key, _) = data.variant()?;
+        if type_name == SUBMODEL {
+            ctx.parens.borrow_mut().as_mut().and_then(Feed::next);
+            return Ok(Parsed::Sub(variant.struct_variant(&[], SubSeed { ctx, name: self.name })?));
+        }
         let Some(ty) = ctx.registry.iter().copied().find(|t| t.name == type_name) else {
             let help = match did_you_mean(&type_name, ctx.registry.iter().map(|t| t.name)) {
                 Some(s) => format!("did you mean `{s}`? (`kirchhoff components` lists them all)"),
@@ -102,7 +115,7 @@ impl<'de> Visitor<'de> for ComponentSeed<'_> {
                 None,
             ));
         }
-        Ok((ty, params))
+        Ok(Parsed::Leaf(ty, params))
     }
 }
 

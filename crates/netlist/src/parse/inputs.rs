@@ -252,7 +252,7 @@ pub(super) fn add_inputs(
             let _ = params.set_with_dim("start", start, dim);
         }
         nl.components.push(ComponentDecl { name: decl.name.clone(), ty, params, span: decl.span.clone() });
-        let (component, port) = decl.port.split_once('.').unwrap_or_default();
+        let (component, port) = decl.port.rsplit_once('.').unwrap_or_default();
         nl.connections.push(Connection {
             ports: vec![
                 PortRef { component: decl.name.clone(), port: "y".into(), span: decl.span.clone() },
@@ -269,7 +269,7 @@ type Failure = (&'static str, String, Option<String>);
 
 /// Checks that `path` is `component.port` and names a signal input.
 fn check_port(nl: &Netlist, path: &str) -> Result<(), Failure> {
-    let Some((comp, port)) = path.split_once('.') else {
+    let Some((comp, port)) = path.rsplit_once('.') else {
         return Err((
             "kirchhoff::bad_input_port",
             format!("`{path}` is not `component.port`"),

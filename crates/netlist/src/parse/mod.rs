@@ -24,19 +24,23 @@ mod netlist;
 mod outputs;
 mod parameters;
 mod settings;
+mod submodel;
+mod flatten;
 #[cfg(test)]
 mod testing;
 mod value;
 
 use std::sync::Arc;
 
-use kirchhoff_model::{ComponentType, Params, Registry};
+use kirchhoff_model::Registry;
 
 use crate::diagnostic::{Diagnostic, SourceFile, Span};
 use crate::tokens::{outline, outline_feeding, Outline, ValueKind};
 use crate::{ComponentDecl, Connection, Netlist, OutputDecl, PortRef, Settings};
 
+use components::Parsed;
 use context::{Batches, Ctx, Feed};
+pub(crate) use flatten::Chain;
 use netlist::NetlistSeed;
 pub(crate) use parameters::exported_value;
 pub(crate) use value::scalar_from_text;
@@ -47,7 +51,8 @@ const PARALLEL_OUTLINE: usize = 1 << 20;
 /// A netlist as `ron` read it, before [`locate`] gives its names and port references their spans.
 struct Raw {
     version: u32,
-    components: Vec<(String, &'static ComponentType, Params)>,
+    components: Vec<(String, Parsed)>,
+    ports: Vec<(String, String)>,
     connections: Vec<Vec<String>>,
     outputs: Vec<(String, String)>,
     inputs: Vec<inputs::RawInput>,
@@ -56,14 +61,22 @@ struct Raw {
 }
 
 pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist, Diagnostic> {
-    parse_with(src, registry, true)
+    parse_in(src, registry, true, &Chain::default())
 }
 
-/// [`parse`]; `hints`: read values as the outline saw them written (see `Ctx::values`).
-pub(crate) fn parse_with(
+/// [`parse_in`] at the top of no inclusion.
+#[cfg(test)]
+pub(crate) fn parse_with(src: Arc<SourceFile>, registry: Registry, hints: bool) -> Result<Netlist, Diagnostic> {
+    parse_in(src, registry, hints, &Chain::default())
+}
+
+/// [`parse`]; `hints`: read values as the outline saw them written (see `Ctx::values`);
+/// `chain`: the files including this one.
+pub(crate) fn parse_in(
     src: Arc<SourceFile>,
     registry: Registry,
     hints: bool,
+    chain: &Chain,
 ) -> Result<Netlist, Diagnostic> {
     // The tokens are kept only to explain an error; a correct file needs its outline only. A
     // large file is outlined on a second thread while `ron` parses it: the parser takes each
@@ -114,23 +127,27 @@ pub(crate) fn parse_with(
     let mut raw = raw;
     let raw_inputs = std::mem::take(&mut raw.inputs);
     let raw_parameters = std::mem::take(&mut raw.parameters);
-    let mut nl = locate(raw, Outline { comp_keys, conn_strs, out_strs, ..Outline::default() }, src);
+    let (mut nl, subs) = locate(raw, Outline { comp_keys, conn_strs, out_strs, ..Outline::default() }, src);
+    flatten::flatten(&mut nl, subs, registry, hints, chain)?;
     inputs::add_inputs(&mut nl, raw_inputs, &in_strs, registry)?;
     parameters::export_parameters(&mut nl, raw_parameters, &par_strs)?;
     Ok(nl)
 }
 
 /// Gives every name and port reference its span.
-fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> Netlist {
+fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> (Netlist, Vec<flatten::SubDecl>) {
     let Outline { comp_keys, conn_strs, out_strs, .. } = outline;
     let span_at = |v: &[Span], i: usize| v.get(i).cloned().unwrap_or(0..0);
 
-    let components = raw
-        .components
-        .into_iter()
-        .enumerate()
-        .map(|(i, (name, ty, params))| ComponentDecl { name, ty, params, span: span_at(&comp_keys, i) })
-        .collect();
+    let mut components = Vec::new();
+    let mut subs = Vec::new();
+    for (i, (name, parsed)) in raw.components.into_iter().enumerate() {
+        let span = span_at(&comp_keys, i);
+        match parsed {
+            Parsed::Leaf(ty, params) => components.push(ComponentDecl { name, ty, params, span }),
+            Parsed::Sub(raw) => subs.push(flatten::SubDecl { name, raw, span, at: components.len() }),
+        }
+    }
     let mut k = 0;
     let connections = raw
         .connections
@@ -156,16 +173,21 @@ fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> Netlist {
         .enumerate()
         .map(|(i, (name, path))| OutputDecl { name, path, span: span_at(&out_strs, 2 * i + 1) })
         .collect();
-    Netlist {
+    let ports = raw.ports.into_iter().map(|(name, target)| crate::PortDecl { name, target }).collect();
+    let nl = Netlist {
         version: raw.version,
         components,
         connections,
         outputs,
         inputs: Vec::new(),
         parameters: Vec::new(),
+        parameter_groups: Vec::new(),
+        ports,
+        submodels: Vec::new(),
         simulation: raw.simulation,
         source,
-    }
+    };
+    (nl, subs)
 }
 
 #[cfg(test)]

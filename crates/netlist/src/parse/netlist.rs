@@ -20,7 +20,7 @@ use super::Raw;
 pub(super) struct NetlistSeed<'c>(pub(super) &'c Ctx);
 
 const TOP_FIELDS: &[&str] =
-    &["version", "components", "connections", "inputs", "outputs", "parameters", "simulation"];
+    &["version", "components", "connections", "ports", "inputs", "outputs", "parameters", "simulation"];
 
 impl<'de> DeserializeSeed<'de> for NetlistSeed<'_> {
     type Value = Raw;
@@ -40,6 +40,7 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
         let mut components = None;
         let mut connections = None;
         let mut outputs = None;
+        let mut ports = None;
         let mut inputs = None;
         let mut parameters = None;
         let mut simulation = None;
@@ -63,6 +64,7 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
                 "components" => components = Some(map.next_value_seed(ComponentsSeed(ctx))?),
                 "connections" => connections = Some(map.next_value::<Vec<Vec<String>>>()?),
                 "outputs" => outputs = Some(map.next_value_seed(OutputsSeed(ctx))?),
+                "ports" => ports = Some(map.next_value_seed(OutputsSeed(ctx))?),
                 "inputs" => inputs = Some(map.next_value_seed(InputsSeed(ctx))?),
                 "parameters" => parameters = Some(map.next_value_seed(ParametersSeed(ctx))?),
                 "simulation" => simulation = Some(map.next_value_seed(SettingsSeed(ctx))?),
@@ -90,6 +92,7 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
             components: components.unwrap_or_default(),
             connections: connections.unwrap_or_default(),
             outputs: outputs.unwrap_or_default(),
+            ports: ports.unwrap_or_default(),
             inputs: inputs.unwrap_or_default(),
             parameters: parameters.unwrap_or_default(),
             simulation: simulation.unwrap_or_default(),

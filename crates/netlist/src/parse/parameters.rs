@@ -8,7 +8,7 @@
 use std::fmt;
 
 use kirchhoff_model::Kind;
-use serde::de::{self, DeserializeSeed, Deserializer, SeqAccess, Visitor};
+use serde::de::{self, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
 
 use crate::diagnostic::{did_you_mean, Diagnostic, Span};
 use crate::{ComponentDecl, Netlist, ParamExport};
@@ -25,6 +25,8 @@ pub(super) enum RawParameters {
     All,
     /// The paths, in file order.
     List(Vec<String>),
+    /// `{ "name": ["component.parameter", ..] }`: named groups, in file order.
+    Groups(Vec<(String, Vec<String>)>),
 }
 
 pub(super) struct ParametersSeed<'c>(pub(super) &'c Ctx);
@@ -58,6 +60,20 @@ impl<'de> Visitor<'de> for ParametersSeed<'_> {
         }
         Ok(RawParameters::List(out))
     }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<RawParameters, A::Error> {
+        let mut out: Vec<(String, Vec<String>)> = Vec::new();
+        while let Some((name, sets)) = map.next_entry::<String, Vec<String>>()? {
+            if out.iter().any(|(n, _)| *n == name) || name.contains('.') {
+                return Err(self.0.fail(
+                    "kirchhoff::bad_parameters",
+                    format!("parameter `{name}` is declared twice or has a dot in its name"),
+                    None,
+                ));
+            }
+            out.push((name, sets));
+        }
+        Ok(RawParameters::Groups(out))
+    }
 }
 
 /// The value (SI) of scalar parameter `param` of `decl` and its unit as the compiler prints
@@ -77,6 +93,7 @@ pub(super) fn export_parameters(
     let span_at = |i: usize| strs.get(i).cloned().unwrap_or(0..0);
     let is_input = |name: &str| nl.inputs.iter().any(|i| i.name == name);
     let mut out: Vec<ParamExport> = Vec::new();
+    let mut groups_out = Vec::new();
     match raw {
         RawParameters::None => {}
         RawParameters::All => {
@@ -89,9 +106,29 @@ pub(super) fn export_parameters(
                 }
             }
         }
-        RawParameters::List(paths) => {
-            for (k, path) in paths.into_iter().enumerate() {
-                let span = span_at(k);
+        RawParameters::List(_) | RawParameters::Groups(_) => {
+            // In a group's strings, its name comes before the paths it sets.
+            let (paths, spans): (Vec<String>, Vec<Span>) = match raw {
+                RawParameters::List(paths) => {
+                    paths.into_iter().enumerate().map(|(k, p)| (p, span_at(k))).unzip()
+                }
+                RawParameters::Groups(groups) => {
+                    let mut k = 0;
+                    let mut flat = Vec::new();
+                    for (name, sets) in groups {
+                        let span = span_at(k);
+                        k += 1;
+                        for p in &sets {
+                            flat.push((p.clone(), span_at(k)));
+                            k += 1;
+                        }
+                        groups_out.push(crate::ParamGroup { name, sets, span });
+                    }
+                    flat.into_iter().unzip()
+                }
+                _ => unreachable!("matched above"),
+            };
+            for (path, span) in paths.into_iter().zip(spans) {
                 let fail = |code, message: String, help: Option<String>| {
                     let d = Diagnostic::new(code, message).label(span.clone(), "this parameter");
                     let d = match help {
@@ -101,6 +138,9 @@ pub(super) fn export_parameters(
                     d.in_file(&nl.source)
                 };
                 if let Some(first) = out.iter().find(|e| e.path == path) {
+                    if !groups_out.is_empty() {
+                        continue;
+                    }
                     return Err(fail(
                         "kirchhoff::duplicate_parameter",
                         format!("`{path}` is listed twice"),
@@ -114,12 +154,13 @@ pub(super) fn export_parameters(
         }
     }
     nl.parameters = out;
+    nl.parameter_groups = groups_out;
     Ok(())
 }
 
 /// The value and unit of the tunable parameter `path`, or why it is none: code, message, help.
 fn resolve(nl: &Netlist, path: &str) -> Result<(f64, String), (&'static str, String, Option<String>)> {
-    let Some((comp, param)) = path.split_once('.') else {
+    let Some((comp, param)) = path.rsplit_once('.') else {
         let help = Some("name a parameter as `component.parameter`, such as \"load.m\"".into());
         return Err((
             "kirchhoff::bad_parameter_path",
