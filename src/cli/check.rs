@@ -82,11 +82,23 @@ pub(super) fn check(model: &Path) -> ExitCode {
         let _ = writeln!(out, "  outputs: {}", cols.join(", "));
     }
     print_interface(&mut out, &nl, &dae);
+    if !nl.submodels.is_empty() {
+        let _ = writeln!(out, "  sub-models:");
+        print_submodels(&mut out, &nl.submodels, 2);
+    }
     // The process ends here: freeing hundreds of thousands of small allocations one by one
     // would only delay the exit (about 3 % of `check`'s instructions for a 10^5-component model).
     std::mem::forget(dae);
     std::mem::forget(nl);
     ExitCode::SUCCESS
+}
+
+/// The tree of included sub-models, one indented line each: flattened name and file.
+fn print_submodels(out: &mut impl Write, subs: &[crate::netlist::SubmodelInfo], depth: usize) {
+    for s in subs {
+        let _ = writeln!(out, "{:indent$}{}  ({})", "", s.name, s.file, indent = 2 * depth);
+        print_submodels(out, &s.children, depth + 1);
+    }
 }
 
 /// The model's interface as its file declares it: the inputs (unit as inferred, the port each

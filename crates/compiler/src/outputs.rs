@@ -66,11 +66,13 @@ pub(crate) fn resolve_outputs(
     for o in &netlist.outputs {
         // A flattened sub-model's components have dots in their names (`plant.load.x`): the
         // longest dotted prefix that names a component is the component.
-        let split = o.path.match_indices('.').rev().map(|(k, _)| (&o.path[..k], &o.path[k + 1..])).find(|(c, _)| {
-            comps.binary_search_by(|x| x.name.as_str().cmp(c)).is_ok()
-        });
-        let (comp, rest) =
-            split.unwrap_or_else(|| o.path.split_once('.').unwrap_or((o.path.as_str(), "")));
+        let split = o
+            .path
+            .match_indices('.')
+            .rev()
+            .map(|(k, _)| (&o.path[..k], &o.path[k + 1..]))
+            .find(|(c, _)| comps.binary_search_by(|x| x.name.as_str().cmp(c)).is_ok());
+        let (comp, rest) = split.unwrap_or_else(|| o.path.split_once('.').unwrap_or((o.path.as_str(), "")));
         let Ok(ci) = comps.binary_search_by(|c| c.name.as_str().cmp(comp)) else {
             let mut d = err(
                 "kirchhoff::unknown_output",

@@ -54,8 +54,9 @@ pub(super) fn flatten(
     for sub in &subs {
         let mut inner = load(nl, sub, registry, hints, chain)?;
         set_arguments(nl, sub, &mut inner)?;
-        let connected =
-            |input: &str| nl.connections.iter().flat_map(|c| &c.ports).any(|p| p.component == sub.name && p.port == input);
+        let connected = |input: &str| {
+            nl.connections.iter().flat_map(|c| &c.ports).any(|p| p.component == sub.name && p.port == input)
+        };
         let mut iface: Interface = Vec::new();
         let p = |path: &str| format!("{}.{path}", sub.name);
         for port in &inner.ports {
@@ -151,10 +152,15 @@ fn load(
     let here = Path::new(&nl.source.name);
     let path = here.parent().unwrap_or(Path::new("")).join(&sub.raw.file);
     let at = file_span(nl, sub);
-    let fail = |code, message: String| Diagnostic::new(code, message).label(at.clone(), "this file").in_file(&nl.source);
+    let fail = |code, message: String| {
+        Diagnostic::new(code, message).label(at.clone(), "this file").in_file(&nl.source)
+    };
     let text = std::fs::read_to_string(&path).map_err(|e| {
-        fail("kirchhoff::missing_submodel", format!("sub-model `{}`: cannot read `{}`: {e}", sub.name, path.display()))
-            .help("the path is relative to the including file")
+        fail(
+            "kirchhoff::missing_submodel",
+            format!("sub-model `{}`: cannot read `{}`: {e}", sub.name, path.display()),
+        )
+        .help("the path is relative to the including file")
     })?;
     let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
     let mut files = chain.0.clone();
@@ -193,7 +199,9 @@ fn file_span(nl: &Netlist, sub: &SubDecl) -> Span {
 
 /// Gives the sub-model's declared parameters the values of the `Submodel(..)`.
 fn set_arguments(nl: &Netlist, sub: &SubDecl, inner: &mut Netlist) -> Result<(), Diagnostic> {
-    let fail = |code, message: String| Diagnostic::new(code, message).label(sub.span.clone(), "this sub-model").in_file(&nl.source);
+    let fail = |code, message: String| {
+        Diagnostic::new(code, message).label(sub.span.clone(), "this sub-model").in_file(&nl.source)
+    };
     for (key, value) in &sub.raw.args {
         let Some(group) = inner.parameter_groups.iter().find(|g| g.name == *key).cloned() else {
             let names: Vec<&str> = inner.parameter_groups.iter().map(|g| g.name.as_str()).collect();
@@ -218,7 +226,12 @@ fn set_arguments(nl: &Netlist, sub: &SubDecl, inner: &mut Netlist) -> Result<(),
 }
 
 /// The error for `r`, a port of a sub-model that its interface does not declare.
-fn unknown_port(nl: &Netlist, subs: &[SubDecl], interfaces: &[(String, Interface)], r: &PortRef) -> Diagnostic {
+fn unknown_port(
+    nl: &Netlist,
+    subs: &[SubDecl],
+    interfaces: &[(String, Interface)],
+    r: &PortRef,
+) -> Diagnostic {
     let names: Vec<&str> = interfaces
         .iter()
         .find(|(s, _)| *s == r.component)

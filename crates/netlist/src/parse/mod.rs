@@ -19,13 +19,13 @@
 mod components;
 mod context;
 mod diagnose;
+mod flatten;
 mod inputs;
 mod netlist;
 mod outputs;
 mod parameters;
 mod settings;
 mod submodel;
-mod flatten;
 #[cfg(test)]
 mod testing;
 mod value;
@@ -66,7 +66,11 @@ pub(crate) fn parse(src: Arc<SourceFile>, registry: Registry) -> Result<Netlist,
 
 /// [`parse_in`] at the top of no inclusion.
 #[cfg(test)]
-pub(crate) fn parse_with(src: Arc<SourceFile>, registry: Registry, hints: bool) -> Result<Netlist, Diagnostic> {
+pub(crate) fn parse_with(
+    src: Arc<SourceFile>,
+    registry: Registry,
+    hints: bool,
+) -> Result<Netlist, Diagnostic> {
     parse_in(src, registry, hints, &Chain::default())
 }
 
