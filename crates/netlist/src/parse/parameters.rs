@@ -1,5 +1,7 @@
 //! The `parameters` block: the parameters tunable from outside, a list of
-//! `"component.parameter"` or the string `"all"`. The seed reads its form; [`export_parameters`]
+//! `"component.parameter"`, the string `"all"`, or named groups `{ "name": ["component.parameter",
+//! ..] }` (each path exported as in a list, and the name one a `Submodel(..)` of the file may
+//! set: its value goes to every path of the group). The seed reads its form; [`export_parameters`]
 //! resolves the names against the components after the parse, with the outline's spans. Only
 //! scalar numeric parameters are tunable: a list (a table's `times`) shapes the model and is
 //! structural, an error when named and skipped by `"all"`, as are the inputs' start values
@@ -11,7 +13,7 @@ use kirchhoff_model::Kind;
 use serde::de::{self, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
 
 use crate::diagnostic::{did_you_mean, Diagnostic, Span};
-use crate::{ComponentDecl, Netlist, ParamExport};
+use crate::{ComponentDecl, Netlist, ParamExport, ParamGroup};
 
 use super::context::Ctx;
 
@@ -93,7 +95,7 @@ pub(super) fn export_parameters(
     let span_at = |i: usize| strs.get(i).cloned().unwrap_or(0..0);
     let is_input = |name: &str| nl.inputs.iter().any(|i| i.name == name);
     let mut out: Vec<ParamExport> = Vec::new();
-    let mut groups_out = Vec::new();
+    let mut groups_out: Vec<ParamGroup> = Vec::new();
     match raw {
         RawParameters::None => {}
         RawParameters::All => {
@@ -107,28 +109,9 @@ pub(super) fn export_parameters(
             }
         }
         RawParameters::List(_) | RawParameters::Groups(_) => {
-            // In a group's strings, its name comes before the paths it sets.
-            let (paths, spans): (Vec<String>, Vec<Span>) = match raw {
-                RawParameters::List(paths) => {
-                    paths.into_iter().enumerate().map(|(k, p)| (p, span_at(k))).unzip()
-                }
-                RawParameters::Groups(groups) => {
-                    let mut k = 0;
-                    let mut flat = Vec::new();
-                    for (name, sets) in groups {
-                        let span = span_at(k);
-                        k += 1;
-                        for p in &sets {
-                            flat.push((p.clone(), span_at(k)));
-                            k += 1;
-                        }
-                        groups_out.push(crate::ParamGroup { name, sets, span });
-                    }
-                    flat.into_iter().unzip()
-                }
-                _ => unreachable!("matched above"),
-            };
-            for (path, span) in paths.into_iter().zip(spans) {
+            let (paths, groups) = listed(raw, span_at);
+            groups_out = groups;
+            for (path, span) in paths {
                 let fail = |code, message: String, help: Option<String>| {
                     let d = Diagnostic::new(code, message).label(span.clone(), "this parameter");
                     let d = match help {
@@ -156,6 +139,30 @@ pub(super) fn export_parameters(
     nl.parameters = out;
     nl.parameter_groups = groups_out;
     Ok(())
+}
+
+/// The paths of a list or of groups, each with its span, and the groups. In a group's strings,
+/// its name comes before the paths it sets.
+fn listed(raw: RawParameters, span_at: impl Fn(usize) -> Span) -> (Vec<(String, Span)>, Vec<ParamGroup>) {
+    match raw {
+        RawParameters::List(paths) => {
+            (paths.into_iter().enumerate().map(|(k, p)| (p, span_at(k))).collect(), Vec::new())
+        }
+        RawParameters::Groups(groups) => {
+            let (mut k, mut flat, mut out) = (0, Vec::new(), Vec::new());
+            for (name, sets) in groups {
+                let span = span_at(k);
+                for p in &sets {
+                    k += 1;
+                    flat.push((p.clone(), span_at(k)));
+                }
+                k += 1;
+                out.push(ParamGroup { name, sets, span });
+            }
+            (flat, out)
+        }
+        RawParameters::None | RawParameters::All => (Vec::new(), Vec::new()),
+    }
 }
 
 /// The value and unit of the tunable parameter `path`, or why it is none: code, message, help.
