@@ -75,8 +75,8 @@ pub struct Diagnostic {
     /// A warning (the model is used as it is) rather than an error.
     pub warning: bool,
     /// Where the file of the spans is included (`main.ron:12:5`), innermost first; empty for
-    /// the top file.
-    pub included_from: Vec<String>,
+    /// the top file. (A boxed slice: it is rarely set, and keeps the diagnostic small.)
+    pub included_from: Box<[String]>,
 }
 
 impl Diagnostic {
@@ -89,7 +89,7 @@ impl Diagnostic {
             help: None,
             source: None,
             warning: false,
-            included_from: Vec::new(),
+            included_from: Box::default(),
         }
     }
     /// Makes it a warning: rendered as `warning: …`, and the model is used as it is.
@@ -105,6 +105,13 @@ impl Diagnostic {
     /// Sets the help line.
     pub fn help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());
+        self
+    }
+    /// Adds `site` (`main.ron:12:5`) to the chain of inclusions, after the ones inside it.
+    pub fn included_at(mut self, site: String) -> Self {
+        let mut chain = std::mem::take(&mut self.included_from).into_vec();
+        chain.push(site);
+        self.included_from = chain.into_boxed_slice();
         self
     }
     /// Attaches the source the spans point into.

@@ -175,10 +175,8 @@ fn load(
         .help("a model cannot contain itself, directly or through other sub-models"));
     }
     let src = SourceFile::new(path.display().to_string(), text);
-    super::parse_in(src, registry, hints, &Chain(files)).map_err(|mut d| {
-        d.included_from.push(location(&nl.source, &sub.span));
-        d
-    })
+    super::parse_in(src, registry, hints, &Chain(files))
+        .map_err(|d| d.included_at(location(&nl.source, &sub.span)))
 }
 
 /// `file:line:col` of `span` in `src`.
