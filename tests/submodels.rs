@@ -214,3 +214,21 @@ fn an_unknown_port_of_a_submodel_is_reported_with_its_interface() {
     assert_eq!(d.code, "kirchhoff::unknown_parameter");
     assert!(d.help.unwrap().contains("did you mean `resistance`?"));
 }
+
+/// An FMU packs the sub-model's file beside `model.ron` (`resources/parts/eha_plant.ron`), where
+/// the runtime's parse of `model.ron` finds it: an instance on those resources builds.
+#[test]
+fn an_fmu_instance_finds_its_submodel_files_beside_the_model() {
+    let text = std::fs::read_to_string(repo_path("models/eha_hier.ron")).unwrap();
+    let plant = std::fs::read_to_string(repo_path("models/parts/eha_plant.ron")).unwrap();
+    let dir = dir_with("fmu", &[(kirchhoff_fmu::MODEL_FILE, &text), ("parts/eha_plant.ron", &plant)]);
+    let guid = kirchhoff_fmu::guid(&text, kirchhoff_fmu::Kinds::Both);
+    let instance =
+        kirchhoff_fmu::Instance::new("eha_hier", kirchhoff_fmu::Interface::CoSimulation, &guid, &dir);
+    assert!(instance.is_ok(), "{:?}", instance.err());
+    // Without the sub-model's file the model cannot be read.
+    std::fs::remove_file(dir.join("parts/eha_plant.ron")).unwrap();
+    let missing =
+        kirchhoff_fmu::Instance::new("eha_hier", kirchhoff_fmu::Interface::CoSimulation, &guid, &dir);
+    assert!(missing.err().is_some_and(|e| e.contains("eha_plant.ron")));
+}

@@ -40,6 +40,39 @@ pub fn model_identifier(stem: &str) -> String {
     id
 }
 
+/// The files of the sub-models of `netlist`, at any depth, each with its path relative to the
+/// model's folder (`parts/eha_plant.ron`): packed beside `model.ron`, where the runtime's parse
+/// finds them. A file outside the model's folder has no place there and is refused.
+fn included_files(netlist: &Netlist) -> Result<Vec<(String, String)>, String> {
+    let dir = Path::new(&netlist.source.name).parent().unwrap_or(Path::new(""));
+    let mut out = Vec::new();
+    let mut todo: Vec<&kirchhoff_netlist::SubmodelInfo> = netlist.submodels.iter().collect();
+    while let Some(sub) = todo.pop() {
+        todo.extend(&sub.children);
+        let path = Path::new(&sub.file);
+        let rel = path
+            .strip_prefix(dir)
+            .ok()
+            .filter(|r| r.components().all(|c| matches!(c, std::path::Component::Normal(_))))
+            .ok_or_else(|| {
+                format!(
+                    "sub-model `{}`: its file {} is outside the model's folder {}; an FMU packs the files \
+                     of its sub-models beside the model, so they must lie in its folder or below",
+                    sub.name,
+                    path.display(),
+                    dir.display()
+                )
+            })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let rel = rel.to_string_lossy().into_owned();
+        if !out.iter().any(|(r, _)| *r == rel) {
+            out.push((rel, text));
+        }
+    }
+    Ok(out)
+}
+
 /// Writes the FMU of `netlist` (read from `text`) to `out`, with the runtime shared object
 /// `runtime`.
 pub fn export(
@@ -91,6 +124,10 @@ pub fn export(
     zip.add_directory("resources/", deflate).map_err(zerr)?;
     zip.start_file(format!("resources/{MODEL_FILE}"), deflate).map_err(zerr)?;
     zip.write_all(text.as_bytes()).map_err(io)?;
+    for (rel, sub_text) in included_files(netlist)? {
+        zip.start_file(format!("resources/{rel}"), deflate).map_err(zerr)?;
+        zip.write_all(sub_text.as_bytes()).map_err(io)?;
+    }
     zip.finish().map_err(zerr)?;
     let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     Ok(Exported {
