@@ -232,3 +232,40 @@ fn an_fmu_instance_finds_its_submodel_files_beside_the_model() {
         kirchhoff_fmu::Instance::new("eha_hier", kirchhoff_fmu::Interface::CoSimulation, &guid, &dir);
     assert!(missing.err().is_some_and(|e| e.contains("eha_plant.ron")));
 }
+
+/// The compiler's diagnostics name flattened components and point at the sub-model in the
+/// including file: here the sub-model's port `n` is left open.
+#[test]
+fn a_compiler_error_inside_a_submodel_names_the_flattened_path() {
+    let text =
+        main_with("parts/rc.ron", "p").replace(r#"["plant.n", "src.n", "gnd.p"]"#, r#"["src.n", "gnd.p"]"#);
+    let dir = dir_with("open", &[("main.ron", &text), ("parts/rc.ron", PLANT)]);
+    let nl = load(&dir.join("main.ron"));
+    let d = kirchhoff::compiler::compile(&nl).err().expect("an open port");
+    assert!(d.render().contains("plant.c"), "{}", d.render());
+    let col = text.lines().nth(5).unwrap().find(r#""plant""#).unwrap() + 1;
+    assert!(d.location().unwrap().ends_with(&format!("main.ron:6:{col}")), "{}", d.render());
+}
+
+/// An input of the sub-model that the including file leaves unconnected keeps its `Input`
+/// component, `plant.U`, holding its start value (0 V: the plant stays at rest, x = 0), which
+/// `--set plant.U.start` changes.
+#[test]
+fn an_unconnected_submodel_input_keeps_its_start_value() {
+    let text = std::fs::read_to_string(repo_path("models/eha_hier.ron")).unwrap();
+    let text = text
+        .replace(r#"["limit.y", "plant.U"],"#, "")
+        .replace(r#""U":     "limit.y","#, r#""U": "plant.U.y","#);
+    let path = repo_path("models/eha_hier_open.ron").display().to_string();
+    let mut nl = kirchhoff::netlist::parse(&path, &text, kirchhoff::library::REGISTRY)
+        .unwrap_or_else(|d| panic!("{}", d.render()));
+    assert_eq!(nl.component("plant.U").unwrap().ty.name, "Input");
+    // The last row's x and U (columns 0 and 7).
+    let last = |nl: &kirchhoff::netlist::Netlist| {
+        let row = run(nl).0.rows.last().unwrap().clone();
+        (row[0], row[7])
+    };
+    assert_eq!(last(&nl), (0.0, 0.0));
+    nl.set_parameter("plant.U.start=1 V").unwrap_or_else(|d| panic!("{}", d.render()));
+    assert_eq!(last(&nl).1, 1.0);
+}
