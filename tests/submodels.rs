@@ -24,6 +24,7 @@ fn run(nl: &kirchhoff::netlist::Netlist) -> (kirchhoff::solver::Memory, kirchhof
 fn dir_with(test: &str, files: &[(&str, &str)]) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("kirchhoff-submodels-{test}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
     for (name, text) in files {
         let p = dir.join(name);
         std::fs::create_dir_all(p.parent().unwrap()).unwrap();
@@ -78,13 +79,23 @@ fn inner_parameters_set_by_flattened_path_and_by_the_outer_parameter() {
     // The stiffer oil changes the response: the comparison above is not vacuous.
     let (base, _) = run(&load(&repo_path("models/eha.ron")));
     assert_ne!(base.rows, reference.rows);
-    // The command line, on the flattened path.
-    let out = Command::new(BIN)
-        .args(["simulate", "-q", "--set", "plant.cylinder.bulk_modulus=7e8 Pa", "-o", "-"])
-        .arg(repo_path("models/eha_hier.ron"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The command line, on the flattened path: the CSV of `eha.ron` with the flat `--set`.
+    let dir = dir_with("cli_set", &[]);
+    let csv = |model: &str, set: &str, name: &str| {
+        let out_path = dir.join(name);
+        let out = Command::new(BIN)
+            .args(["simulate", "-q", "--set", set, "-o"])
+            .arg(&out_path)
+            .arg(repo_path(model))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read_to_string(out_path).unwrap()
+    };
+    let hier = csv("models/eha_hier.ron", "plant.cylinder.bulk_modulus=7e8 Pa", "hier.csv");
+    let flat = csv("models/eha.ron", "cylinder.bulk_modulus=7e8 Pa", "flat.csv");
+    assert_eq!(hier.lines().count(), 2002);
+    assert_eq!(hier, flat);
 }
 
 const PLANT: &str = r#"(
