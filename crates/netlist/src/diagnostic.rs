@@ -74,6 +74,9 @@ pub struct Diagnostic {
     pub source: Option<Arc<SourceFile>>,
     /// A warning (the model is used as it is) rather than an error.
     pub warning: bool,
+    /// Where the file of the spans is included (`main.ron:12:5`), innermost first; empty for
+    /// the top file. (A boxed slice: it is rarely set, and keeps the diagnostic small.)
+    pub included_from: Box<[String]>,
 }
 
 impl Diagnostic {
@@ -86,6 +89,7 @@ impl Diagnostic {
             help: None,
             source: None,
             warning: false,
+            included_from: Box::default(),
         }
     }
     /// Makes it a warning: rendered as `warning: …`, and the model is used as it is.
@@ -101,6 +105,13 @@ impl Diagnostic {
     /// Sets the help line.
     pub fn help(mut self, help: impl Into<String>) -> Self {
         self.help = Some(help.into());
+        self
+    }
+    /// Adds `site` (`main.ron:12:5`) to the chain of inclusions, after the ones inside it.
+    pub fn included_at(mut self, site: String) -> Self {
+        let mut chain = std::mem::take(&mut self.included_from).into_vec();
+        chain.push(site);
+        self.included_from = chain.into_boxed_slice();
         self
     }
     /// Attaches the source the spans point into.
@@ -127,6 +138,9 @@ impl Diagnostic {
             // miette prints `[file:line:col]`; keep a plain first line for grep-friendly logs too.
             let kind = if self.warning { "warning" } else { "error" };
             out = format!("{kind}: {loc}: {}\n{out}", self.message);
+        }
+        for site in &self.included_from {
+            out.push_str(&format!("  included from {site}\n"));
         }
         out
     }
