@@ -9,10 +9,12 @@
 pub mod body;
 pub mod damper;
 pub mod fixed;
+pub mod friction;
 pub mod rotational;
 pub mod source;
 pub mod spring;
 pub mod translational;
+pub mod transmission;
 
 pub use rotational::{INERTIA, R_DAMPER, R_FIXED, R_SPRING, TORQUE};
 pub use translational::{FORCE, MASS, T_DAMPER, T_FIXED, T_SPRING};
