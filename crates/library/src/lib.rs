@@ -65,6 +65,12 @@ pub static REGISTRY: Registry = &[
     &signal::table::LINEAR_TABLE,
     &signal::dynamic::INTEGRATOR,
     &signal::dynamic::TRANSFER_FUNCTION,
+    &signal::control::FIRST_ORDER,
+    &signal::control::PID,
+    &signal::control::RATE_LIMITER,
+    &signal::waveforms::SINE,
+    &signal::waveforms::RAMP,
+    &signal::waveforms::PULSE,
 ];
 
 /// The component type called `name`.

@@ -22,5 +22,7 @@ pub mod math;
 pub mod nonlinear;
 pub mod sources;
 pub mod table;
+pub mod waveforms;
+pub mod control;
 
 pub use sources::{Constant, Input, Step, CONSTANT, INPUT, STEP};
