@@ -129,7 +129,7 @@ kirchhoff_model::parameters! {
         period: "s", Check::Positive, "period", default 1.0;
         width: "s", Check::Positive, "time high in each period (< period)", default 0.5;
         start: "s", Check::Finite, "rising edge of the first pulse", default 0.0;
-        count: "1", Check::Range(1.0, 1e5), "number of pulses", default 1000.0;
+        count: "1", Check::Range(1.0, 1e5), "number of pulses (its whole part)", default 1000.0;
     }
 }
 
@@ -187,11 +187,8 @@ pub static PULSE: ComponentType = ComponentType {
     params: Pulse::PARAMS,
     build: |p| {
         let q = Pulse::from_params(p);
-        if q.width >= q.period || q.count.fract() != 0.0 {
-            return Err(format!(
-                "width ({}) must be below period ({}) and count ({}) a whole number",
-                q.width, q.period, q.count
-            ));
+        if q.width >= q.period {
+            return Err(format!("width ({}) must be below period ({})", q.width, q.period));
         }
         Ok(Box::new(q) as Box<dyn Model>)
     },
