@@ -7,6 +7,7 @@ pub mod motor;
 pub mod resistor;
 pub mod signal_voltage;
 pub mod sources;
+pub mod switching;
 
 pub use capacitor::{Capacitor, CAPACITOR};
 pub use ground::{Ground, GROUND};

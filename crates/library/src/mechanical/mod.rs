@@ -8,6 +8,7 @@
 
 pub mod body;
 pub mod damper;
+pub mod end_stop;
 pub mod fixed;
 pub mod friction;
 pub mod rotational;
