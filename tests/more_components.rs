@@ -289,3 +289,83 @@ fn sources_have_their_values_at_chosen_times() {
     assert_eq!(events(&s, "ramp", "ramp start"), [1.0]);
     assert_eq!(events(&s, "pulse", "rise").len(), 4);
 }
+
+/// A 1 kg mass at 1 m/s into an EndStop of 100 N/m at x_max = 0.1 m (no damping): contact at
+/// t = 0.1 s, half a period of ω = 10 rad/s in contact, x = 0.1 + 0.1·sin(10·(t − 0.1)) (the
+/// mass-spring solution), release at t = 0.1 + π/10 with v = −1 m/s, then free flight back.
+#[test]
+fn end_stop_bounces_a_mass_elastically() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "ground": Fixed, "stop": EndStop(x_min: "-1 m", x_max: "0.1 m", stiffness: "100 N/m", damping: 0),
+            "mass": Mass(m: "1 kg", v0: "1 m/s"),
+        },
+        connections: [["ground.flange", "stop.a"], ["stop.b", "mass.flange"]],
+        outputs: { "x": "mass.x", "v": "mass.v" },
+        simulation: (start: 0, stop: 0.8, output_step: "1 ms", rtol: 1e-10, atol: 1e-13),
+    )"#;
+    let (mem, s) = run("bounce.ron", text);
+    let release = 0.1 + std::f64::consts::PI / 10.0;
+    assert_eq!(events(&s, "stop", "upper contact").len(), 1, "{:?}", s.events);
+    let r = events(&s, "stop", "upper release");
+    assert!(r.len() == 1 && (r[0] - release).abs() < 1e-7, "{:?}", s.events);
+    for t in [0.05f64, 0.2, 0.35] {
+        let x = if t < 0.1 { t } else { 0.1 + 0.1 * (10.0 * (t - 0.1)).sin() };
+        assert!((at(&mem, "x", t) - x).abs() < 1e-7, "x({t})");
+    }
+    assert!((at(&mem, "x", 0.8) - (0.1 - (0.8 - release))).abs() < 1e-7);
+    assert!((at(&mem, "v", 0.8) + 1.0).abs() < 1e-7);
+}
+
+/// A half-wave rectifier: a 10 V, 1 Hz sine through a Diode (r_on 0.1 Ω, g_off 1e-6 S, knee
+/// 0.7 V) into 100 Ω. Solving the two linear laws by hand: conducting,
+/// i = (V − 0.7 + g_off·0.7·r_on)/(r_on + 100); blocking, i = g_off·V/(1 + 100·g_off). The diode
+/// turns on where the blocking drop reaches the knee: V = 0.7·(1 + 100·g_off).
+#[test]
+fn diode_rectifies_a_sine_into_a_resistor() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "sine": Sine(amplitude: 10, frequency: "1 Hz"), "src": SignalVoltageSource,
+            "d": Diode(r_on: "0.1 Ohm", g_off: "1e-6 S", v_forward: "0.7 V"), "r": Resistor(r: "100 Ohm"),
+            "gnd": Ground,
+        },
+        connections: [["sine.y", "src.v"], ["src.p", "d.p"], ["d.n", "r.p"], ["r.n", "src.n", "gnd.p"]],
+        outputs: { "i": "d.i" },
+        // atol 1e-9: a model without states starts with the algebraic unknowns' derivatives at 0,
+        // and IDA's first error test at atol 1e-12 cannot pass with d.n.v moving at 6e-3 V/s.
+        simulation: (start: 0, stop: 1, output_step: "5 ms", rtol: 1e-9, atol: 1e-9),
+    )"#;
+    let (mem, s) = run("rectifier.ron", text);
+    let (ron, goff, vf) = (0.1, 1e-6, 0.7);
+    let v = |t: f64| 10.0 * (std::f64::consts::TAU * t).sin();
+    assert!((at(&mem, "i", 0.25) - (10.0 - vf + goff * vf * ron) / (ron + 100.0)).abs() < 1e-9);
+    assert!((at(&mem, "i", 0.75) - goff * v(0.75) / (1.0 + 100.0 * goff)).abs() < 1e-12);
+    let on = events(&s, "d", "on");
+    let t_on = (vf * (1.0 + 100.0 * goff) / 10.0).asin() / std::f64::consts::TAU;
+    assert!(on.len() == 1 && (on[0] - t_on).abs() < 1e-8, "{on:?} vs {t_on}");
+    assert_eq!(events(&s, "d", "off").len(), 1);
+}
+
+/// A switch driven by a pulse (closed on [0, 0.5) s of each second) between 10 V and 10 Ω:
+/// closed, i = 10/(10 + r_on); open, i = 10·g_off/(1 + 10·g_off) (the two linear laws, by hand).
+#[test]
+fn switch_follows_its_control_signal() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "ctl": Pulse(amplitude: 1, period: "1 s", width: "0.5 s"), "src": VoltageSource(v: "10 V"),
+            "sw": Switch(r_on: "0.01 Ohm", g_off: "1e-6 S"), "r": Resistor(r: "10 Ohm"), "gnd": Ground,
+        },
+        connections: [["ctl.y", "sw.control"], ["src.p", "sw.p"], ["sw.n", "r.p"], ["r.n", "src.n", "gnd.p"]],
+        outputs: { "i": "sw.i" },
+        simulation: (start: 0, stop: 2, output_step: "50 ms", rtol: 1e-9, atol: 1e-12),
+    )"#;
+    let (mem, s) = run("switch.ron", text);
+    let (closed, open) = (10.0 / 10.01, 10.0 * 1e-6 / (1.0 + 10.0 * 1e-6));
+    for (t, i) in [(0.25, closed), (0.75, open), (1.25, closed), (1.75, open)] {
+        assert!((at(&mem, "i", t) - i).abs() < 1e-10, "i({t}) = {}", at(&mem, "i", t));
+    }
+    assert_eq!(events(&s, "sw", "open").len(), 2, "{:?}", s.events);
+}
