@@ -29,6 +29,8 @@ const EXCEPTIONS: &[(&str, &[&str])] = &[
     // Y(s)/U(s) in the Laplace variable `s`; the states x1 … xn exist for a denominator of
     // order n ≥ 1, and the documentation's example instance has order 0.
     ("TransferFunction", &["s", "x1", "xn"]),
+    // The function `sin`.
+    ("Sine", &["sin"]),
 ];
 
 /// The short names and the dotted paths an equation text uses: a dotted path (`p.v`), or a word

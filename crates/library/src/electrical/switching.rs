@@ -13,7 +13,7 @@ const ON: i32 = 1;
 
 kirchhoff_model::parameters! {
     /// Piecewise-linear diode, continuous at the knee `v = v_forward`.
-    law: "v = p.v − n.v, i = p.i = −n.i; off (v < v_forward): i = g_off·v; on: i = g_off·v_forward + (v − v_forward)/r_on; turns on when v − v_forward rises through 0, off when it falls through 0";
+    law: "i = p.i = −n.i; blocking (p.v − n.v < v_forward): i = g_off·(p.v − n.v); conducting: i = g_off·v_forward + (p.v − n.v − v_forward)/r_on; conducts when p.v − n.v − v_forward rises through 0, blocks when it falls through 0";
     pub struct Diode {
         r_on: "Ohm", Check::Positive, "resistance when conducting", default 1e-3;
         g_off: "S", Check::NonNegative, "conductance when blocking", default 1e-5;
@@ -82,7 +82,7 @@ const THRESHOLD: f64 = 0.5;
 
 kirchhoff_model::parameters! {
     /// Switch driven by a signal.
-    law: "v = p.v − n.v, i = p.i = −n.i; closed (control > 0.5): v = r_on·i; open: i = g_off·v; closes when control − 0.5 rises through 0, opens when it falls through 0";
+    law: "i = p.i = −n.i; closed (control > 0.5): p.v − n.v = r_on·i; open: i = g_off·(p.v − n.v); closes when control − 0.5 rises through 0, opens when it falls through 0";
     pub struct Switch {
         r_on: "Ohm", Check::Positive, "resistance when closed", default 1e-3;
         g_off: "S", Check::NonNegative, "conductance when open", default 1e-5;

@@ -20,10 +20,10 @@ const LOWER_STOP: Toggle = Toggle::on_off("lower contact", "lower release");
 
 kirchhoff_model::parameters! {
     /// Elastic end stop on the relative position `s` of flange `b` to flange `a`.
-    law: "ds/dt = b.v − a.v, s(0) = s0; b.f = −a.f = k·(s − x_max) + d·(b.v − a.v) in upper contact, k·(s − x_min) + d·(b.v − a.v) in lower contact, 0 free. Contact begins when the penetration (s − x_max, or x_min − s) rises through 0 and ends when the contact force (compressive) falls through 0, so the stop never pulls";
+    law: "ds/dt = b.v − a.v, s(0) = s0; b.f = −a.f = stiffness·(s − x_max) + damping·(b.v − a.v) in upper contact, stiffness·(s − x_min) + damping·(b.v − a.v) in lower contact, 0 when free. Contact begins when the penetration (s − x_max; x_min − s) rises through 0, ends when the compressive contact force falls through 0: the stop never pulls";
     pub struct EndStop {
-        x_min: "m", Check::Finite, "lower edge of the free travel";
         x_max: "m", Check::Finite, "upper edge of the free travel";
+        x_min: "m", Check::Finite, "lower edge of the free travel";
         stiffness: "N/m", Check::Positive, "contact stiffness";
         damping: "N*s/m", Check::NonNegative, "contact damping";
         s0: "m", Check::Finite, "initial relative position", default 0.0;

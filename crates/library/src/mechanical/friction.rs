@@ -14,15 +14,10 @@ const FORWARD: i32 = 1;
 /// Sliding with `v_b − v_a < 0`.
 const BACKWARD: i32 = 2;
 
-/// The law shown by `components Friction` (and `RotationalFriction`, with torques and angular
-/// velocities).
-pub const LAW: &str = "v = b.v − a.v, f = b.f = −a.f (the force the friction exerts against b's motion). \
-Modes: stuck: dv/dt = 0 (v stays at its value when sticking, 0 up to the event location), f unknown; \
-sliding forward: f = coulomb + viscous·v; sliding backward: f = −coulomb + viscous·v. \
-Surfaces: stuck: f − static and f + static (slip forward when f rises above static, backward when it falls below −static); \
-sliding forward: v (stick when it falls through 0); sliding backward: v (stick when it rises through 0). \
-Right after sticking the holding force is compared with ±static: if it is beyond, the friction slips again in that direction at once. \
-At the start: v > 0 forward, v < 0 backward, v = 0 stuck unless the holding force is beyond ±static.";
+/// The law shown by `components Friction`.
+pub const LAW: &str = "b.f = −a.f; stuck: d(b.v − a.v)/dt = 0, b.f unknown (held); sliding forward: b.f = coulomb + viscous·(b.v − a.v); sliding backward: b.f = −coulomb + viscous·(b.v − a.v). Stuck → forward when b.f rises through static, → backward when b.f falls through −static; forward → stuck when b.v − a.v falls through 0, backward → stuck when it rises through 0; after sticking, a holding force beyond ±static slips again at once in that direction. Start: stuck at rest unless the holding force exceeds ±static";
+/// The same for `RotationalFriction`, with torques and angular velocities.
+pub const R_LAW: &str = "b.tau = −a.tau; stuck: d(b.w − a.w)/dt = 0, b.tau unknown (held); sliding forward: b.tau = coulomb + viscous·(b.w − a.w); sliding backward: b.tau = −coulomb + viscous·(b.w − a.w). Stuck → forward when b.tau rises through static, → backward when b.tau falls through −static; forward → stuck when b.w − a.w falls through 0, backward → stuck when it rises through 0; after sticking, a holding force beyond ±static slips again at once in that direction. Start: stuck at rest unless the holding force exceeds ±static";
 
 /// Coulomb and viscous friction with a static (breakaway) force between flanges `a` and `b`.
 pub struct Friction {
@@ -136,17 +131,23 @@ impl Component for Friction {
 /// The parameters of one domain's friction: units of the force (or torque) and of the viscous
 /// coefficient.
 macro_rules! friction_type {
-    ($id:ident, $name:literal, $dom:literal, $m:expr, $f:literal, $d:literal, $summary:literal) => {
+    ($id:ident, $name:literal, $dom:literal, $m:expr, $law:expr, $f:literal, $d:literal, $summary:literal) => {
         #[doc = $summary]
         pub static $id: ComponentType = ComponentType {
             name: $name,
             domain: $dom,
             summary: $summary,
-            doc: LAW,
+            doc: $law,
             params: &[
                 ParamSpec::required("coulomb", $f, Check::NonNegative, "sliding (Coulomb) friction"),
                 ParamSpec::required("static", $f, Check::NonNegative, "breakaway friction, ≥ coulomb"),
-                ParamSpec::with_default("viscous", $d, 0.0, Check::NonNegative, "viscous coefficient while sliding"),
+                ParamSpec::with_default(
+                    "viscous",
+                    $d,
+                    0.0,
+                    Check::NonNegative,
+                    "viscous coefficient while sliding",
+                ),
             ],
             build: |p| build(p, $m),
         };
@@ -166,6 +167,7 @@ friction_type!(
     "Friction",
     "translational",
     super::TRANSLATIONAL,
+    LAW,
     "N",
     "N*s/m",
     "dry friction with stiction between two flanges (stick/slip event-located)"
@@ -175,6 +177,7 @@ friction_type!(
     "RotationalFriction",
     "rotational",
     super::ROTATIONAL,
+    R_LAW,
     "N*m",
     "N*m*s/rad",
     "dry friction with stiction between two shafts (stick/slip event-located)"

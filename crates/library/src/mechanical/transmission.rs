@@ -2,12 +2,12 @@
 //! a flange. Neither stores energy; the gear may lose a constant fraction of it.
 
 use crate::partial::two_port::{A, B};
-use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, Port, Scalar};
 use kirchhoff_model::Domain;
+use kirchhoff_model::{Check, Component, ComponentType, Eval, Model, Port, Scalar};
 
 kirchhoff_model::parameters! {
     /// Gear pair between shafts `a` and `b`.
-    law: "a.w = ratio·b.w; b.tau = −ratio·efficiency·a.tau (efficiency = 1: ideal, power a.w·a.tau + b.w·b.tau = 0; below 1 the output torque is reduced by that factor whatever the direction of the power)";
+    law: "a.w = ratio·b.w; b.tau = −ratio·efficiency·a.tau; efficiency = 1: ideal, a.w·a.tau + b.w·b.tau = 0; below 1 the transmitted torque shrinks with that factor in both power directions";
     pub struct Gear {
         ratio: "1", Check::Finite, "speed ratio w_a/w_b (≠ 0)";
         efficiency: "1", Check::Range(0.0, 1.0), "fraction of the torque transmitted", default 1.0;

@@ -3,8 +3,8 @@
 
 use super::band::{Band, ABOVE, BELOW};
 use kirchhoff_model::{
-    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Params, Port, Scalar, Start, UnitRule,
-    Var,
+    Check, Component, ComponentType, Direction, Eval, Model, ParamSpec, Params, Port, Scalar, Start,
+    UnitRule, Var,
 };
 
 kirchhoff_model::slots! {
@@ -90,10 +90,10 @@ macro_rules! var_band_modes {
 }
 
 /// The law of [`Pid`], shown by `components PID`.
-pub const PID_LAW: &str = "e = u (the control error); d/dt z = (u − z)/td, z(0) = 0 (derivative filter); \
+pub const PID_LAW: &str = "u: the control error; dz/dt = (u − z)/td, z(0) = 0 (derivative filter); \
 v = kp·u + i + kd·(u − z)/td (unlimited output); y = min(max(v, min), max), the limits event-located; \
-di/dt = ki·u + (y − v)/tt, i(0) = 0: anti-windup by back-calculation (Åström–Hägglund), inactive between the limits; \
-tt = 0 chooses sqrt(Ti·Td) with Ti = kp/ki, Td = kd/kp when kp, ki, kd > 0, else Ti when kp, ki > 0, else 1 s. \
+di/dt = ki·u + (y − v)/tt, i(0) = 0: anti-windup through back-calculation, inactive between the limits; \
+tt = 0 chooses sqrt(Ti·Td) with Ti = kp/ki, Td = kd/kp when kp, ki, kd > 0, else Ti when kp, ki > 0, else 1 second. \
 Variables: i (integral part), z (filter state), v (unlimited output).";
 
 /// PID controller on the error `u` with a filtered derivative, output limits and back-calculation
@@ -161,17 +161,22 @@ pub static PID: ComponentType = ComponentType {
         ParamSpec::with_default("ki", "any", 0.0, Check::NonNegative, "integral gain [1/s] (SI)"),
         ParamSpec::with_default("kd", "any", 0.0, Check::NonNegative, "derivative gain [s] (SI)"),
         ParamSpec::with_default("td", "s", 0.01, Check::Positive, "derivative filter time constant"),
-        ParamSpec::required("min", "any", Check::Finite, "lower output limit (SI)"),
         ParamSpec::required("max", "any", Check::Finite, "upper output limit (SI)"),
-        ParamSpec::with_default("tt", "s", 0.0, Check::NonNegative, "anti-windup tracking time (0: automatic)"),
+        ParamSpec::required("min", "any", Check::Finite, "lower output limit (SI)"),
+        ParamSpec::with_default(
+            "tt",
+            "s",
+            0.0,
+            Check::NonNegative,
+            "anti-windup tracking time (0: automatic)",
+        ),
     ],
     build: build_pid,
 };
 
 /// The law of [`RateLimiter`], shown by `components RateLimiter`.
-pub const RATE_LAW: &str = "dy/dt = min(max((u − y)/td, −falling), rising), y(0) = y0: y follows u with the lag td while \
-the rate is within the limits, at the limiting slope otherwise; the limits are event-located \
-(variable r = (u − y)/td, the unlimited rate).";
+pub const RATE_LAW: &str = "dy/dt = min(max(r, −falling), rising), r = (u − y)/td (the unlimited rate), y(0) = y0: \
+between the limits y follows u with time constant td, at the limits it moves with the limiting slope; the limits event-located.";
 
 /// Rate limiter: y follows u with slope limits (see [`RATE_LAW`]).
 #[derive(Debug)]
@@ -220,7 +225,12 @@ pub static RATE_LIMITER: ComponentType = ComponentType {
     doc: RATE_LAW,
     params: &[
         ParamSpec::required("rising", "any", Check::Positive, "largest rising slope [unit/s] (SI)"),
-        ParamSpec::required("falling", "any", Check::Positive, "largest falling slope, a magnitude [unit/s] (SI)"),
+        ParamSpec::required(
+            "falling",
+            "any",
+            Check::Positive,
+            "largest falling slope, a magnitude [unit/s] (SI)",
+        ),
         ParamSpec::with_default("td", "s", 1e-3, Check::Positive, "tracking lag between the limits"),
         ParamSpec::with_default("y0", "any", 0.0, Check::Finite, "initial output (SI)"),
     ],

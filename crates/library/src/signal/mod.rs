@@ -17,12 +17,12 @@
 //! column (`"x": "integrator.y"`).
 
 mod band;
+pub mod control;
 pub mod dynamic;
 pub mod math;
 pub mod nonlinear;
 pub mod sources;
 pub mod table;
 pub mod waveforms;
-pub mod control;
 
 pub use sources::{Constant, Input, Step, CONSTANT, INPUT, STEP};
