@@ -60,10 +60,10 @@ impl Component for EndStop {
         let (upper, lower) = self.contact(e);
         let mut f = e.through(B);
         if e.mode(UPPER) == 1 {
-            f = f - upper;
+            f -= upper;
         }
         if e.mode(LOWER) == 1 {
-            f = f + lower;
+            f += lower;
         }
         r[0] = f;
         r[1] = e.der(GAP) - (e.across(B) - e.across(A));
