@@ -4,11 +4,14 @@
 pub mod accumulator;
 pub mod check_valve;
 pub mod cylinder;
+pub mod motor;
 pub mod orifice;
+pub mod proportional_valve;
 pub mod pump;
+pub mod relief_valve;
 pub mod sources;
 pub mod volume;
 
-pub use orifice::{LaminarOrifice, LAMINAR_ORIFICE};
+pub use orifice::{LaminarOrifice, Orifice, LAMINAR_ORIFICE, ORIFICE};
 pub use sources::{FlowSource, PressureSource, FLOW_SOURCE, PRESSURE_SOURCE};
 pub use volume::{Volume, VOLUME};
