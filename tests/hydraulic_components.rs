@@ -2,7 +2,7 @@
 //! steady state and the simulated value is compared with the textbook law it must obey.
 //!
 //! The orifice law `q = cd·A·sqrt(2·Δp/ρ)` is the sharp-edged orifice equation (Merritt,
-//! *Hydraulic Control Systems*, 1967, eq. 2-? "orifice flow", also ISO 5167's form); `cd = 0.61` is
+//! *Hydraulic Control Systems*, 1967, ch. 3, orifice flow); `cd = 0.61` is
 //! the classic sharp-edged discharge coefficient (von Mises' 0.611 for a sharp slit). The
 //! components use it with a laminar transition, `(1 + (Δp_t/Δp)²)^(−1/4)` times the square-root
 //! law (their documented choice), so each expected value carries that factor, ≈ 1 − 2.5e-7 here.
@@ -74,15 +74,17 @@ fn relief_valve_holds_crack_plus_flow_over_gain() {
 fn hydraulic_motor_turns_at_flow_over_displacement_less_leakage() {
     // 1e-4 m³/s into a motor of D = 1e-6 m³/rad driving a viscous load d = 0.01 N·m·s/rad. Steady:
     // D·w + k_i·Δp = q and D·Δp = d·w, so w = q/(D + k_i·d/D): 100 rad/s without leakage, and
-    // with k_i = 1e-12 m³/(s·Pa) w = 1e-4/1.01e-6 = 99.0099 rad/s, Δp = d·w/D = 0.990099 MPa.
+    // with k_i = 1e-12 m³/(s·Pa) w = 1e-4/1.01e-6 = 99.0099 rad/s, Δp = d·w/D = 0.990099 MPa. The
+    // 1 L line makes the line–rotor oscillation overdamped (ζ = (d/D²)/2·sqrt((V/β)/(j/D²)) = 1.3),
+    // so the pressure never nears zero on the way.
     let text = r#"(
         version: 1,
         components: {
             "pump": FlowSource(q: "1e-4 m^3/s"),
-            "line": Volume(volume: "10 cm^3", bulk_modulus: "1.5 GPa", p0: "0.1 MPa"),
+            "line": Volume(volume: "1e-3 m^3", bulk_modulus: "1.5 GPa", p0: "0.1 MPa"),
             "motor": HydraulicMotor(displacement: "1e-6 m^3/rad", k_internal: "1e-12 m^3/(s*Pa)"),
             "tank": PressureSource(p: "0.1 MPa"),
-            "rotor": Inertia(j: "1e-3 kg*m^2"),
+            "rotor": Inertia(j: "1e-5 kg*m^2"),
             "load": RotationalDamper(d: "0.01 N*m*s/rad"),
             "ground": RotationalFixed,
         },
