@@ -166,3 +166,31 @@ fn proportional_valve_opening_is_limited_at_the_stroke_end() {
     let q_pa = 0.9 * orifice_flow(0.61, 2e-6, 850.0, 5e6, 1e4);
     assert!(rel(qp, q_pa) < 1e-7, "P.q = {qp:e}, expected {q_pa:e}");
 }
+
+#[test]
+fn line_steady_drop_is_hagen_poiseuille() {
+    // 6 L/min through 2 m of 10 mm bore, ν = 4.6e-5 m²/s, ρ = 850 kg/m³ (μ = 0.0391 Pa·s): Re =
+    // (q/A)·d/ν = 277, laminar. Hagen–Poiseuille (White, *Fluid Mechanics*, eq. 6.12):
+    // Δp = 128·μ·L·q/(π·d⁴) = 31 870 Pa. Everything starts at 10 MPa so that the line's weakly
+    // damped water hammer (±1.4 MPa, decaying with R/(2I) = 7.3 /s) stays far from zero pressure.
+    let text = r#"(
+        version: 1,
+        components: {
+            "pump": FlowSource(q: "1e-4 m^3/s"),
+            "inlet": Volume(volume: "10 cm^3", bulk_modulus: "1.5 GPa", p0: "10 MPa"),
+            "line": Line(length: "2 m", diameter: "10 mm", density: "850 kg/m^3", viscosity: "4.6e-5 m^2/s",
+                         bulk_modulus: "1.5 GPa", segments: 8, p0: "10 MPa"),
+            "tank": PressureSource(p: "10 MPa"),
+        },
+        connections: [["pump.port", "inlet.port", "line.a"], ["line.b", "tank.port"]],
+        outputs: { "p": "inlet.p", "q": "line.b.q" },
+        simulation: (start: 0, stop: 5, output_step: "10 ms", rtol: 1e-8, atol: 1e-12),
+    )"#;
+    let mem = run("line", text);
+    let mu = 850.0 * 4.6e-5;
+    let dp = 128.0 * mu * 2.0 * 1e-4 / (std::f64::consts::PI * 0.01f64.powi(4));
+    assert!(rel(dp, 31_870.0) < 1e-3, "hand value {dp}");
+    let sim = last(&mem, "p") - 10e6;
+    assert!(rel(sim, dp) < 1e-5, "line Δp = {sim}, expected {dp}");
+    assert!(rel(-last(&mem, "q"), 1e-4) < 1e-6, "line outflow {}", last(&mem, "q"));
+}

@@ -43,6 +43,7 @@ pub static REGISTRY: Registry = &[
     &hydraulic::relief_valve::RELIEF_VALVE,
     &hydraulic::proportional_valve::PROPORTIONAL_VALVE_4X3,
     &hydraulic::motor::HYDRAULIC_MOTOR,
+    &hydraulic::line::LINE,
     &sensors::POSITION_SENSOR,
     &sensors::VELOCITY_SENSOR,
     &sensors::SPEED_SENSOR,

@@ -4,6 +4,7 @@
 pub mod accumulator;
 pub mod check_valve;
 pub mod cylinder;
+pub mod line;
 pub mod motor;
 pub mod orifice;
 pub mod proportional_valve;
