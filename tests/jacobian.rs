@@ -87,7 +87,8 @@ fn build_admissible(ty: &'static kirchhoff::model::ComponentType, rng: &mut Lcg)
                 Kind::List => Value::List(base.list(s.name).to_vec()),
                 Kind::Scalar => {
                     let required = s.default == ParamDefault::Required;
-                    let scale = param_scale(s.unit);
+                    // A line's bore is millimetres where its length is metres (its resistance ∝ 1/d⁴).
+                    let scale = if s.name == "diameter" { 0.01 } else { param_scale(s.unit) };
                     // Required examples are 1: give them a physical size. Defaults already have one.
                     let v = if required { base.get(s.name) * scale } else { base.get(s.name) };
                     let p = match s.check {
@@ -98,6 +99,8 @@ fn build_admissible(ty: &'static kirchhoff::model::ComponentType, rng: &mut Lcg)
                         _ => scale * rng.range(0.0, 0.1),
                     };
                     let p = match s.check {
+                        // A structural count (a line's cells) must be an integer.
+                        Check::Range(lo, hi) if s.name == "segments" => p.round().clamp(lo, hi),
                         Check::Range(lo, hi) => p.clamp(lo, hi),
                         _ => p,
                     };
