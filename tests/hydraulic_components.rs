@@ -194,3 +194,33 @@ fn line_steady_drop_is_hagen_poiseuille() {
     assert!(rel(sim, dp) < 1e-5, "line Δp = {sim}, expected {dp}");
     assert!(rel(-last(&mem, "q"), 1e-4) < 1e-6, "line outflow {}", last(&mem, "q"));
 }
+
+#[test]
+fn volume_with_entrained_air_charges_as_the_isothermal_closed_form() {
+    // Entrained air: β_e = β·(1 + a·pa/p)/(1 + a·pa·β/p²) for n = 1 (the usual free-air model,
+    // Gholizadeh, Burton & Schoenau, "Fluid bulk modulus: a literature survey", Int. J. Fluid Power
+    // 12(3), 2011). A constant inflow q then gives, by partial fractions of ∫ dp/β_e,
+    // t(p) = V/(q·β)·(F(p) − F(p0)), F(p) = p + β·ln p − (β + a·pa)·ln(p + a·pa).
+    let text = r#"(
+        version: 1,
+        components: {
+            "pump": FlowSource(q: "1e-5 m^3/s"),
+            "v": Volume(volume: "1e-4 m^3", bulk_modulus: "1.5 GPa", p0: "0.1 MPa", air_fraction: 0.01,
+                        polytropic: 1, p_atm: "0.1 MPa"),
+        },
+        connections: [["pump.port", "v.port"]],
+        outputs: { "p": "v.p" },
+        simulation: (start: 0, stop: 0.1, output_step: "1 ms", rtol: 1e-8, atol: 1e-6),
+    )"#;
+    let mem = run("air", text);
+    let (vol, q, beta, b) = (1e-4, 1e-5, 1.5e9, 0.01 * 1e5);
+    let f = |p: f64| p + beta * p.ln() - (beta + b) * (p + b).ln();
+    let p = column(&mem, "p");
+    let worst = mem
+        .t
+        .iter()
+        .zip(&p)
+        .map(|(&t, &p)| (vol / (q * beta) * (f(p) - f(1e5)) - t).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-7 * 0.1, "largest time error {worst:e} s");
+}

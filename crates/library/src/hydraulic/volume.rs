@@ -6,16 +6,31 @@ use kirchhoff_model::{
 
 kirchhoff_model::parameters! {
     /// Fixed volume of compressible fluid; `p` and `q` name the pressure and the flow in at its port.
-    law: "(volume/bulk_modulus)·dp/dt = q; p = port.p, q = port.q; p(0) = p0";
+    /// With entrained air (`air_fraction` `a` > 0: the free-air volume fraction at `p_atm`), the
+    /// effective bulk modulus falls at low pressure, `β_e = β·(1 + a·r)/(1 + a·r·β/(n·p))` with
+    /// `r = (p_atm/p)^(1/n)`, `n` the polytropic exponent; `a = 0` (the default) is the pure liquid.
+    law: "(volume/β_e(p))·dp/dt = q; β_e = bulk_modulus·(1 + a·r)/(1 + a·r·bulk_modulus/(n·p)), r = (p_atm/p)^(1/n), a = air_fraction (β_e = bulk_modulus for a = 0); p = port.p, q = port.q; p(0) = p0";
     pub struct Volume {
         volume: "m^3", Check::Positive, "volume";
         bulk_modulus: "Pa", Check::Positive, "fluid bulk modulus", default 1.5e9;
         p0: "Pa", Check::Finite, "initial pressure (absolute)", default 1e5;
+        air_fraction: "1", Check::Range(0.0, 0.5), "entrained free-air volume fraction at p_atm (0: none)", default 0.0;
+        polytropic: "1", Check::Range(1.0, 1.4), "polytropic exponent n of the air (1 isothermal, 1.4 adiabatic)", default 1.0;
+        p_atm: "Pa", Check::Positive, "pressure at which air_fraction is given", default 1e5;
     }
 }
 
 kirchhoff_model::slots! {
     physical PORT;
+}
+
+impl Volume {
+    /// `volume/β_e(p)` with entrained air.
+    fn compliance<S: Scalar>(&self, p: S) -> S {
+        let (a, n) = (self.air_fraction, self.polytropic);
+        let ar = (p.recip() * self.p_atm).powf(1.0 / n) * a;
+        (ar * (self.bulk_modulus / n) / p + 1.0) / ((ar + 1.0) * self.bulk_modulus) * self.volume
+    }
 }
 
 impl Component for Volume {
@@ -35,7 +50,11 @@ impl Component for Volume {
         vec![Start::fixed(PORT.across(), self.p0)]
     }
     fn residuals<S: Scalar>(&self, e: &Eval<S>, r: &mut [S]) {
-        r[0] = e.der_across(PORT) * (self.volume / self.bulk_modulus) - e.through(PORT);
+        if self.air_fraction == 0.0 {
+            r[0] = e.der_across(PORT) * (self.volume / self.bulk_modulus) - e.through(PORT);
+        } else {
+            r[0] = e.der_across(PORT) * self.compliance(e.across(PORT)) - e.through(PORT);
+        }
     }
     fn surfaces(&self) -> Vec<&'static str> {
         vec!["pressure (absolute)"]
