@@ -195,6 +195,36 @@ fn line_steady_drop_is_hagen_poiseuille() {
     assert!(rel(-last(&mem, "q"), 1e-4) < 1e-6, "line outflow {}", last(&mem, "q"));
 }
 
+/// Largest error [s] of `t(p) = V/(q·β)·(F(p) − F(p0))` over the run, with 1 % air at 0.1 MPa,
+/// q = 1e-5 m³/s, V = 1e-4 m³, β = 1.5 GPa (see the test below for the law).
+fn air_charge_time_error(mem: &kirchhoff::solver::Memory) -> f64 {
+    let (vol, q, beta, b) = (1e-4, 1e-5, 1.5e9, 0.01 * 1e5);
+    let f = |p: f64| p + beta * p.ln() - (beta + b) * (p + b).ln();
+    let p = column(mem, "p");
+    mem.t.iter().zip(&p).map(|(&t, &p)| (vol / (q * beta) * (f(p) - f(1e5)) - t).abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn cylinder_chamber_with_entrained_air_charges_like_the_volume() {
+    // The rod held fixed: chamber 1 (v1 = 1e-4 m³) is a closed volume with the same air.
+    let text = r#"(
+        version: 1,
+        components: {
+            "pump": FlowSource(q: "1e-5 m^3/s"),
+            "cyl": Cylinder(area: "1e-4 m^2", v1: "1e-4 m^3", v2: "1e-4 m^3", bulk_modulus: "1.5 GPa",
+                            air_fraction: 0.01, polytropic: 1, p_atm: "0.1 MPa", p1_0: "0.1 MPa"),
+            "tank": PressureSource(p: "0.1 MPa"),
+            "wall": Fixed,
+        },
+        connections: [["pump.port", "cyl.a"], ["cyl.b", "tank.port"], ["cyl.rod", "wall.flange"]],
+        outputs: { "p": "cyl.a.p" },
+        simulation: (start: 0, stop: 0.1, output_step: "1 ms", rtol: 1e-8, atol: 1e-12),
+    )"#;
+    let worst = air_charge_time_error(&run("cylinder air", text));
+    // 1e-6 of the run: the cylinder adds the rod and stop states to the error test (2.5e-7 seen).
+    assert!(worst < 1e-6 * 0.1, "largest time error {worst:e} s");
+}
+
 #[test]
 fn volume_with_entrained_air_charges_as_the_isothermal_closed_form() {
     // Entrained air: β_e = β·(1 + a·pa/p)/(1 + a·pa·β/p²) for n = 1 (the usual free-air model,
@@ -212,15 +242,6 @@ fn volume_with_entrained_air_charges_as_the_isothermal_closed_form() {
         outputs: { "p": "v.p" },
         simulation: (start: 0, stop: 0.1, output_step: "1 ms", rtol: 1e-8, atol: 1e-6),
     )"#;
-    let mem = run("air", text);
-    let (vol, q, beta, b) = (1e-4, 1e-5, 1.5e9, 0.01 * 1e5);
-    let f = |p: f64| p + beta * p.ln() - (beta + b) * (p + b).ln();
-    let p = column(&mem, "p");
-    let worst = mem
-        .t
-        .iter()
-        .zip(&p)
-        .map(|(&t, &p)| (vol / (q * beta) * (f(p) - f(1e5)) - t).abs())
-        .fold(0.0, f64::max);
+    let worst = air_charge_time_error(&run("air", text));
     assert!(worst < 1e-7 * 0.1, "largest time error {worst:e} s");
 }

@@ -1,6 +1,7 @@
 //! Symmetric double-acting cylinder with compressible chambers, cross-piston leakage and elastic
 //! end stops.
 
+use super::volume::inverse_bulk_modulus;
 use crate::partial::Toggle;
 use kirchhoff_model::{
     Alias, Check, Component, ComponentType, Direction, Domain, Eval, Limit, Model, Port, Scalar, Start, Var,
@@ -14,6 +15,9 @@ kirchhoff_model::parameters! {
     /// stop force `F = k_s·d + c_s·v` opposes the rod while in contact; contact begins when `d` rises
     /// through 0 and ends when `k_s·d + c_s·v` falls through 0 (the stop cannot pull). The lower stop is
     /// the mirror image. Each stop is a mode and one surface whose definition follows the mode.
+    ///
+    /// With entrained air (`air_fraction` > 0) each chamber's `bulk_modulus` is the effective one of
+    /// `Volume`, falling at low pressure.
     law: "(v1 + area·x)/bulk_modulus·d(a.p)/dt = a.q − area·v − k_leak·(a.p − b.p); (v2 − area·x)/bulk_modulus·d(b.p)/dt = b.q + area·v + k_leak·(a.p − b.p); the rod pushes its flange with area·(a.p − b.p) − F_stop; dx/dt = v; F_stop = stop_stiffness·(x − x_max) + stop_damping·v in upper contact, mirrored at x_min";
     pub struct Cylinder {
         area: "m^2", Check::Positive, "piston active area";
@@ -28,6 +32,9 @@ kirchhoff_model::parameters! {
         x0: "m", Check::Finite, "initial position", default 0.0;
         p1_0: "Pa", Check::Positive, "initial pressure in chamber 1", default 1e5;
         p2_0: "Pa", Check::Positive, "initial pressure in chamber 2", default 1e5;
+        air_fraction: "1", Check::Range(0.0, 0.5), "entrained free-air volume fraction at p_atm (0: none; see Volume)", default 0.0;
+        polytropic: "1", Check::Range(1.0, 1.4), "polytropic exponent of the air", default 1.0;
+        p_atm: "Pa", Check::Positive, "pressure at which air_fraction is given", default 1e5;
     }
 }
 
@@ -85,10 +92,20 @@ impl Component for Cylinder {
         let (x, v) = (e.var(X), e.var(V));
         let (p1, p2) = (e.across(A), e.across(B));
         let leak = (p1 - p2) * self.k_leak;
-        r[0] = e.der_across(A) * ((x * self.area + self.v1) / self.bulk_modulus)
-            - (e.through(A) - v * self.area - leak);
-        r[1] = e.der_across(B) * ((-x * self.area + self.v2) / self.bulk_modulus)
-            - (e.through(B) + v * self.area + leak);
+        if self.air_fraction == 0.0 {
+            r[0] = e.der_across(A) * ((x * self.area + self.v1) / self.bulk_modulus)
+                - (e.through(A) - v * self.area - leak);
+            r[1] = e.der_across(B) * ((-x * self.area + self.v2) / self.bulk_modulus)
+                - (e.through(B) + v * self.area + leak);
+        } else {
+            let inv = |p: S| {
+                inverse_bulk_modulus(p, self.bulk_modulus, self.air_fraction, self.polytropic, self.p_atm)
+            };
+            r[0] = e.der_across(A) * ((x * self.area + self.v1) * inv(p1))
+                - (e.through(A) - v * self.area - leak);
+            r[1] = e.der_across(B) * ((-x * self.area + self.v2) * inv(p2))
+                - (e.through(B) + v * self.area + leak);
+        }
         // Force into the cylinder at the rod = −(force the rod exerts on its flange).
         r[2] = e.through(ROD) + (p1 - p2) * self.area - self.stop_force(e);
         r[3] = e.der(X) - v;

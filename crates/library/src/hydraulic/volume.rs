@@ -24,13 +24,11 @@ kirchhoff_model::slots! {
     physical PORT;
 }
 
-impl Volume {
-    /// `volume/β_e(p)` with entrained air.
-    fn compliance<S: Scalar>(&self, p: S) -> S {
-        let (a, n) = (self.air_fraction, self.polytropic);
-        let ar = (p.recip() * self.p_atm).powf(1.0 / n) * a;
-        (ar * (self.bulk_modulus / n) / p + 1.0) / ((ar + 1.0) * self.bulk_modulus) * self.volume
-    }
+/// Entrained air ([`Volume`]'s law): `1/β_e(p) = (1 + a·r·β/(n·p))/(β·(1 + a·r))`,
+/// `r = (p_atm/p)^(1/n)`, `a` the free-air volume fraction at `p_atm`.
+pub(crate) fn inverse_bulk_modulus<S: Scalar>(p: S, beta: f64, a: f64, n: f64, p_atm: f64) -> S {
+    let ar = (p.recip() * p_atm).powf(1.0 / n) * a;
+    (ar * (beta / n) / p + 1.0) / ((ar + 1.0) * beta)
 }
 
 impl Component for Volume {
@@ -53,7 +51,15 @@ impl Component for Volume {
         if self.air_fraction == 0.0 {
             r[0] = e.der_across(PORT) * (self.volume / self.bulk_modulus) - e.through(PORT);
         } else {
-            r[0] = e.der_across(PORT) * self.compliance(e.across(PORT)) - e.through(PORT);
+            r[0] = e.der_across(PORT)
+                * (inverse_bulk_modulus(
+                    e.across(PORT),
+                    self.bulk_modulus,
+                    self.air_fraction,
+                    self.polytropic,
+                    self.p_atm,
+                ) * self.volume)
+                - e.through(PORT);
         }
     }
     fn surfaces(&self) -> Vec<&'static str> {
