@@ -29,6 +29,12 @@ const EXCEPTIONS: &[(&str, &[&str])] = &[
     // Y(s)/U(s) in the Laplace variable `s`; the states x1 … xn exist for a denominator of
     // order n ≥ 1, and the documentation's example instance has order 0.
     ("TransferFunction", &["s", "x1", "xn"]),
+    // `Δp`: the pressure drop a.p − b.p.
+    ("Orifice", &["p"]),
+    // Local symbols of the law: the opening `y`, the edge flows `q_PA` … and the edge law Q(a, Δp).
+    ("ProportionalValve4x3", &["a", "p", "y", "q_PA", "q_BT", "q_PB", "q_AT"]),
+    // Cell k's pressure p_k (p_1 … p_N are p1 … pN), branch k's flow q_k and length l.
+    ("Line", &["dp_k", "dq_k", "l", "p_0", "p_", "q_0", "q_N", "q_", "q_k"]),
 ];
 
 /// The short names and the dotted paths an equation text uses: a dotted path (`p.v`), or a word

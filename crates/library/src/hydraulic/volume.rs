@@ -9,7 +9,7 @@ kirchhoff_model::parameters! {
     /// With entrained air (`air_fraction` `a` > 0: the free-air volume fraction at `p_atm`), the
     /// effective bulk modulus falls at low pressure, `β_e = β·(1 + a·r)/(1 + a·r·β/(n·p))` with
     /// `r = (p_atm/p)^(1/n)`, `n` the polytropic exponent; `a = 0` (the default) is the pure liquid.
-    law: "(volume/β_e(p))·dp/dt = q; β_e = bulk_modulus·(1 + a·r)/(1 + a·r·bulk_modulus/(n·p)), r = (p_atm/p)^(1/n), a = air_fraction (β_e = bulk_modulus for a = 0); p = port.p, q = port.q; p(0) = p0";
+    law: "(volume/β_e(p))·dp/dt = q; β_e = bulk_modulus·(1 + air_fraction·(p_atm/p)^(1/polytropic))/(1 + air_fraction·(p_atm/p)^(1/polytropic)·bulk_modulus/(polytropic·p)); p = port.p, q = port.q; p(0) = p0";
     pub struct Volume {
         volume: "m^3", Check::Positive, "volume";
         bulk_modulus: "Pa", Check::Positive, "fluid bulk modulus", default 1.5e9;
