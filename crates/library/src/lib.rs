@@ -31,6 +31,10 @@ pub static REGISTRY: Registry = &[
     &mechanical::R_SPRING,
     &mechanical::R_DAMPER,
     &mechanical::TORQUE,
+    &mechanical::friction::T_FRICTION,
+    &mechanical::friction::R_FRICTION,
+    &mechanical::transmission::GEAR,
+    &mechanical::transmission::RACK_PINION,
     &hydraulic::VOLUME,
     &hydraulic::LAMINAR_ORIFICE,
     &hydraulic::PRESSURE_SOURCE,
@@ -65,6 +69,12 @@ pub static REGISTRY: Registry = &[
     &signal::table::LINEAR_TABLE,
     &signal::dynamic::INTEGRATOR,
     &signal::dynamic::TRANSFER_FUNCTION,
+    &signal::control::FIRST_ORDER,
+    &signal::control::PID,
+    &signal::control::RATE_LIMITER,
+    &signal::waveforms::SINE,
+    &signal::waveforms::RAMP,
+    &signal::waveforms::PULSE,
 ];
 
 /// The component type called `name`.
