@@ -35,9 +35,9 @@ fn netlist_and_hand_written_servo_agree() {
     let mut worst = [0.0f64; 7];
     for (c, name) in names.iter().enumerate() {
         let col = column(&m, name);
-        for k in 0..m.t.len() {
+        for (k, value) in col.iter().enumerate() {
             assert!((m.t[k] - hand.t[k]).abs() < 1e-12);
-            worst[c] = worst[c].max((col[k] - hand.rows[k][c]).abs());
+            worst[c] = worst[c].max((value - hand.rows[k][c]).abs());
         }
     }
     eprintln!("max differences: {:?}", names.iter().zip(&worst).collect::<Vec<_>>());
@@ -49,16 +49,18 @@ fn netlist_and_hand_written_servo_agree() {
         assert!(worst[c] < 1e-7 * 161e5, "{name}: {:e} Pa", worst[c]);
     }
     assert!(worst[5] < 1e-8 && worst[6] < 1e-8, "spool {:e}, u {:e}", worst[5], worst[6]);
-    let netlist: Vec<(f64, &str)> = s.events.iter().map(|e| (e.t, e.component.as_str())).collect();
-    let ours: Vec<(f64, &str)> = hand.events.iter().map(|&(t, k)| (t, component(k))).collect();
+    // Events as (time, component, direction of the crossing; 0 for the time event).
+    let netlist: Vec<(f64, &str, i32)> =
+        s.events.iter().map(|e| (e.t, e.component.as_str(), e.direction)).collect();
+    let ours: Vec<(f64, &str, i32)> = hand.events.iter().map(|&(t, k, d)| (t, component(k), d)).collect();
     eprintln!("netlist events {netlist:?}\nhand events {ours:?}");
-    let who = |v: &[(f64, &str)]| v.iter().map(|e| e.1.to_string()).collect::<Vec<_>>();
-    assert_eq!(who(&netlist), who(&ours), "the same events in the same order");
+    let who = |v: &[(f64, &str, i32)]| v.iter().map(|e| (e.1.to_string(), e.2)).collect::<Vec<_>>();
+    assert_eq!(who(&netlist), who(&ours), "the same events in the same order and directions");
     // Event times agree to 1e-7 s, but for the spool's stop at +1: from the third touch on the
     // spool grazes the stop (it overshoots 1 by 2e-6 of the stroke, then less), so the solutions'
     // own 1e-9 difference in the spool moves those crossings by up to 2e-5 s.
     let (mut dt_ev, mut dt_graze) = (0.0f64, 0.0f64);
-    for ((a, b), &(_, k)) in netlist.iter().zip(&ours).zip(&hand.events) {
+    for ((a, b), &(_, k, _)) in netlist.iter().zip(&ours).zip(&hand.events) {
         let d = (a.0 - b.0).abs();
         if k == 2 {
             dt_graze = dt_graze.max(d);

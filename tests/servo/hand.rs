@@ -249,8 +249,9 @@ pub struct Run {
     pub t: Vec<f64>,
     /// Rows of (x, v, ps, pa, pb, spool, u).
     pub rows: Vec<[f64; 7]>,
-    /// Events (time, surface; −1 the command's step).
-    pub events: Vec<(f64, i32)>,
+    /// Events (time, surface, direction: +1 rising, −1 falling; surface −1 and direction 0 the
+    /// command's step).
+    pub events: Vec<(f64, i32, i32)>,
 }
 
 /// The initial state: the file's starts, every mode from the side of its surface.
@@ -324,7 +325,7 @@ pub fn simulate(p: Servo, stop: f64, dt: f64, rtol: f64, atol: f64) -> Run {
             StepKind::StopTime => {
                 if !md.cmd && t >= p.t_cmd {
                     md.cmd = true;
-                    run.events.push((t, -1));
+                    run.events.push((t, -1, 0));
                     // A time event changes the input: no crossing before it counts as a flicker.
                     last = [(f64::NEG_INFINITY, 0); NS];
                 }
@@ -337,7 +338,7 @@ pub fn simulate(p: Servo, stop: f64, dt: f64, rtol: f64, atol: f64) -> Run {
                         continue;
                     }
                     if switch(&mut md, s, d) {
-                        run.events.push((t, s as i32));
+                        run.events.push((t, s as i32, d));
                         last[s] = (t, d);
                         fired.push(s);
                     }
@@ -356,7 +357,7 @@ pub fn simulate(p: Servo, stop: f64, dt: f64, rtol: f64, atol: f64) -> Run {
                 0
             };
             if d != 0 && !fired.contains(&s) && step.kind == StepKind::Reached && switch(&mut md, s, d) {
-                run.events.push((t, s as i32));
+                run.events.push((t, s as i32, d));
                 last[s] = (t, d);
                 fired.push(s);
             }
@@ -401,7 +402,7 @@ fn restart(
                 0
             };
             if d != 0 && !skip.contains(&s) && switch(&mut md, s, d) {
-                run.events.push((t, s as i32));
+                run.events.push((t, s as i32, d));
                 last[s] = (t, d);
                 skip.push(s);
                 changed = true;
