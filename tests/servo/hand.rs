@@ -3,7 +3,9 @@
 //! ProportionalValve4x3, Cylinder, Mass, Friction, Fixed, PositionSensor, Sum, Table, PID) and not
 //! from the library: ten unknowns, a finite-difference dense Jacobian of this residual, IDA's root
 //! finding for every mode switch (relief valve, spool centre and stops, friction stick/slip, PID
-//! limits), a sign check of the same surfaces after every restart, and the command's time event.
+//! limits), a sign check of the same surfaces after every plain step and at every restart (a
+//! surface that leaves zero at a restart, as the spool centre does at the command's step, is not
+//! a root IDA reports), and the command's time event.
 
 use sundials_wrapper::{Atol, IcMode, Ida, StepKind, Task};
 
