@@ -73,6 +73,23 @@ fn netlist_and_hand_written_servo_agree() {
     assert!(dt_graze < 2e-5, "spool stop times differ by {dt_graze:e} s");
 }
 
+/// At the file's own tolerances (rtol 1e-6) the run has the same events as the hand-written
+/// reference at rtol 1e-9, and x within 8e-9 m of it (asserted to 1e-7 m, 5e-7 of the stroke).
+#[test]
+fn the_file_tolerance_run_is_close_to_the_reference() {
+    let hand = hand::simulate(hand::Servo::nominal(), 1.0, 1e-3, 1e-9, 1e-10);
+    let nl = kirchhoff::load(std::path::Path::new("models/servo_cylinder.ron")).unwrap();
+    let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
+    let (m, s) = kirchhoff::run_netlist(&nl, &opts).unwrap();
+    let who: Vec<(&str, i32)> = s.events.iter().map(|e| (e.component.as_str(), e.direction)).collect();
+    let ours: Vec<(&str, i32)> = hand.events.iter().map(|&(_, k, d)| (component(k), d)).collect();
+    assert_eq!(who, ours);
+    let x = column(&m, "x");
+    let dx = x.iter().zip(&hand.rows).map(|(a, b)| (a - b[0]).abs()).fold(0.0, f64::max);
+    eprintln!("file tolerance: max |Δx| = {dx:e} m");
+    assert!(dx < 1e-7, "max |Δx| = {dx:e} m");
+}
+
 /// The servo's valve (5 mm² per edge, cd 0.7, 850 kg/m³) held at half stroke between a 160 bar
 /// supply and a 40 bar load line on A (B at 20 bar, tank at 1 bar): the orifice equation
 /// q = cd·a·sqrt(2Δp/ρ) (Merritt, Hydraulic Control Systems, eq. 3-11) with a = 0.5·5 mm² gives
