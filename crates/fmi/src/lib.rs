@@ -130,7 +130,7 @@ fn with(c: fmi2Component, what: &str, f: impl FnOnce(&mut Component) -> Result<(
         }
         Ok(Err(message)) => {
             comp.flush();
-            if !message.contains("is not allowed in state") {
+            if !message.contains(kirchhoff_fmu::WRONG_STATE) {
                 comp.instance.fail();
             }
             comp.log(ERROR, "logStatusError", &format!("{what}: {message}"));

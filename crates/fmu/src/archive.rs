@@ -73,6 +73,31 @@ fn included_files(netlist: &Netlist) -> Result<Vec<(String, String)>, String> {
     Ok(out)
 }
 
+/// The model's description: its leading comment's first sentence (the comment lines joined, up
+/// to the first full stop followed by a space or the end), or `None` without a leading comment.
+fn description(text: &str) -> Option<String> {
+    let mut joined = String::new();
+    for line in text.lines().map(str::trim) {
+        let Some(c) = line.strip_prefix("//") else { break };
+        let c = c.trim();
+        if c.is_empty() {
+            if joined.is_empty() {
+                continue;
+            }
+            break;
+        }
+        if !joined.is_empty() {
+            joined.push(' ');
+        }
+        joined.push_str(c);
+    }
+    if joined.is_empty() {
+        return None;
+    }
+    let end = joined.find(". ").map_or(joined.len(), |k| k + 1);
+    Some(joined[..end].to_string())
+}
+
 /// Writes the FMU of `netlist` (read from `text`) to `out`, with the runtime shared object
 /// `runtime`.
 pub fn export(
@@ -89,12 +114,7 @@ pub fn export(
     let deps = dependencies(&mut dae, &vars);
     let guid = guid(text, kinds);
     let s = &netlist.simulation;
-    let description = text
-        .lines()
-        .map(str::trim)
-        .find_map(|l| l.strip_prefix("//").map(str::trim).filter(|l| !l.is_empty()))
-        .unwrap_or(stem)
-        .to_string();
+    let description = description(text).unwrap_or_else(|| stem.to_string());
     let header = Header {
         model_name: &id,
         guid: &guid,
@@ -142,7 +162,18 @@ pub fn export(
 
 #[cfg(test)]
 mod tests {
-    use super::model_identifier;
+    use super::{description, model_identifier};
+
+    /// The leading comment's first sentence, across its lines.
+    #[test]
+    fn the_description_is_the_first_sentence() {
+        let text = "// EHA plant of a control surface, after \"Creation of Virtual\n// Environment\". More text.\n(version: 1)";
+        assert_eq!(
+            description(text).as_deref(),
+            Some("EHA plant of a control surface, after \"Creation of Virtual Environment\".")
+        );
+        assert_eq!(description("(version: 1)"), None);
+    }
 
     /// FMI 2.0 requires the model identifier to be a C identifier: letters, digits and `_`, not
     /// starting with a digit.

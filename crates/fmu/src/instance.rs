@@ -97,6 +97,10 @@ pub struct Instance {
     pub messages: Vec<Message>,
 }
 
+/// The words of every error for a call in a state where FMI 2.0 does not allow it: such a call
+/// leaves the instance's state as it was (any other error puts it in its error state).
+pub const WRONG_STATE: &str = "is not allowed in state";
+
 /// The file an FMU carries its model in, under `resources/`.
 pub const MODEL_FILE: &str = "model.ron";
 
@@ -162,7 +166,7 @@ impl Instance {
         if allowed.contains(&self.phase) {
             Ok(())
         } else {
-            Err(format!("{what} is not allowed in state {:?}", self.phase))
+            Err(format!("{what} {WRONG_STATE} {:?}", self.phase))
         }
     }
 

@@ -22,6 +22,6 @@ mod variables;
 
 pub use archive::{export, model_identifier, Exported};
 pub use description::{escape, guid, model_description, Header, Kinds};
-pub use instance::{EventInfo, Instance, Interface, Message, Phase, MODEL_FILE};
+pub use instance::{EventInfo, Instance, Interface, Message, Phase, MODEL_FILE, WRONG_STATE};
 pub use structure::{dependencies, Dependencies};
 pub use variables::{Role, Variable, Variables};
