@@ -3,7 +3,8 @@
 //! inherit its position.
 //!
 //! This module is the entry point: [`parse`] outlines the file (on a second thread when it is
-//! large), runs `ron` with the seeds on it, and [`locate`] turns the result, a [`Raw`] netlist,
+//! large), reads it with the seeds (`fast`, a strict reader of correct files; `ron` when it
+//! declines, and always to explain an error), and [`locate`] turns the result, a [`Raw`] netlist,
 //! into a [`Netlist`] whose names and port references carry their spans. The parts:
 //!
 //! - `context`: what the seeds share (`Ctx`): the registry, the outline's hints (`Feed`,
@@ -14,11 +15,13 @@
 //! - `outputs` and `settings`: the `outputs` and `simulation` blocks;
 //! - `inputs` and `parameters`: the model's interface, read by their seeds and resolved against
 //!   the components after the parse (an input becomes a component and a connection);
+//! - `fast`: the strict reader that serves correct files in place of `ron`;
 //! - `diagnose`: `ron`'s error and the pending one to a [`Diagnostic`] placed in the file.
 
 mod components;
 mod context;
 mod diagnose;
+mod fast;
 mod flatten;
 mod inputs;
 mod netlist;
@@ -86,10 +89,11 @@ pub(crate) fn parse_in(
     // large file is outlined on a second thread while `ron` parses it: the parser takes each
     // component's hints as the outline hands them over, in batches.
     let text: &str = &src.text;
-    // The first parse, with the outline's hints (none when `hints` is off).
+    // The first parse, with the outline's hints, by the fast reader of correct files (none
+    // when `hints` is off); `ron` reads the file when it declines.
     let parse_hinted = |parens: Feed<bool>, values: Feed<ValueKind>| {
         let ctx = Ctx::new(registry, parens, Some(values));
-        hints.then(|| ron::Options::default().from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten()
+        hints.then(|| fast::from_str_seed(text, NetlistSeed(&ctx)).ok()).flatten()
     };
     let sequential = || {
         let mut o = outline(text);
@@ -234,6 +238,161 @@ mod tests {
         use crate::tokens::ValueKind as K;
         use K::{Number as N, Other as O};
         assert_eq!(values, [K::String, N, N, N, N, N, O, O, N, O, O, N, N, K::String]);
+    }
+
+    /// The fast reader serves every model shipped in `models/` (it does not decline them to
+    /// `ron`), so the test above compares it with `ron` on them; and it declines what `ron`
+    /// reads differently or rejects.
+    #[test]
+    fn the_fast_reader_reads_every_shipped_model_and_declines_the_rest() {
+        use super::context::{Ctx, Feed};
+        use super::fast::from_str_seed;
+        use super::netlist::NetlistSeed;
+        let read = |text: &str| {
+            let parens = crate::tokens::outline(text).parens;
+            let ctx = Ctx::new(kirchhoff_library::REGISTRY, Feed::of(parens), None);
+            from_str_seed(text, NetlistSeed(&ctx)).is_ok()
+        };
+        let models = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models");
+        let mut n = 0;
+        for dir in [models.to_string(), format!("{models}/parts")] {
+            for e in std::fs::read_dir(dir).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "ron") {
+                    assert!(read(&std::fs::read_to_string(&p).unwrap()), "{}", p.display());
+                    n += 1;
+                }
+            }
+        }
+        assert!(n >= 3);
+        assert!(read(BASE));
+        let declined = [
+            // Hexadecimal and underscores (ron reads 16 and 1000), an escape, a raw string, a
+            // block comment, an extension attribute, `inf`, a named struct, a wrong unit (the
+            // seed's own error), trailing text.
+            BASE.replace(r#"Resistor(r: "1 kOhm")"#, "Resistor(r: 0x10)"),
+            BASE.replace(r#"Resistor(r: "1 kOhm")"#, "Resistor(r: 1_000)"),
+            BASE.replace(r#""1 kOhm""#, r#""1 k\u{3a9}""#),
+            BASE.replace(r#""1 kOhm""#, r##"r#"1 kOhm"#"##),
+            BASE.replace("version: 1,", "version: 1, /* a */"),
+            format!("#![enable(implicit_some)]\n{BASE}"),
+            BASE.replace(r#"Resistor(r: "1 kOhm")"#, "Resistor(r: inf)"),
+            BASE.replace("simulation: (stop: 1)", "simulation: Simulation(stop: 1)"),
+            BASE.replace(r#""1 kOhm""#, r#""1 kV""#),
+            format!("{BASE} x"),
+        ];
+        for text in &declined {
+            assert!(!read(text), "{text}");
+        }
+    }
+
+    /// Differential test of the fast reader against `ron`: every shipped model and the base
+    /// model, mutated at random (a byte deleted, doubled, or one of RON's awkward spellings
+    /// inserted: signs, exponents, hexadecimal, underscores, escapes, comments, brackets), read
+    /// with the fast reader (hints on) and by `ron` alone (hints off). Both must give the same
+    /// netlist, or the same diagnostic: a file's meaning and its errors never depend on which
+    /// reader served it.
+    #[test]
+    fn the_fast_reader_agrees_with_ron_on_mutated_files() {
+        use crate::diagnostic::SourceFile;
+        const INSERTS: &[&str] = &[
+            "-",
+            "+",
+            ".",
+            "e",
+            "E5",
+            "e-3",
+            "_",
+            "0x1F",
+            "1_0",
+            "\\",
+            "\\n",
+            "\"",
+            "r#\"",
+            "//",
+            "/*",
+            "*/",
+            ",",
+            ":",
+            "(",
+            ")",
+            "[",
+            "]",
+            "{",
+            "}",
+            " ",
+            "\n",
+            "inf",
+            "NaN",
+            "true",
+            "Some(",
+            "1.",
+            ".5",
+            "1e",
+            "-0",
+            "00",
+            "99999999999999999999",
+            "#",
+        ];
+        let models = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models");
+        let mut texts = vec![BASE.to_string()];
+        for e in std::fs::read_dir(models).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "ron") {
+                texts.push(std::fs::read_to_string(&p).unwrap());
+            }
+        }
+        // A fixed xorshift sequence: reproducible, no dependency.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move |n: usize| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % n as u64) as usize
+        };
+        let (mut same_ok, mut same_err) = (0, 0);
+        for case in 0..1500 {
+            let base = &texts[case % texts.len()];
+            let mut text = base.clone();
+            for _ in 0..1 + next(3) {
+                // A char boundary near a random place.
+                let mut at = next(text.len());
+                while !text.is_char_boundary(at) {
+                    at -= 1;
+                }
+                match next(3) {
+                    0 if at < text.len() => {
+                        let c = text[at..].chars().next().unwrap();
+                        text.replace_range(at..at + c.len_utf8(), "");
+                    }
+                    1 if at < text.len() => {
+                        let c = text[at..].chars().next().unwrap();
+                        text.insert(at, c);
+                    }
+                    _ => text.insert_str(at, INSERTS[next(INSERTS.len())]),
+                }
+            }
+            let read = |hints| {
+                super::parse_with(SourceFile::new("m.ron", text.as_str()), kirchhoff_library::REGISTRY, hints)
+            };
+            match (read(true), read(false)) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(format!("{a:?}"), format!("{b:?}"), "case {case}:\n{text}");
+                    same_ok += 1;
+                }
+                (Err(a), Err(b)) => {
+                    assert_eq!(a.render(), b.render(), "case {case}:\n{text}");
+                    same_err += 1;
+                }
+                (a, b) => panic!(
+                    "case {case}: fast {:?} / ron {:?}\n{text}",
+                    a.map(|_| ()).map_err(|d| d.render()),
+                    b.map(|_| ()).map_err(|d| d.render())
+                ),
+            }
+        }
+        // Both outcomes occur often enough for the comparison to mean something.
+        assert!(same_ok > 100 && same_err > 100, "{same_ok} read, {same_err} rejected");
     }
 
     /// A file large enough to be outlined on a second thread, with components with and without
