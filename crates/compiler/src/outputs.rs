@@ -7,6 +7,7 @@
 
 use kirchhoff_model::Domain;
 use kirchhoff_netlist::{did_you_mean, Diagnostic, Netlist};
+use rustc_hash::FxHashMap;
 
 use crate::dae::{CompiledComponent, Output};
 use crate::err;
@@ -63,6 +64,14 @@ pub(crate) fn resolve_outputs(
         }
         return Ok(outputs);
     }
+    // Components by name: a map when there are many outputs to resolve (a binary search over
+    // the names compared strings 6 million times for the 10^5-segment line's outputs).
+    let index: Option<FxHashMap<&str, usize>> = (netlist.outputs.len() > 64)
+        .then(|| comps.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect());
+    let find = |name: &str| match &index {
+        Some(m) => m.get(name).copied(),
+        None => comps.binary_search_by(|x| x.name.as_str().cmp(name)).ok(),
+    };
     for o in &netlist.outputs {
         // A flattened sub-model's components have dots in their names (`plant.load.x`): the
         // longest dotted prefix that names a component is the component.
@@ -71,9 +80,12 @@ pub(crate) fn resolve_outputs(
             .match_indices('.')
             .rev()
             .map(|(k, _)| (&o.path[..k], &o.path[k + 1..]))
-            .find(|(c, _)| comps.binary_search_by(|x| x.name.as_str().cmp(c)).is_ok());
-        let (comp, rest) = split.unwrap_or_else(|| o.path.split_once('.').unwrap_or((o.path.as_str(), "")));
-        let Ok(ci) = comps.binary_search_by(|c| c.name.as_str().cmp(comp)) else {
+            .find_map(|(c, rest)| find(c).map(|ci| (c, rest, Some(ci))));
+        let (comp, rest, ci) = split.unwrap_or_else(|| {
+            let (c, rest) = o.path.split_once('.').unwrap_or((o.path.as_str(), ""));
+            (c, rest, find(c))
+        });
+        let Some(ci) = ci else {
             let mut d = err(
                 "kirchhoff::unknown_output",
                 format!("output `{}`: no component `{comp}`", o.name),
