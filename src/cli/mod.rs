@@ -20,6 +20,7 @@ mod components;
 mod export_fmu;
 mod linearize;
 mod overrides;
+mod profile;
 mod simulate;
 mod sinks;
 
@@ -97,6 +98,14 @@ pub enum Command {
         /// with its unit.
         #[arg(long, value_enum, default_value = "declared")]
         outputs: OutputSet,
+        /// Print the run's profile to stderr: where the time went (residual, Jacobian, IDA,
+        /// event location, restarts, output), which unknowns limit the step size, what each
+        /// kind of event costs, and each component's share of the residual.
+        #[arg(long)]
+        profile: bool,
+        /// Write the run's profile as JSON.
+        #[arg(long, value_name = "FILE")]
+        profile_json: Option<PathBuf>,
         /// Print nothing but errors.
         #[arg(short, long)]
         quiet: bool,
@@ -165,6 +174,8 @@ pub fn main(cli: Cli) -> ExitCode {
             plot,
             activity,
             outputs,
+            profile,
+            profile_json,
             quiet,
         } => simulate::simulate(SimulateArgs {
             model,
@@ -175,6 +186,8 @@ pub fn main(cli: Cli) -> ExitCode {
             plot,
             activity,
             all_outputs: outputs == OutputSet::All,
+            profile,
+            profile_json,
             quiet,
         }),
         Command::Compare(args) => compare::compare(&args),

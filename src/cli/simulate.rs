@@ -22,6 +22,9 @@ pub(super) struct SimulateArgs {
     pub(super) activity: Option<PathBuf>,
     /// Every variable instead of the declared outputs (`--outputs all`).
     pub(super) all_outputs: bool,
+    /// The profile on stderr (`--profile`), as JSON (`--profile-json FILE`).
+    pub(super) profile: bool,
+    pub(super) profile_json: Option<PathBuf>,
     pub(super) quiet: bool,
 }
 
@@ -101,6 +104,7 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
     }
     opts.interrupt = Some(interrupt);
     opts.activity = a.activity.is_some();
+    opts.profile = a.profile || a.profile_json.is_some();
     let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
     let mut sinks: Vec<&mut dyn Sink> = vec![results.as_mut()];
     sinks.extend(events.as_mut().map(|e| e as &mut dyn Sink));
@@ -126,6 +130,17 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                 if let Err(e) = write_activity(path, &s.activity, a.quiet) {
                     eprintln!("error: {e}");
                     return ExitCode::from(EXIT_IO);
+                }
+            }
+            if let Some(p) = &s.profile {
+                if a.profile {
+                    eprint!("{}", super::profile::report(&a.model, &s, p));
+                }
+                if let Some(path) = &a.profile_json {
+                    if let Err(e) = super::profile::write_json(path, &a.model, &s, p) {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(EXIT_IO);
+                    }
                 }
             }
             if let (Some(path), Some(mem)) = (&a.plot, &memory) {

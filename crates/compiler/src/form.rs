@@ -80,6 +80,25 @@ pub(crate) trait Form: Send {
     fn reduced_index(&self, u: usize) -> Option<usize>;
     /// Whether the outputs read `ẏ` (substituted unknowns computed from derivatives can).
     fn outputs_read_derivatives(&self) -> bool;
+    /// `r = F(t, y, ẏ)` as [`Form::residual`], each part's wall time added to `costs`
+    /// ([`crate::profile`]).
+    fn residual_timed(
+        &mut self,
+        full: &mut Full,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+        costs: &mut crate::profile::ResidualCosts,
+    );
+    /// Rows evaluated as dot products in one residual.
+    fn affine_rows(&self) -> usize {
+        0
+    }
+    /// IDA's index of the state that full unknown `u` follows as a merged state, if it does.
+    fn merged_into(&self, _u: usize) -> Option<usize> {
+        None
+    }
     /// The reduced form's internals, for the tests that check them.
     #[cfg(test)]
     fn as_reduced(&self) -> Option<&crate::reduced::Reduced> {
@@ -159,5 +178,17 @@ impl Form for Identity {
 
     fn outputs_read_derivatives(&self) -> bool {
         false
+    }
+
+    fn residual_timed(
+        &mut self,
+        full: &mut Full,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+        costs: &mut crate::profile::ResidualCosts,
+    ) {
+        crate::profile::full_residual_timed(full, t, y, yp, r, costs);
     }
 }

@@ -18,6 +18,7 @@ mod full;
 mod instantiate;
 mod modes;
 mod outputs;
+mod profile;
 mod reduce;
 mod reduced;
 mod signals;
@@ -30,6 +31,7 @@ pub use compile::{compile, compile_with, CompileOptions};
 pub use dae::{Dae, Origin, SlotRef, StructureStats};
 pub use full::Full;
 pub use outputs::{component_power, power_slots, variable_paths};
+pub use profile::ResidualCosts;
 pub use system::System;
 
 /// A diagnostic of the compiler, in the netlist's file.

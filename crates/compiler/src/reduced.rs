@@ -453,10 +453,39 @@ impl Form for Reduced {
         self.outputs_read_yp
     }
 
+    fn residual_timed(
+        &mut self,
+        full: &mut Full,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+        costs: &mut crate::profile::ResidualCosts,
+    ) {
+        crate::profile::reduced_residual_timed(self, full, t, y, yp, r, costs);
+    }
+
+    fn affine_rows(&self) -> usize {
+        crate::profile::affine_rows(self)
+    }
+
+    fn merged_into(&self, u: usize) -> Option<usize> {
+        crate::profile::merged_into(self, u)
+    }
+
     #[cfg(test)]
     fn as_reduced(&self) -> Option<&Reduced> {
         Some(self)
     }
+}
+
+/// The model's parts a chain's operations read, fixed while the chain runs.
+pub(crate) struct Parts<'a> {
+    pub(crate) comps: &'a [CompiledComponent],
+    pub(crate) gathers: &'a Gathers,
+    pub(crate) lins: &'a LinTable,
+    pub(crate) sums: &'a [NodeSum],
+    pub(crate) modes: &'a [i32],
 }
 
 /// Runs a compiled chain on `w.z` (kept entries already filled).
@@ -475,42 +504,49 @@ fn run<S: Num>(
     for &(u, v) in &ch.init {
         w.z[u as usize] = S::cst(v);
     }
+    let parts = Parts { comps, gathers, lins, sums, modes };
     for op in &ch.ops {
-        match *op {
-            Op::Eval(comp) => {
-                let c = &comps[comp as usize];
-                let g = gathers.of[comp as usize];
-                let ns = c.slots.len();
-                let x = &mut w.xs[g.off as usize..g.off as usize + ns];
-                for &(k, idx, sign) in &gathers.terms[g.v0 as usize..g.v1 as usize] {
-                    x[k as usize] = w.z[idx as usize] * sign;
-                }
-                let dx = &mut w.dxs[g.off as usize..g.off as usize + ns];
-                for &(k, idx, sign) in &gathers.terms[g.v1 as usize..g.d1 as usize] {
-                    dx[k as usize] = w.zp[idx as usize] * sign;
-                }
-                let e = Eval::new(
-                    t,
-                    &w.xs[g.off as usize..g.off as usize + ns],
-                    &w.dxs[g.off as usize..g.off as usize + ns],
-                    &c.port_slot,
-                    c.var_base,
-                    &modes[c.mode0..c.mode0 + c.nmodes],
-                );
-                S::call(&*c.model, &e, &mut w.rf[c.row0..c.row0 + c.neq]);
+        apply(*op, &parts, t, w);
+    }
+}
+
+/// One operation of a chain on the scratch `w`.
+#[inline(always)]
+pub(crate) fn apply<S: Num>(op: Op, p: &Parts, t: f64, w: &mut Work<S>) {
+    match op {
+        Op::Eval(comp) => {
+            let c = &p.comps[comp as usize];
+            let g = p.gathers.of[comp as usize];
+            let ns = c.slots.len();
+            let x = &mut w.xs[g.off as usize..g.off as usize + ns];
+            for &(k, idx, sign) in &p.gathers.terms[g.v0 as usize..g.v1 as usize] {
+                x[k as usize] = w.z[idx as usize] * sign;
             }
-            Op::FromRow { u, row, nic } => w.z[u as usize] = w.rf[row as usize] * nic,
-            Op::FromNode { u, ns, nic } => w.z[u as usize] = eval_sum(&sums[ns as usize], &w.z) * nic,
-            Op::NodeRow(ns) => {
-                let s = &sums[ns as usize];
-                w.rf[s.row] = eval_sum(s, &w.z);
+            let dx = &mut w.dxs[g.off as usize..g.off as usize + ns];
+            for &(k, idx, sign) in &p.gathers.terms[g.v1 as usize..g.d1 as usize] {
+                dx[k as usize] = w.zp[idx as usize] * sign;
             }
-            Op::FromOffset { u, from, c } => {
-                w.z[u as usize] = w.z[from as usize] + c;
-                w.zp[u as usize] = w.zp[from as usize];
-            }
-            Op::FromLin { u, l, nic } => w.z[u as usize] = lins.eval(l, &w.z, &w.zp) * nic,
-            Op::LinRow { row, l } => w.rf[row as usize] = lins.eval(l, &w.z, &w.zp),
+            let e = Eval::new(
+                t,
+                &w.xs[g.off as usize..g.off as usize + ns],
+                &w.dxs[g.off as usize..g.off as usize + ns],
+                &c.port_slot,
+                c.var_base,
+                &p.modes[c.mode0..c.mode0 + c.nmodes],
+            );
+            S::call(&*c.model, &e, &mut w.rf[c.row0..c.row0 + c.neq]);
         }
+        Op::FromRow { u, row, nic } => w.z[u as usize] = w.rf[row as usize] * nic,
+        Op::FromNode { u, ns, nic } => w.z[u as usize] = eval_sum(&p.sums[ns as usize], &w.z) * nic,
+        Op::NodeRow(ns) => {
+            let s = &p.sums[ns as usize];
+            w.rf[s.row] = eval_sum(s, &w.z);
+        }
+        Op::FromOffset { u, from, c } => {
+            w.z[u as usize] = w.z[from as usize] + c;
+            w.zp[u as usize] = w.zp[from as usize];
+        }
+        Op::FromLin { u, l, nic } => w.z[u as usize] = p.lins.eval(l, &w.z, &w.zp) * nic,
+        Op::LinRow { row, l } => w.rf[row as usize] = p.lins.eval(l, &w.z, &w.zp),
     }
 }

@@ -104,7 +104,7 @@ impl Run<'_> {
         if changed && t < self.opts.settings.stop {
             let next = self.next_target();
             let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
-            self.restart(t, &y, &yp, next, end_fired)?;
+            self.restart_profiled(t, &y, &yp, next, end_fired)?;
             self.restarted_at(t);
             self.verify = (t, end_fired.to_vec());
         }

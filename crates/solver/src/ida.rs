@@ -6,6 +6,7 @@ use kirchhoff_compiler::System;
 use sundials_wrapper::{Atol, CallbackError, Ida, SparseFormat, SparsePattern};
 
 use crate::error::Fail;
+use crate::profile::Profiler;
 use crate::{ErrorControl, LinearSolver, Settings, SolveError};
 
 /// What IDA's callbacks work on.
@@ -14,6 +15,23 @@ pub(crate) struct Problem {
     pub(crate) dae: Dae,
     /// The last residual row that was not finite, for the failure hint.
     pub(crate) bad_row: Option<usize>,
+    /// The run's profiler, when it is profiled ([`crate::profile`]).
+    pub(crate) profile: Option<Box<Profiler>>,
+}
+
+impl Problem {
+    /// `f` on the model, timed as the Jacobian when the run is profiled.
+    #[inline]
+    fn timed_jacobian(&mut self, f: impl FnOnce(&mut Dae)) {
+        match self.profile.as_deref_mut() {
+            None => f(&mut self.dae),
+            Some(prof) => {
+                prof.jacobian();
+                f(&mut self.dae);
+                prof.leave();
+            }
+        }
+    }
 }
 
 /// The integrator of `dae` from `(start, y0, 0)`, with the linear solver `ls` and the options'
@@ -31,9 +49,12 @@ pub(crate) fn integrator(dae: Dae, ls: LinearSolver, o: &Settings) -> Result<Ida
         row_idx: dae.pattern.row_idx.clone(),
     });
     let ida_err = |e: sundials_wrapper::Error| (SolveError::Ida { t: o.start, source: e, hint: None }, None);
-    let problem = Problem { dae, bad_row: None };
+    let problem = Problem { dae, bad_row: None, profile: None };
     let mut ida = Ida::with_problem(o.start, &y0, &vec![0.0; n], problem, |p: &mut Problem, t, y, yp, r| {
-        p.dae.residual(t, y, yp, r);
+        match p.profile.as_deref_mut() {
+            None => p.dae.residual(t, y, yp, r),
+            Some(prof) => prof.residual(&mut p.dae, t, y, yp, r),
+        }
         if let Some(row) = r.iter().position(|v| !v.is_finite()) {
             p.bad_row = Some(row);
             return Err(CallbackError::Recoverable);
@@ -44,12 +65,12 @@ pub(crate) fn integrator(dae: Dae, ls: LinearSolver, o: &Settings) -> Result<Ida
     ida.set_tolerances(o.rtol, Atol::Scalar(o.atol)).map_err(ida_err)?;
     match pattern {
         None => ida.set_problem_dense_solver(|p: &mut Problem, a, m| {
-            p.dae.jacobian_dense(a.t, a.cj, a.y, a.yp, |r, c, v| m.add(r, c, v));
+            p.timed_jacobian(|dae| dae.jacobian_dense(a.t, a.cj, a.y, a.yp, |r, c, v| m.add(r, c, v)));
             Ok(())
         }),
         Some(pattern) => {
             ida.set_problem_klu_solver(pattern, SparseFormat::Csc, |p: &mut Problem, a, values| {
-                p.dae.jacobian_sparse(a.t, a.cj, a.y, a.yp, values);
+                p.timed_jacobian(|dae| dae.jacobian_sparse(a.t, a.cj, a.y, a.yp, values));
                 Ok(())
             })
         }

@@ -15,6 +15,7 @@
 //! | `restart` | consistent initialisation at the start and after every switch |
 //! | `session` | [`Session`]: the run loop advanced on request (an FMU's co-simulation) |
 //! | `activity` | each component's ∫\|P\| dt, Amesim's activity index |
+//! | `profile` | `simulate --profile`: time by part, step-limiting unknowns, event costs, component costs |
 //! | `output`, `project` | the rows: sampling, projection onto the equations, the last row at the stop |
 #![warn(missing_docs)]
 // The error of the run loop carries IDA's message and the statistics up to the failure; it is
@@ -31,6 +32,7 @@ mod events;
 mod ida;
 mod options;
 mod output;
+mod profile;
 mod project;
 mod restart;
 mod run;
@@ -41,6 +43,7 @@ mod summary;
 
 pub use error::{Failure, SolveError};
 pub use options::{ErrorControl, LinearSolver, Options, Settings, KLU_THRESHOLD};
+pub use profile::{ComponentCost, EventCost, Limiter, Profile, SAMPLE_EVERY};
 pub use session::Session;
 pub use sink::{Memory, Sink};
 pub use summary::{Activity, Event, FinalState, Summary};
@@ -86,6 +89,7 @@ pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary
         (r, _) => r,
     };
     summary.wall = wall0.elapsed();
+    summary.profile = summary.profile.take().map(|p| p.with_total(summary.wall));
     match result {
         Ok(stats) => {
             summary.stats = stats;

@@ -34,6 +34,9 @@ pub struct Options {
     /// Account each component's activity, ∫|P| dt of the net power into it
     /// ([`crate::Summary::activity`]).
     pub activity: bool,
+    /// Profile the run: where its time went, which unknowns limited its steps, what its events
+    /// cost ([`crate::Summary::profile`]). Off by default; it costs nothing when off.
+    pub profile: bool,
 }
 
 impl Options {
@@ -46,6 +49,7 @@ impl Options {
             interior_scan: true,
             interrupt: None,
             activity: false,
+            profile: false,
         }
     }
 

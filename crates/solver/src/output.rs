@@ -43,6 +43,11 @@ impl Run<'_> {
     /// where `t` is its time (`at_solution`; not so at an event located inside the last step).
     /// Without an output step, a row at every step's end (and at `t` itself when `first`).
     pub(crate) fn emit_upto(&mut self, t: f64, first: bool, at_solution: bool) -> Result<(), Fail> {
+        self.timed(crate::profile::Part::Output, |r| r.emit_rows_upto(t, first, at_solution))
+    }
+
+    /// [`Run::emit_upto`], untimed.
+    fn emit_rows_upto(&mut self, t: f64, first: bool, at_solution: bool) -> Result<(), Fail> {
         if self.capture.is_some() {
             self.capture_upto(t, at_solution)?;
         }

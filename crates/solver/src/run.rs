@@ -25,6 +25,7 @@ use sundials_wrapper::{Ida, Stats, Step, StepKind, Task};
 use crate::error::Fail;
 use crate::ida::{integrator, Problem};
 use crate::output::RowBuffers;
+use crate::profile::Part;
 use crate::project::Projection;
 use crate::scan::{crossed, left_zero, Scan};
 use crate::summary::{add_stats, FinalState};
@@ -131,6 +132,7 @@ pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
         warnings: Vec::new(),
         activity: Vec::new(),
         final_state: None,
+        profile: None,
     }
 }
 
@@ -171,10 +173,11 @@ impl<'a> Run<'a> {
         dae.init_modes(opts.settings.start, &y0, &vec![0.0; n]);
         let time_events: Vec<f64> = dae.time_events.iter().map(|e| e.t).collect();
         let next_te = time_events.partition_point(|&t| t <= opts.settings.start);
-        let ida = match integrator(dae, ls, &opts.settings) {
+        let mut ida = match integrator(dae, ls, &opts.settings) {
             Ok(ida) => ida,
             Err(e) => return Err((e, summary)),
         };
+        Run::attach(&mut ida, &opts);
         let start = opts.settings.start;
         let activity =
             opts.activity.then(|| crate::activity::Accounts::new(ida.problem().dae.components().len()));
@@ -210,7 +213,7 @@ impl<'a> Run<'a> {
 
 impl Run<'_> {
     fn go(&mut self) -> RunResult {
-        self.initialise()?;
+        self.timed(Part::Restarts, Run::initialise)?;
         let stop = self.opts.settings.stop;
         self.advance_to(stop, false)?;
         self.last_row()?;
@@ -232,9 +235,11 @@ impl Run<'_> {
             self.check_interrupt()?;
             let target = if stop_there { self.next_target().min(t_to) } else { self.next_target() };
             self.ida.set_stop_time(target).map_err(|e| self.fail(e))?;
-            let step = self.ida.solve(target, Task::OneStep).map_err(|e| self.fail(e))?;
+            let step =
+                self.timed(Part::Ida, |r| r.ida.solve(target, Task::OneStep)).map_err(|e| self.fail(e))?;
             self.check_step()?;
-            let Some(mut end_fired) = self.crossings_in_step(step, target)? else {
+            self.profile_step();
+            let Some(mut end_fired) = self.timed(Part::Events, |r| r.crossings_in_step(step, target))? else {
                 continue; // restarted at a switch inside the step
             };
             self.t = step.t;
@@ -266,6 +271,7 @@ impl Run<'_> {
             self.summary.activity = a.into_activity(self.ida.problem().dae.components());
         }
         let last = self.ida.stats().map_err(|e| self.fail(e))?;
+        self.summary.profile = self.take_profile();
         Ok(add_stats(self.acc, last))
     }
 
@@ -460,7 +466,7 @@ impl Run<'_> {
         }
         self.t = tc;
         self.t_last = tc;
-        self.restart(tc, &y, &yp, target, &switched)?;
+        self.restart_profiled(tc, &y, &yp, target, &switched)?;
         self.restarted_at(tc);
         self.verify = (tc, switched);
         Ok(Crossing::Restarted)
@@ -507,7 +513,7 @@ impl Run<'_> {
         if step.t >= self.opts.settings.stop {
             return Ok(false);
         }
-        self.restart(step.t, &y, &yp, target, &again)?;
+        self.restart_profiled(step.t, &y, &yp, target, &again)?;
         self.restarted_at(step.t);
         self.verify = (step.t, again);
         Ok(true)

@@ -52,6 +52,8 @@ pub struct Summary {
     /// The state where the run ended (at the stop time when it completed), for an operating
     /// point: IDA's unknowns, their derivatives and the modes in force.
     pub final_state: Option<FinalState>,
+    /// The run's profile when asked for ([`crate::Options::profile`]), for a run that completed.
+    pub profile: Option<crate::Profile>,
 }
 
 /// A component's activity: the energy it exchanged over the run, ∫|P| dt of the net power

@@ -1,0 +1,215 @@
+//! What a residual evaluation costs, part by part, and which model variables each of IDA's
+//! unknowns stands for: the model's side of `simulate --profile`.
+//!
+//! Contract: [`Dae::residual_timed`] gives the same residual as [`crate::System::residual`] and adds the
+//! wall time of each part of the evaluation to a [`ResidualCosts`]: each component's own
+//! evaluation, the affine rows evaluated as dot products (one entry), the node sums, and the
+//! substitutions between them. A clock read costs about as much as a small component, so the
+//! caller times only a sample of the evaluations; the clock's own cost is measured once and
+//! subtracted from every part.
+
+use std::time::{Duration, Instant};
+
+use kirchhoff_model::Causality;
+
+use crate::form::Form;
+use crate::full::Full;
+use crate::reduced::{apply, Op, Parts, Reduced};
+use crate::Dae;
+
+/// Accumulated wall time of the parts of the timed residual evaluations [s].
+#[derive(Clone, Debug, Default)]
+pub struct ResidualCosts {
+    /// Each component's own evaluations, in [`Dae::components`] order.
+    pub component: Vec<f64>,
+    /// The affine rows evaluated as sparse dot products (gains, sums, Newton's law of a mass).
+    pub affine: f64,
+    /// How many rows are evaluated that way in one residual.
+    pub affine_rows: usize,
+    /// The node sums (through variables summing to zero).
+    pub node_sums: f64,
+    /// Copies between the parts: substituted unknowns read off their rows, merged states.
+    pub substitutions: f64,
+    /// Evaluations timed.
+    pub samples: u64,
+    /// One clock read, subtracted from every part.
+    clock: f64,
+}
+
+impl ResidualCosts {
+    /// Empty accounts for `dae`, with the clock's cost measured (the fastest of 64 reads).
+    pub fn new(dae: &Dae) -> Self {
+        let mut clock = Duration::MAX;
+        for _ in 0..64 {
+            let a = Instant::now();
+            clock = clock.min(a.elapsed());
+        }
+        ResidualCosts {
+            component: vec![0.0; dae.components().len()],
+            affine_rows: dae.form.affine_rows(),
+            clock: clock.as_secs_f64(),
+            ..Default::default()
+        }
+    }
+
+    /// Time since `*last`, less one clock read; `*last` moves on.
+    #[inline]
+    fn lap(&self, last: &mut Instant) -> f64 {
+        let now = Instant::now();
+        let d = (now - *last).as_secs_f64() - self.clock;
+        *last = now;
+        d.max(0.0)
+    }
+}
+
+impl Dae {
+    /// `r = F(t, y, ẏ)` as [`crate::System::residual`] computes it, with each part's wall time added to
+    /// `costs` (see the module documentation).
+    pub fn residual_timed(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        r: &mut [f64],
+        costs: &mut ResidualCosts,
+    ) {
+        costs.samples += 1;
+        self.form.residual_timed(&mut self.full, t, y, yp, r, costs);
+    }
+
+    /// The variables that follow IDA's unknown `k` as merged states (the positions of a mass,
+    /// a cylinder and a sensor on one rod: one state, the others offsets of it), one path for
+    /// each: the writer's (a signal's output, a component's own variable) rather than a reader's.
+    pub fn merged_with(&self, k: usize) -> Vec<String> {
+        // (unknown, path, read through a signal input), the unknown's best path kept.
+        let mut found: Vec<(u32, String, bool)> = Vec::new();
+        for c in self.components() {
+            let ports = c.model.ports();
+            for (path, slot, _) in crate::variable_paths(c) {
+                let crate::SlotRef::Var { idx, .. } = c.slots[slot] else { continue };
+                if self.form.merged_into(idx as usize) != Some(k) {
+                    continue;
+                }
+                let input =
+                    ports.iter().any(|p| p.name == path && matches!(p.causality, Causality::Input { .. }));
+                let path = format!("{}.{path}", c.name);
+                match found.iter_mut().find(|f| f.0 == idx) {
+                    Some(f) if f.2 && !input => *f = (idx, path, input),
+                    Some(_) => {}
+                    None => found.push((idx, path, input)),
+                }
+            }
+        }
+        found.into_iter().map(|f| f.1).collect()
+    }
+}
+
+/// [`Form::residual_timed`] of the full form: each component, then the node sums.
+pub(crate) fn full_residual_timed(
+    full: &mut Full,
+    t: f64,
+    z: &[f64],
+    zp: &[f64],
+    r: &mut [f64],
+    costs: &mut ResidualCosts,
+) {
+    let mut x = vec![0.0; full.max_slots];
+    let mut dx = vec![0.0; full.max_slots];
+    let mut last = Instant::now();
+    for (k, c) in full.comps.iter().enumerate() {
+        c.gather(z, zp, &mut x, &mut dx);
+        c.model.residuals_f64(&c.view(t, &x, &dx, &full.modes), &mut r[c.row0..c.row0 + c.neq]);
+        costs.component[k] += costs.lap(&mut last);
+    }
+    for s in &full.node_sums {
+        r[s.row] = s.terms.iter().map(|&(i, sg)| sg * z[i as usize]).sum();
+    }
+    costs.node_sums += costs.lap(&mut last);
+}
+
+/// [`Form::residual_timed`] of the reduced form: its residual chain one operation at a time.
+pub(crate) fn reduced_residual_timed(
+    red: &mut Reduced,
+    full: &Full,
+    t: f64,
+    y: &[f64],
+    yp: &[f64],
+    r: &mut [f64],
+    costs: &mut ResidualCosts,
+) {
+    let mut last = Instant::now();
+    for (i, &k) in red.keep.iter().enumerate() {
+        red.wf.z[k as usize] = y[i];
+        red.wf.zp[k as usize] = yp[i];
+    }
+    for &(u, v) in &red.all.init {
+        red.wf.z[u as usize] = v;
+    }
+    costs.substitutions += costs.lap(&mut last);
+    let parts = Parts {
+        comps: &full.comps,
+        gathers: &red.gathers,
+        lins: &red.lins,
+        sums: &full.node_sums,
+        modes: &full.modes,
+    };
+    // Consecutive operations of one part are timed together: fewer clock reads, less of their
+    // rounding in the small parts.
+    let mut current = Bucket::Substitutions;
+    for &op in &red.all.ops {
+        let b = Bucket::of(op);
+        if b != current {
+            costs.add(current, costs.lap(&mut last));
+            current = b;
+        }
+        apply(op, &parts, t, &mut red.wf);
+    }
+    for (ri, &row) in red.kept_rows.iter().enumerate() {
+        r[ri] = red.wf.rf[row as usize];
+    }
+    costs.add(current, costs.lap(&mut last));
+}
+
+/// The part of a residual an operation's time goes to.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Bucket {
+    Component(u32),
+    Affine,
+    NodeSums,
+    Substitutions,
+}
+
+impl Bucket {
+    fn of(op: Op) -> Self {
+        match op {
+            Op::Eval(c) => Bucket::Component(c),
+            Op::FromLin { .. } | Op::LinRow { .. } => Bucket::Affine,
+            Op::FromNode { .. } | Op::NodeRow(_) => Bucket::NodeSums,
+            Op::FromRow { .. } | Op::FromOffset { .. } => Bucket::Substitutions,
+        }
+    }
+}
+
+impl ResidualCosts {
+    fn add(&mut self, b: Bucket, d: f64) {
+        match b {
+            Bucket::Component(c) => self.component[c as usize] += d,
+            Bucket::Affine => self.affine += d,
+            Bucket::NodeSums => self.node_sums += d,
+            Bucket::Substitutions => self.substitutions += d,
+        }
+    }
+}
+
+/// Rows of the reduced residual chain evaluated as dot products.
+pub(crate) fn affine_rows(red: &Reduced) -> usize {
+    red.all.ops.iter().filter(|o| matches!(o, Op::FromLin { .. } | Op::LinRow { .. })).count()
+}
+
+/// The reduced index of the state that full unknown `u` follows as an offset, if it is merged.
+pub(crate) fn merged_into(red: &Reduced, u: usize) -> Option<usize> {
+    red.all.ops.iter().find_map(|o| match *o {
+        Op::FromOffset { u: m, from, .. } if m as usize == u => red.reduced_index(from as usize),
+        _ => None,
+    })
+}
