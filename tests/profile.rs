@@ -1,6 +1,6 @@
 //! `simulate --profile` and `--profile-json` through the real binary: the report names the
-//! model's components and variables, its shares and times add up, its event counts agree with
-//! the run's event log, and profiling changes no result.
+//! model's components and variables, its shares and times add up, its counts agree with IDA's
+//! own counters and its event counts with the run's event log, and profiling changes no result.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -73,6 +73,11 @@ fn check_sums(p: &Value) {
     let share: f64 = limiters.iter().map(|l| f(&l["share"])).sum();
     assert!((share - 1.0).abs() < 1e-12, "limiter shares sum to {share}");
     assert!(u(&p["limiter_steps"]) <= u(&p["steps"]));
+    // What the callbacks and the timed linear solver saw is what IDA counted.
+    assert_eq!(u(&p["residual_evals"]), u(&p["ida_residual_evals"]));
+    assert_eq!(u(&p["jacobian_evals"]), u(&p["ida_jacobian_evals"]));
+    assert_eq!(u(&p["linear_setups"]), u(&p["ida_linear_setups"]));
+    assert!(u(&p["linear_solves"]) >= u(&p["ida_nonlinear_iterations"]));
 }
 
 /// The EHA duty cycle: 247 events (README, tests/eha.rs), at 246 distinct times (a breakpoint of

@@ -40,8 +40,8 @@ pub(super) fn report(model: &Path, s: &solver::Summary, p: &Profile) -> String {
     let _ = writeln!(o, "    {:<62} {:>8.1} {:>6.1}", "total", ms(p.total), 100.0);
     let _ = writeln!(
         o,
-        "  IDA: {} residual and {} Jacobian evaluations, {} nonlinear iterations, {} error-test failures, {} convergence failures",
-        p.residual_evals, p.jacobian_evals, st.nonlinear_iters, st.error_test_fails, st.nonlinear_conv_fails
+        "  IDA: {} residual and {} Jacobian evaluations, {} linear solver setups and {} solves, {} nonlinear iterations, {} error-test failures, {} convergence failures",
+        p.residual_evals, p.jacobian_evals, p.linear_setups, p.linear_solves, st.nonlinear_iters, st.error_test_fails, st.nonlinear_conv_fails
     );
     limiters(&mut o, s, p);
     events(&mut o, p);
@@ -158,6 +158,12 @@ pub(super) fn to_json(model: &Path, s: &solver::Summary, p: &Profile) -> serde_j
         "parts": p.parts.iter().map(|(name, secs)| json!({"part": name, "s": secs})).collect::<Vec<_>>(),
         "residual_evals": p.residual_evals,
         "jacobian_evals": p.jacobian_evals,
+        "linear_setups": p.linear_setups,
+        "linear_solves": p.linear_solves,
+        "ida_residual_evals": s.stats.residual_evals,
+        "ida_jacobian_evals": s.stats.jacobian_evals,
+        "ida_linear_setups": s.stats.linear_setups,
+        "ida_nonlinear_iterations": s.stats.nonlinear_iters,
         "limiter_steps": p.steps,
         "limiters": p.limiters.iter().map(|l| json!({
             "variable": l.variable,

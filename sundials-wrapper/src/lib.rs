@@ -58,6 +58,7 @@
 mod callbacks;
 mod error;
 mod handles;
+mod timing;
 
 use std::ffi::{c_char, c_int, c_long, CStr};
 use std::marker::PhantomData;
@@ -69,6 +70,7 @@ use callbacks::{Erased, Failure, SparseIndex, UserData, UserDataOwner};
 use handles::{Context, IdaMem, LinearSolver, LinearSystem, Matrix, NVector};
 
 pub use error::{CallbackError, Error};
+pub use timing::{linear_solver_time, LinearSolverTime};
 
 // Loads suitesparse_sys so that its `-lklu -lamd -lcolamd -lbtf
 // -lsuitesparseconfig` reach the link of the static SUNDIALS 7 (see Cargo.toml).

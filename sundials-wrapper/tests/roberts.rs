@@ -172,3 +172,27 @@ fn printf_emulation_matches_c() {
     assert_eq!(roberts::c_g(0.0, 6), "0");
     assert_eq!(roberts::c_g(123456789.0, 6), "1.23457e+08");
 }
+
+/// A timed linear solver gives the same solution (its operations are SUNDIALS' own, wrapped)
+/// and counts as many setups as IDA's own counter, for dense and KLU; an untimed one counts
+/// nothing.
+#[test]
+fn timed_linear_solver_counts_what_ida_counts() {
+    let mut plain = roberts::build(Solver::Dense).unwrap();
+    let before = sundials_wrapper::linear_solver_time();
+    let y_plain = roberts::run_quiet(&mut plain).unwrap();
+    assert_eq!(sundials_wrapper::linear_solver_time(), before, "an untimed solver is not timed");
+    for solver in [Solver::Dense, Solver::KluCsc] {
+        let mut ida = roberts::build(solver).unwrap();
+        ida.time_linear_solver().unwrap();
+        let before = sundials_wrapper::linear_solver_time();
+        let y = roberts::run_quiet(&mut ida).unwrap();
+        let after = sundials_wrapper::linear_solver_time();
+        let stats = ida.stats().unwrap();
+        assert_eq!((after.setups - before.setups) as i64, stats.linear_setups, "{solver:?}");
+        assert!((after.solves - before.solves) as i64 >= stats.nonlinear_iters, "{solver:?}");
+        if solver == Solver::Dense {
+            assert_eq!(y.to_bits(), y_plain.to_bits(), "timing changed the solution");
+        }
+    }
+}

@@ -6,9 +6,10 @@
 //!
 //! - **Time**, exclusive: every part is a frame on a stack, and a frame's time excludes the frames
 //!   opened inside it. The residual and Jacobian callbacks are timed where IDA calls them (in a
-//!   step or a consistent initialisation); "IDA's own" is the time inside `IDASolve` less the
-//!   callbacks: time stepping, the Newton iteration and the linear algebra (factorisation and
-//!   solves, which are SUNDIALS' dense or KLU modules, not timed apart). Event location is
+//!   step or a consistent initialisation), and so are the linear solver's setups (the LU
+//!   factorisation) and solves, whose operations in SUNDIALS' dense or KLU module are wrapped
+//!   ([`sundials_wrapper::Ida::time_linear_solver`]); "IDA's own" is the time inside `IDASolve`
+//!   less all of these: time stepping, the Newton iteration, the error test. Event location is
 //!   `crossings_in_step` less what it calls (rows up to a crossing, a restart); restarts are
 //!   IDAReInit and IDACalcIC with the choice of modes (and the initialisation at the start);
 //!   output is the rows (interpolation, projection, sinks, activity). "Other" is the run's wall
@@ -28,7 +29,7 @@
 use std::time::{Duration, Instant};
 
 use kirchhoff_compiler::{Dae, ResidualCosts, System};
-use sundials_wrapper::Ida;
+use sundials_wrapper::{linear_solver_time, Ida, LinearSolverTime};
 
 use crate::error::Fail;
 use crate::ida::Problem;
@@ -46,12 +47,16 @@ pub(crate) enum Part {
     Events,
     Restarts,
     Output,
+    LinearSetup,
+    LinearSolve,
 }
 
-const PARTS: [(Part, &str); 6] = [
+const PARTS: [(Part, &str); 8] = [
     (Part::Residual, "residual (the model's equations)"),
     (Part::Jacobian, "Jacobian (exact, dual numbers)"),
-    (Part::Ida, "IDA's own (time stepping, Newton, linear algebra)"),
+    (Part::LinearSetup, "linear solver setup (LU factorisation)"),
+    (Part::LinearSolve, "linear solves"),
+    (Part::Ida, "IDA's own (time stepping, Newton iteration, error test)"),
     (Part::Events, "event location (scan, bisection)"),
     (Part::Restarts, "restarts (IDAReInit, IDACalcIC, modes)"),
     (Part::Output, "output (interpolation, sinks)"),
@@ -68,6 +73,10 @@ pub struct Profile {
     pub residual_evals: u64,
     /// Jacobian evaluations seen by the callbacks.
     pub jacobian_evals: u64,
+    /// Linear solver setups (factorisations) and solves timed.
+    pub linear_setups: u64,
+    /// Linear solves timed.
+    pub linear_solves: u64,
     /// Successful steps that had a limiting unknown.
     pub steps: u64,
     /// IDA's unknowns and the steps each limited, most often first.
@@ -126,6 +135,23 @@ pub struct ComponentCost {
     pub seconds: f64,
 }
 
+/// An open frame of [`Profiler`].
+struct Frame {
+    part: Part,
+    start: Instant,
+    /// Time of the frames closed inside it.
+    inner: Duration,
+    /// The thread's linear solver time at its start, and the part of it inside its inner frames.
+    linear: Duration,
+    linear_inner: Duration,
+}
+
+/// The thread's linear solver time, setups and solves.
+fn linear_total() -> Duration {
+    let t = linear_solver_time();
+    t.setup + t.solve
+}
+
 /// The work since a restart began, until the step size recovers.
 struct Window {
     what: String,
@@ -139,8 +165,12 @@ struct Window {
 
 /// The profiler of one run (see the module documentation).
 pub(crate) struct Profiler {
-    stack: Vec<(Part, Instant, Duration)>,
-    spent: [Duration; 6],
+    /// Open frames: part, start, time of the frames inside it, and the linear solver's time
+    /// at its start and inside those frames.
+    stack: Vec<Frame>,
+    spent: [Duration; 8],
+    /// The thread's linear solver time when the run began.
+    linear0: LinearSolverTime,
     residuals: u64,
     jacobians: u64,
     costs: ResidualCosts,
@@ -163,7 +193,8 @@ impl Profiler {
         let n = dae.n;
         Profiler {
             stack: Vec::with_capacity(8),
-            spent: [Duration::ZERO; 6],
+            spent: [Duration::ZERO; 8],
+            linear0: linear_solver_time(),
             residuals: 0,
             jacobians: 0,
             costs: ResidualCosts::new(dae),
@@ -180,16 +211,27 @@ impl Profiler {
 
     /// Opens a frame of `part`.
     pub(crate) fn enter(&mut self, part: Part) {
-        self.stack.push((part, Instant::now(), Duration::ZERO));
+        let linear = linear_total();
+        self.stack.push(Frame {
+            part,
+            start: Instant::now(),
+            inner: Duration::ZERO,
+            linear,
+            linear_inner: Duration::ZERO,
+        });
     }
 
-    /// Closes the innermost frame: its time less its inner frames' goes to its part.
+    /// Closes the innermost frame: its time less its inner frames' and less the linear solver's
+    /// time in it goes to its part.
     pub(crate) fn leave(&mut self) {
-        let Some((part, t0, inner)) = self.stack.pop() else { return };
-        let d = t0.elapsed();
-        self.spent[part as usize] += d.saturating_sub(inner);
+        let Some(f) = self.stack.pop() else { return };
+        let d = f.start.elapsed();
+        let linear = linear_total().saturating_sub(f.linear);
+        let own_linear = linear.saturating_sub(f.linear_inner);
+        self.spent[f.part as usize] += d.saturating_sub(f.inner).saturating_sub(own_linear);
         if let Some(outer) = self.stack.last_mut() {
-            outer.2 += d;
+            outer.inner += d;
+            outer.linear_inner += linear;
         }
     }
 
@@ -306,6 +348,9 @@ impl Profiler {
         // A window still open when the next restart came is not recovered; one open at the end is
         // closed as it stands.
         self.close_window_as(false);
+        let linear = linear_solver_time();
+        self.spent[Part::LinearSetup as usize] = linear.setup.saturating_sub(self.linear0.setup);
+        self.spent[Part::LinearSolve as usize] = linear.solve.saturating_sub(self.linear0.solve);
         let (what, n) = self.uncharged(events);
         if n > 0 {
             // Events at the stop time: logged, no restart.
@@ -329,6 +374,8 @@ impl Profiler {
                 .collect(),
             residual_evals: self.residuals,
             jacobian_evals: self.jacobians,
+            linear_setups: linear.setups - self.linear0.setups,
+            linear_solves: linear.solves - self.linear0.solves,
             steps: self.limited.iter().sum(),
             limiters,
             restarts: self.restarts,
@@ -439,6 +486,8 @@ impl Run<'_> {
             let states_only = opts.settings.error_control == crate::ErrorControl::States;
             let p = Profiler::new(&ida.problem().dae, states_only);
             ida.problem_mut().profile = Some(Box::new(p));
+            // Dense and KLU can always be timed; were one not, its time would stay in IDA's own.
+            let _ = ida.time_linear_solver();
         }
     }
 
