@@ -128,10 +128,11 @@ fn components(o: &mut String, p: &Profile) {
     let total: f64 = p.components.iter().map(|c| c.seconds).sum();
     let _ = writeln!(
         o,
-        "  residual by part: {} of {} evaluations timed part by part (every {}th), scaled to all; {:.1} ms in all",
+        "  residual by part: {} of {} evaluations timed part by part (every {}th, each component {} times in a row), scaled to all: {:.1} ms",
         p.samples,
         p.residual_evals,
         solver::SAMPLE_EVERY,
+        crate::compiler::REPEAT,
         total * 1e3
     );
     for c in p.components.iter().take(TOP) {

@@ -31,7 +31,7 @@ pub use compile::{compile, compile_with, CompileOptions};
 pub use dae::{Dae, Origin, SlotRef, StructureStats};
 pub use full::Full;
 pub use outputs::{component_power, power_slots, variable_paths};
-pub use profile::ResidualCosts;
+pub use profile::{ResidualCosts, REPEAT};
 pub use system::System;
 
 /// A diagnostic of the compiler, in the netlist's file.

@@ -4,11 +4,15 @@
 //! Contract: [`Dae::residual_timed`] gives the same residual as [`crate::System::residual`] and adds the
 //! wall time of each part of the evaluation to a [`ResidualCosts`]: each component's own
 //! evaluation, the affine rows evaluated as dot products (one entry), the node sums, and the
-//! substitutions between them. A clock read costs about as much as a small component, so the
-//! caller times only a sample of the evaluations; the clock's own cost is measured once and
-//! subtracted from every part.
+//! substitutions between them. A clock read (about 20 ns) costs as much as a small component,
+//! so the caller times only a sample of the evaluations, and in a timed evaluation each
+//! component is evaluated [`REPEAT`] times in a row between two clock reads (its rows are a
+//! function of the unknowns, so the repetitions write the same values). The other parts are
+//! not repeatable (a substitution reads the unknown it assigns as zero); each run of them
+//! between two components is timed once, which leaves them near the clock's resolution. The
+//! clock's own cost (the median of many empty laps) is subtracted from every lap.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use kirchhoff_model::Causality;
 
@@ -17,10 +21,13 @@ use crate::full::Full;
 use crate::reduced::{apply, Op, Parts, Reduced};
 use crate::Dae;
 
+/// Evaluations of a component between two clock reads in a timed residual.
+pub const REPEAT: u32 = 8;
+
 /// Accumulated wall time of the parts of the timed residual evaluations [s].
 #[derive(Clone, Debug, Default)]
 pub struct ResidualCosts {
-    /// Each component's own evaluations, in [`Dae::components`] order.
+    /// Each component's own evaluation (one, of the [`REPEAT`] timed), in [`Dae::components`] order.
     pub component: Vec<f64>,
     /// The affine rows evaluated as sparse dot products (gains, sums, Newton's law of a mass).
     pub affine: f64,
@@ -37,19 +44,21 @@ pub struct ResidualCosts {
 }
 
 impl ResidualCosts {
-    /// Empty accounts for `dae`, with the clock's cost measured (the fastest of 64 reads).
+    /// Empty accounts for `dae`, with the clock's cost measured (the median of 255 empty laps).
     pub fn new(dae: &Dae) -> Self {
-        let mut clock = Duration::MAX;
-        for _ in 0..64 {
-            let a = Instant::now();
-            clock = clock.min(a.elapsed());
-        }
-        ResidualCosts {
+        let mut c = ResidualCosts {
             component: vec![0.0; dae.components().len()],
             affine_rows: dae.form.affine_rows(),
-            clock: clock.as_secs_f64(),
             ..Default::default()
+        };
+        let mut laps = [0.0; 255];
+        let mut last = Instant::now();
+        for l in &mut laps {
+            *l = c.lap(&mut last);
         }
+        laps.sort_by(f64::total_cmp);
+        c.clock = laps[laps.len() / 2];
+        c
     }
 
     /// Time since `*last`, less one clock read; `*last` moves on.
@@ -117,9 +126,11 @@ pub(crate) fn full_residual_timed(
     let mut dx = vec![0.0; full.max_slots];
     let mut last = Instant::now();
     for (k, c) in full.comps.iter().enumerate() {
-        c.gather(z, zp, &mut x, &mut dx);
-        c.model.residuals_f64(&c.view(t, &x, &dx, &full.modes), &mut r[c.row0..c.row0 + c.neq]);
-        costs.component[k] += costs.lap(&mut last);
+        for _ in 0..REPEAT {
+            c.gather(z, zp, &mut x, &mut dx);
+            c.model.residuals_f64(&c.view(t, &x, &dx, &full.modes), &mut r[c.row0..c.row0 + c.neq]);
+        }
+        costs.component[k] += costs.lap(&mut last) / f64::from(REPEAT);
     }
     for s in &full.node_sums {
         r[s.row] = s.terms.iter().map(|&(i, sg)| sg * z[i as usize]).sum();
@@ -154,13 +165,21 @@ pub(crate) fn reduced_residual_timed(
         modes: &full.modes,
     };
     // Consecutive operations of one part are timed together: fewer clock reads, less of their
-    // rounding in the small parts.
+    // rounding in the small parts. A component's evaluation is repeated (module documentation).
     let mut current = Bucket::Substitutions;
     for &op in &red.all.ops {
         let b = Bucket::of(op);
         if b != current {
             costs.add(current, costs.lap(&mut last));
             current = b;
+        }
+        if let Bucket::Component(c) = b {
+            for _ in 0..REPEAT {
+                apply(op, &parts, t, &mut red.wf);
+            }
+            costs.component[c as usize] += costs.lap(&mut last) / f64::from(REPEAT);
+            current = Bucket::Substitutions;
+            continue;
         }
         apply(op, &parts, t, &mut red.wf);
     }

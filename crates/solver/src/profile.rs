@@ -24,7 +24,8 @@
 //!   restart (the step size recovered), or until the next restart if it never does: steps,
 //!   residual and Jacobian evaluations, wall time.
 //! - **Components**: every [`SAMPLE_EVERY`]th residual evaluation is timed part by part
-//!   ([`kirchhoff_compiler::ResidualCosts`]) and scaled to all of them.
+//!   ([`kirchhoff_compiler::ResidualCosts`]) and the parts' mean time in a sample is scaled to
+//!   all the evaluations.
 
 use std::time::{Duration, Instant};
 
@@ -131,7 +132,7 @@ pub struct ComponentCost {
     pub name: String,
     /// Its type, empty for the parts that are not components.
     pub type_name: String,
-    /// Estimated seconds over all residual evaluations.
+    /// Its mean time in the sampled evaluations times the number of evaluations [s].
     pub seconds: f64,
 }
 
@@ -385,7 +386,7 @@ impl Profiler {
         }
     }
 
-    /// The sampled residual parts scaled to all residual evaluations, largest first.
+    /// The sampled parts scaled to all residual evaluations, largest first.
     fn component_costs(&self, dae: &Dae) -> Vec<ComponentCost> {
         let c = &self.costs;
         if c.samples == 0 {
