@@ -117,7 +117,12 @@ fn profile_of_the_eha_duty_cycle_names_its_components_and_counts_its_events() {
     let parts = p["components"].as_array().unwrap();
     assert!(parts.iter().any(|c| c["name"] == "cylinder" && c["type"] == "Cylinder"), "{parts:?}");
     assert!(parts.iter().any(|c| c["name"].as_str().unwrap().starts_with("affine rows (")));
-    assert_eq!(u(&p["residual_samples"]), u(&p["residual_evals"]) / u(&p["sample_every"]));
+    let samples = u(&p["residual_samples"]) + u(&p["residual_samples_dropped"]);
+    assert_eq!(samples, u(&p["residual_evals"]) / u(&p["sample_every"]));
+    // The parts cover the residual's measured time (the first of the time's parts).
+    let residual = f(&p["parts"][0]["s"]);
+    let split: f64 = parts.iter().map(|c| f(&c["s"])).sum();
+    assert!(split >= residual * (1.0 - 1e-9), "residual {residual} s, its parts {split} s");
 
     for words in [
         "where the time went",

@@ -52,7 +52,7 @@ pub(super) fn report(model: &Path, s: &solver::Summary, p: &Profile) -> String {
 fn limiters(o: &mut String, s: &solver::Summary, p: &Profile) {
     let _ = writeln!(
         o,
-        "  what limits the step size: the unknown with the largest weighted local error |w·e| in each step ({} of {} steps had an estimate)",
+        "  what limits the step size: the unknown with the largest weighted local error |w·e| in each step ({} of {} steps had a nonzero estimate; at rest there is none)",
         p.steps, s.stats.steps
     );
     let limiting: Vec<&solver::Limiter> = p.limiters.iter().filter(|l| l.steps > 0).collect();
@@ -128,11 +128,12 @@ fn components(o: &mut String, p: &Profile) {
     let total: f64 = p.components.iter().map(|c| c.seconds).sum();
     let _ = writeln!(
         o,
-        "  residual by part: {} of {} evaluations timed part by part (every {}th, each component {} times in a row), scaled to all: {:.1} ms",
-        p.samples,
+        "  residual by part: {} of {} evaluations timed part by part (every {}th, each component {} times in a row; {} dropped as interrupted) and scaled to all; the other parts share the rest of its {:.1} ms",
+        p.samples + p.samples_dropped,
         p.residual_evals,
         solver::SAMPLE_EVERY,
         crate::compiler::REPEAT,
+        p.samples_dropped,
         total * 1e3
     );
     for c in p.components.iter().take(TOP) {
@@ -184,6 +185,7 @@ pub(super) fn to_json(model: &Path, s: &solver::Summary, p: &Profile) -> serde_j
             "s": e.seconds,
         })).collect::<Vec<_>>(),
         "residual_samples": p.samples,
+        "residual_samples_dropped": p.samples_dropped,
         "sample_every": solver::SAMPLE_EVERY,
         "components": p.components.iter().map(|c| json!({
             "name": c.name,

@@ -10,7 +10,9 @@
 //! function of the unknowns, so the repetitions write the same values). The other parts are
 //! not repeatable (a substitution reads the unknown it assigns as zero); each run of them
 //! between two components is timed once, which leaves them near the clock's resolution. The
-//! clock's own cost (the median of many empty laps) is subtracted from every lap.
+//! clock's own cost (the fastest of many empty laps) is subtracted from every lap. A timed
+//! evaluation that took more than [`SLOWER`] times the fastest one was interrupted (the thread
+//! descheduled on a busy machine) and is dropped, as is the first (cold caches).
 
 use std::time::Instant;
 
@@ -23,6 +25,9 @@ use crate::Dae;
 
 /// Evaluations of a component between two clock reads in a timed residual.
 pub const REPEAT: u32 = 8;
+
+/// A timed evaluation slower than this many times the fastest is dropped.
+pub const SLOWER: f64 = 4.0;
 
 /// Accumulated wall time of the parts of the timed residual evaluations [s].
 #[derive(Clone, Debug, Default)]
@@ -37,18 +42,29 @@ pub struct ResidualCosts {
     pub node_sums: f64,
     /// Copies between the parts: substituted unknowns read off their rows, merged states.
     pub substitutions: f64,
-    /// Evaluations timed.
+    /// Evaluations timed and kept.
     pub samples: u64,
+    /// Evaluations timed and dropped (the first, and the interrupted ones).
+    pub dropped: u64,
     /// One clock read, subtracted from every part.
     clock: f64,
+    /// The parts of the evaluation being timed: the components, then affine, node sums,
+    /// substitutions.
+    current: Vec<f64>,
+    /// The fastest timed evaluation so far.
+    fastest: f64,
 }
 
 impl ResidualCosts {
-    /// Empty accounts for `dae`, with the clock's cost measured (the median of 255 empty laps).
+    /// Empty accounts for `dae`, with the clock's cost measured (the fastest of 255 empty laps:
+    /// a machine that is busy while they run makes no lap look free afterwards).
     pub fn new(dae: &Dae) -> Self {
+        let n = dae.components().len();
         let mut c = ResidualCosts {
-            component: vec![0.0; dae.components().len()],
+            component: vec![0.0; n],
             affine_rows: dae.form.affine_rows(),
+            current: vec![0.0; n + 3],
+            fastest: f64::INFINITY,
             ..Default::default()
         };
         let mut laps = [0.0; 255];
@@ -56,8 +72,7 @@ impl ResidualCosts {
         for l in &mut laps {
             *l = c.lap(&mut last);
         }
-        laps.sort_by(f64::total_cmp);
-        c.clock = laps[laps.len() / 2];
+        c.clock = laps.iter().copied().fold(f64::INFINITY, f64::min);
         c
     }
 
@@ -68,6 +83,38 @@ impl ResidualCosts {
         let d = (now - *last).as_secs_f64() - self.clock;
         *last = now;
         d.max(0.0)
+    }
+
+    /// Adds `d` to part `b` of the evaluation being timed.
+    fn add(&mut self, b: Bucket, d: f64) {
+        let n = self.component.len();
+        let k = match b {
+            Bucket::Component(c) => c as usize,
+            Bucket::Affine => n,
+            Bucket::NodeSums => n + 1,
+            Bucket::Substitutions => n + 2,
+        };
+        self.current[k] += d;
+    }
+
+    /// The evaluation being timed is done: kept, or dropped (the module documentation).
+    fn close_sample(&mut self) {
+        let total: f64 = self.current.iter().sum();
+        let first = self.fastest.is_infinite();
+        if !first && total <= SLOWER * self.fastest {
+            let n = self.component.len();
+            for (acc, &d) in self.component.iter_mut().zip(&self.current[..n]) {
+                *acc += d;
+            }
+            self.affine += self.current[n];
+            self.node_sums += self.current[n + 1];
+            self.substitutions += self.current[n + 2];
+            self.samples += 1;
+        } else {
+            self.dropped += 1;
+        }
+        self.fastest = self.fastest.min(total);
+        self.current.fill(0.0);
     }
 }
 
@@ -82,8 +129,8 @@ impl Dae {
         r: &mut [f64],
         costs: &mut ResidualCosts,
     ) {
-        costs.samples += 1;
         self.form.residual_timed(&mut self.full, t, y, yp, r, costs);
+        costs.close_sample();
     }
 
     /// The variables that follow IDA's unknown `k` as merged states (the positions of a mass,
@@ -130,12 +177,14 @@ pub(crate) fn full_residual_timed(
             c.gather(z, zp, &mut x, &mut dx);
             c.model.residuals_f64(&c.view(t, &x, &dx, &full.modes), &mut r[c.row0..c.row0 + c.neq]);
         }
-        costs.component[k] += costs.lap(&mut last) / f64::from(REPEAT);
+        let d = costs.lap(&mut last) / f64::from(REPEAT);
+        costs.add(Bucket::Component(k as u32), d);
     }
     for s in &full.node_sums {
         r[s.row] = s.terms.iter().map(|&(i, sg)| sg * z[i as usize]).sum();
     }
-    costs.node_sums += costs.lap(&mut last);
+    let d = costs.lap(&mut last);
+    costs.add(Bucket::NodeSums, d);
 }
 
 /// [`Form::residual_timed`] of the reduced form: its residual chain one operation at a time.
@@ -156,7 +205,8 @@ pub(crate) fn reduced_residual_timed(
     for &(u, v) in &red.all.init {
         red.wf.z[u as usize] = v;
     }
-    costs.substitutions += costs.lap(&mut last);
+    let d = costs.lap(&mut last);
+    costs.add(Bucket::Substitutions, d);
     let parts = Parts {
         comps: &full.comps,
         gathers: &red.gathers,
@@ -170,14 +220,16 @@ pub(crate) fn reduced_residual_timed(
     for &op in &red.all.ops {
         let b = Bucket::of(op);
         if b != current {
-            costs.add(current, costs.lap(&mut last));
+            let d = costs.lap(&mut last);
+            costs.add(current, d);
             current = b;
         }
-        if let Bucket::Component(c) = b {
+        if let Bucket::Component(_) = b {
             for _ in 0..REPEAT {
                 apply(op, &parts, t, &mut red.wf);
             }
-            costs.component[c as usize] += costs.lap(&mut last) / f64::from(REPEAT);
+            let d = costs.lap(&mut last) / f64::from(REPEAT);
+            costs.add(b, d);
             current = Bucket::Substitutions;
             continue;
         }
@@ -186,7 +238,8 @@ pub(crate) fn reduced_residual_timed(
     for (ri, &row) in red.kept_rows.iter().enumerate() {
         r[ri] = red.wf.rf[row as usize];
     }
-    costs.add(current, costs.lap(&mut last));
+    let d = costs.lap(&mut last);
+    costs.add(current, d);
 }
 
 /// The part of a residual an operation's time goes to.
@@ -205,17 +258,6 @@ impl Bucket {
             Op::FromLin { .. } | Op::LinRow { .. } => Bucket::Affine,
             Op::FromNode { .. } | Op::NodeRow(_) => Bucket::NodeSums,
             Op::FromRow { .. } | Op::FromOffset { .. } => Bucket::Substitutions,
-        }
-    }
-}
-
-impl ResidualCosts {
-    fn add(&mut self, b: Bucket, d: f64) {
-        match b {
-            Bucket::Component(c) => self.component[c as usize] += d,
-            Bucket::Affine => self.affine += d,
-            Bucket::NodeSums => self.node_sums += d,
-            Bucket::Substitutions => self.substitutions += d,
         }
     }
 }

@@ -24,8 +24,9 @@
 //!   restart (the step size recovered), or until the next restart if it never does: steps,
 //!   residual and Jacobian evaluations, wall time.
 //! - **Components**: every [`SAMPLE_EVERY`]th residual evaluation is timed part by part
-//!   ([`kirchhoff_compiler::ResidualCosts`]) and the parts' mean time in a sample is scaled to
-//!   all the evaluations.
+//!   ([`kirchhoff_compiler::ResidualCosts`]); a component's mean time in a sample is scaled to
+//!   all the evaluations, and the rest of the residual's measured time is shared by the other
+//!   parts (affine rows, node sums, substitutions) as their sampled times are.
 
 use std::time::{Duration, Instant};
 
@@ -88,8 +89,10 @@ pub struct Profile {
     pub events: Vec<EventCost>,
     /// Each component's share of the residual, largest first (sampled).
     pub components: Vec<ComponentCost>,
-    /// Residual evaluations timed part by part.
+    /// Residual evaluations timed part by part and kept.
     pub samples: u64,
+    /// Residual evaluations timed and dropped (the first, and those interrupted).
+    pub samples_dropped: u64,
 }
 
 /// An unknown that limited steps.
@@ -128,11 +131,13 @@ pub struct EventCost {
 /// A part of the residual and its estimated time over all residual evaluations.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ComponentCost {
-    /// The component (or `affine rows (N rows)`, `node sums`, `substitutions`).
+    /// The component (or `affine rows (N rows)`, `node sums`, `substitutions`, the three
+    /// together when their samples could not tell them apart).
     pub name: String,
     /// Its type, empty for the parts that are not components.
     pub type_name: String,
-    /// Its mean time in the sampled evaluations times the number of evaluations [s].
+    /// A component's mean time in the sampled evaluations times the number of evaluations; for
+    /// the other parts, their share of the rest of the residual's measured time [s].
     pub seconds: f64,
 }
 
@@ -383,33 +388,45 @@ impl Profiler {
             events,
             components: self.component_costs(dae),
             samples: self.costs.samples,
+            samples_dropped: self.costs.dropped,
         }
     }
 
-    /// The sampled parts scaled to all residual evaluations, largest first.
+    /// The components' sampled time scaled to all residual evaluations; the residual's measured
+    /// time less theirs shared by the other parts in proportion to their sampled time (each of
+    /// those is timed once a run, near the clock's resolution). Largest first.
     fn component_costs(&self, dae: &Dae) -> Vec<ComponentCost> {
         let c = &self.costs;
         if c.samples == 0 {
             return Vec::new();
         }
         let scale = self.residuals as f64 / c.samples as f64;
-        let part = |name: String, type_name: &str, s: f64| ComponentCost {
+        let part = |name: String, type_name: &str, seconds: f64| ComponentCost {
             name,
             type_name: type_name.to_string(),
-            seconds: s * scale,
+            seconds,
         };
         let mut out: Vec<ComponentCost> = dae
             .components()
             .iter()
             .zip(&c.component)
             .filter(|(_, &s)| s > 0.0)
-            .map(|(comp, &s)| part(comp.name.clone(), comp.type_name, s))
+            .map(|(comp, &s)| part(comp.name.clone(), comp.type_name, s * scale))
             .collect();
-        if c.affine_rows > 0 {
-            out.push(part(format!("affine rows ({} rows)", c.affine_rows), "", c.affine));
+        let components: f64 = out.iter().map(|p| p.seconds).sum();
+        let rest = (self.spent[Part::Residual as usize].as_secs_f64() - components).max(0.0);
+        let sampled = c.affine + c.node_sums + c.substitutions;
+        if sampled > 0.0 {
+            let share = |s: f64| rest * s / sampled;
+            if c.affine_rows > 0 {
+                out.push(part(format!("affine rows ({} rows)", c.affine_rows), "", share(c.affine)));
+            }
+            out.push(part("node sums".into(), "", share(c.node_sums)));
+            out.push(part("substitutions".into(), "", share(c.substitutions)));
+        } else {
+            // No lap of theirs rose above the clock's own cost: they are not split.
+            out.push(part("affine rows, node sums, substitutions".into(), "", rest));
         }
-        out.push(part("node sums".into(), "", c.node_sums));
-        out.push(part("substitutions".into(), "", c.substitutions));
         out.retain(|p| p.seconds > 0.0);
         out.sort_by(|a, b| b.seconds.total_cmp(&a.seconds).then(a.name.cmp(&b.name)));
         out
