@@ -151,3 +151,19 @@ fn the_only_state_of_an_rc_circuit_limits_every_step() {
     assert_eq!(u(&p["restarts"]), 0);
     assert!(report.contains("100.00 %") && report.contains("c.v"), "{report}");
 }
+
+/// A profile that cannot be written is an I/O error (exit code 4) naming the file; the results
+/// are written all the same.
+#[test]
+fn an_unwritable_profile_file_is_an_io_error() {
+    let d = dir("unwritable");
+    let out = Command::new(BIN)
+        .args(["simulate", &model("rc.ron"), "-o", "rc.csv", "--profile-json", "no/such/dir/p.json"])
+        .current_dir(&d)
+        .output()
+        .expect("run kirchhoff");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(4), "{stderr}");
+    assert!(stderr.contains("no/such/dir/p.json"), "{stderr}");
+    assert!(d.join("rc.csv").exists());
+}
