@@ -167,3 +167,29 @@ fn an_unwritable_profile_file_is_an_io_error() {
     assert!(stderr.contains("no/such/dir/p.json"), "{stderr}");
     assert!(d.join("rc.csv").exists());
 }
+
+/// A run that fails (dy/dt = 1000·y overflows near t = 0.345 s, tests/failures.rs) still has its
+/// profile up to the failure, whose parts add up as a complete run's do.
+#[test]
+fn a_failed_run_has_its_profile_up_to_the_failure() {
+    let d = dir("failed");
+    let text = r#"(version: 1,
+        components: { "int": Integrator(k: 1000, y0: 1) },
+        connections: [["int.y", "int.u"]],
+        outputs: { "y": "int.y" },
+        simulation: (stop: 2, output_step: 0.01))"#;
+    std::fs::write(d.join("model.ron"), text).expect("write model");
+    let out = Command::new(BIN)
+        .args(["simulate", "model.ron", "-o", "out.csv", "--profile", "--profile-json", "p.json"])
+        .current_dir(&d)
+        .output()
+        .expect("run kirchhoff");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(stderr.contains("profile of") && stderr.contains("100.00 %"), "{stderr}");
+    let p: Value = serde_json::from_str(&read(&d.join("p.json"))).expect("profile JSON");
+    check_sums(&p);
+    // The one state, named as the error names it.
+    assert_eq!(p["limiters"][0]["variable"], "int.u");
+    assert!(stderr.contains("`int.u` left the range"), "{stderr}");
+}

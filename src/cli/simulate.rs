@@ -132,16 +132,8 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                     return ExitCode::from(EXIT_IO);
                 }
             }
-            if let Some(p) = &s.profile {
-                if a.profile {
-                    eprint!("{}", super::profile::report(&a.model, &s, p));
-                }
-                if let Some(path) = &a.profile_json {
-                    if let Err(e) = super::profile::write_json(path, &a.model, &s, p) {
-                        eprintln!("error: {e}");
-                        return ExitCode::from(EXIT_IO);
-                    }
-                }
+            if let Err(code) = profile_out(&a, &s) {
+                return code;
             }
             if let (Some(path), Some(mem)) = (&a.plot, &memory) {
                 return plot_outputs(path, &a.model, mem, a.quiet);
@@ -161,7 +153,7 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                 );
             }
             if !a.quiet {
-                let s = f.summary;
+                let s = &f.summary;
                 eprintln!(
                     "  {} steps, {} residual and {} Jacobian evaluations, {} events before the failure",
                     s.stats.steps,
@@ -170,12 +162,30 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                     s.events.len()
                 );
             }
+            if let Err(code) = profile_out(&a, &f.summary) {
+                return code;
+            }
             if matches!(f.error, solver::SolveError::Interrupted { .. }) {
                 return ExitCode::from(EXIT_INTERRUPTED);
             }
             ExitCode::from(EXIT_SOLVER)
         }
     }
+}
+
+/// The run's profile, when asked for: the report on stderr, the JSON file.
+fn profile_out(a: &SimulateArgs, s: &solver::Summary) -> Result<(), ExitCode> {
+    let Some(p) = &s.profile else { return Ok(()) };
+    if a.profile {
+        eprint!("{}", super::profile::report(&a.model, s, p));
+    }
+    if let Some(path) = &a.profile_json {
+        if let Err(e) = super::profile::write_json(path, &a.model, s, p) {
+            eprintln!("error: {e}");
+            return Err(ExitCode::from(EXIT_IO));
+        }
+    }
+    Ok(())
 }
 
 fn print_summary(

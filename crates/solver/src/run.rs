@@ -150,6 +150,10 @@ pub(crate) fn solve<'a>(
         Err((e, summary)) => return (Err(e), summary),
     };
     let result = run.go();
+    if result.is_err() {
+        // A failed or interrupted run's profile up to there (a slow run is often stopped).
+        run.summary.profile = run.take_profile();
+    }
     (result, run.summary)
 }
 

@@ -52,7 +52,7 @@ pub struct Summary {
     /// The state where the run ended (at the stop time when it completed), for an operating
     /// point: IDA's unknowns, their derivatives and the modes in force.
     pub final_state: Option<FinalState>,
-    /// The run's profile when asked for ([`crate::Options::profile`]), for a run that completed.
+    /// The run's profile when asked for ([`crate::Options::profile`]), up to where the run ended.
     pub profile: Option<crate::Profile>,
 }
 
