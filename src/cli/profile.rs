@@ -128,7 +128,7 @@ fn components(o: &mut String, p: &Profile) {
     let total: f64 = p.components.iter().map(|c| c.seconds).sum();
     let _ = writeln!(
         o,
-        "  residual by part: {} of {} evaluations timed part by part (every {}th, each component {} times in a row; {} dropped as interrupted) and scaled to all; the other parts share the rest of its {:.1} ms",
+        "  residual by part: {} of {} evaluations timed part by part (every {}th, each component {} times in a row; {} dropped: the first and the interrupted) and scaled to all; the other parts share the rest of its {:.1} ms",
         p.samples + p.samples_dropped,
         p.residual_evals,
         solver::SAMPLE_EVERY,
