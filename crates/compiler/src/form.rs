@@ -95,9 +95,9 @@ pub(crate) trait Form: Send {
     fn affine_rows(&self) -> usize {
         0
     }
-    /// IDA's index of the state that full unknown `u` follows as a merged state, if it does.
-    fn merged_into(&self, _u: usize) -> Option<usize> {
-        None
+    /// Every full unknown that follows a state as a merged state, with IDA's index of that state.
+    fn merged(&self) -> Vec<(usize, usize)> {
+        Vec::new()
     }
     /// The reduced form's internals, for the tests that check them.
     #[cfg(test)]

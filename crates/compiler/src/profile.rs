@@ -133,30 +133,35 @@ impl Dae {
         costs.close_sample();
     }
 
-    /// The variables that follow IDA's unknown `k` as merged states (the positions of a mass,
-    /// a cylinder and a sensor on one rod: one state, the others offsets of it), one path for
-    /// each: the writer's (a signal's output, a component's own variable) rather than a reader's.
-    pub fn merged_with(&self, k: usize) -> Vec<String> {
-        // (unknown, path, read through a signal input), the unknown's best path kept.
-        let mut found: Vec<(u32, String, bool)> = Vec::new();
+    /// For each of IDA's unknowns, the variables that follow it as merged states (the
+    /// positions of a mass, a cylinder and a sensor on one rod: one state, the others offsets of
+    /// it), one path for each: the writer's (a signal's output, a component's own variable)
+    /// rather than a reader's.
+    pub fn merged_states(&self) -> Vec<Vec<String>> {
+        let into: std::collections::HashMap<usize, usize> = self.form.merged().into_iter().collect();
+        // Each merged full unknown's path so far, and whether a signal input reads it there.
+        let mut best: std::collections::BTreeMap<usize, (String, bool)> = Default::default();
         for c in self.components() {
             let ports = c.model.ports();
             for (path, slot, _) in crate::variable_paths(c) {
                 let crate::SlotRef::Var { idx, .. } = c.slots[slot] else { continue };
-                if self.form.merged_into(idx as usize) != Some(k) {
+                if !into.contains_key(&(idx as usize)) {
                     continue;
                 }
                 let input =
                     ports.iter().any(|p| p.name == path && matches!(p.causality, Causality::Input { .. }));
                 let path = format!("{}.{path}", c.name);
-                match found.iter_mut().find(|f| f.0 == idx) {
-                    Some(f) if f.2 && !input => *f = (idx, path, input),
-                    Some(_) => {}
-                    None => found.push((idx, path, input)),
+                let e = best.entry(idx as usize).or_insert_with(|| (path.clone(), input));
+                if e.1 && !input {
+                    *e = (path, input);
                 }
             }
         }
-        found.into_iter().map(|f| f.1).collect()
+        let mut out = vec![Vec::new(); self.n];
+        for (u, (path, _)) in best {
+            out[into[&u]].push(path);
+        }
+        out
     }
 }
 
@@ -267,10 +272,14 @@ pub(crate) fn affine_rows(red: &Reduced) -> usize {
     red.all.ops.iter().filter(|o| matches!(o, Op::FromLin { .. } | Op::LinRow { .. })).count()
 }
 
-/// The reduced index of the state that full unknown `u` follows as an offset, if it is merged.
-pub(crate) fn merged_into(red: &Reduced, u: usize) -> Option<usize> {
-    red.all.ops.iter().find_map(|o| match *o {
-        Op::FromOffset { u: m, from, .. } if m as usize == u => red.reduced_index(from as usize),
-        _ => None,
-    })
+/// Every merged full unknown with the reduced index of the state it follows as an offset.
+pub(crate) fn merged(red: &Reduced) -> Vec<(usize, usize)> {
+    red.all
+        .ops
+        .iter()
+        .filter_map(|o| match *o {
+            Op::FromOffset { u, from, .. } => red.reduced_index(from as usize).map(|k| (u as usize, k)),
+            _ => None,
+        })
+        .collect()
 }

@@ -469,8 +469,8 @@ impl Form for Reduced {
         crate::profile::affine_rows(self)
     }
 
-    fn merged_into(&self, u: usize) -> Option<usize> {
-        crate::profile::merged_into(self, u)
+    fn merged(&self) -> Vec<(usize, usize)> {
+        crate::profile::merged(self)
     }
 
     #[cfg(test)]

@@ -364,10 +364,13 @@ impl Profiler {
         }
         let mut events = std::mem::take(&mut self.events);
         events.sort_by(|a, b| b.residual_evals.cmp(&a.residual_evals).then(a.what.cmp(&b.what)));
-        let mut limiters: Vec<Limiter> = (0..dae.n)
-            .map(|k| Limiter {
+        let mut limiters: Vec<Limiter> = dae
+            .merged_states()
+            .into_iter()
+            .enumerate()
+            .map(|(k, merged_with)| Limiter {
                 variable: dae.names[k].clone(),
-                merged_with: dae.merged_with(k),
+                merged_with,
                 steps: self.limited[k],
             })
             .collect();
