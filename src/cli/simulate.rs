@@ -22,6 +22,9 @@ pub(super) struct SimulateArgs {
     pub(super) activity: Option<PathBuf>,
     /// Every variable instead of the declared outputs (`--outputs all`).
     pub(super) all_outputs: bool,
+    /// The profile on stderr (`--profile`), as JSON (`--profile-json FILE`).
+    pub(super) profile: bool,
+    pub(super) profile_json: Option<PathBuf>,
     pub(super) quiet: bool,
 }
 
@@ -101,6 +104,7 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
     }
     opts.interrupt = Some(interrupt);
     opts.activity = a.activity.is_some();
+    opts.profile = a.profile || a.profile_json.is_some();
     let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
     let mut sinks: Vec<&mut dyn Sink> = vec![results.as_mut()];
     sinks.extend(events.as_mut().map(|e| e as &mut dyn Sink));
@@ -128,6 +132,9 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                     return ExitCode::from(EXIT_IO);
                 }
             }
+            if let Err(code) = profile_out(&a, &s) {
+                return code;
+            }
             if let (Some(path), Some(mem)) = (&a.plot, &memory) {
                 return plot_outputs(path, &a.model, mem, a.quiet);
             }
@@ -146,7 +153,7 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                 );
             }
             if !a.quiet {
-                let s = f.summary;
+                let s = &f.summary;
                 eprintln!(
                     "  {} steps, {} residual and {} Jacobian evaluations, {} events before the failure",
                     s.stats.steps,
@@ -155,12 +162,30 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
                     s.events.len()
                 );
             }
+            if let Err(code) = profile_out(&a, &f.summary) {
+                return code;
+            }
             if matches!(f.error, solver::SolveError::Interrupted { .. }) {
                 return ExitCode::from(EXIT_INTERRUPTED);
             }
             ExitCode::from(EXIT_SOLVER)
         }
     }
+}
+
+/// The run's profile, when asked for: the report on stderr, the JSON file.
+fn profile_out(a: &SimulateArgs, s: &solver::Summary) -> Result<(), ExitCode> {
+    let Some(p) = &s.profile else { return Ok(()) };
+    if a.profile {
+        eprint!("{}", super::profile::report(&a.model, s, p));
+    }
+    if let Some(path) = &a.profile_json {
+        if let Err(e) = super::profile::write_json(path, &a.model, s, p) {
+            eprintln!("error: {e}");
+            return Err(ExitCode::from(EXIT_IO));
+        }
+    }
+    Ok(())
 }
 
 fn print_summary(
