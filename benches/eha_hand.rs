@@ -4,6 +4,10 @@
 //! the yardstick the netlist model is measured against (benches) and checked against (tests).
 #![allow(dead_code)]
 
+/// N copies in one IDA with KLU (the fleet benchmark's yardstick).
+#[path = "eha_hand/fleet.rs"]
+pub mod fleet;
+
 use sundials_wrapper::{Atol, IcMode, Ida, Stats, StepKind, Task};
 
 /// Parameters (SI), as in `models/eha.ron`.
@@ -134,6 +138,26 @@ impl Eha {
         r[4] = yp[4] - (qel - qc1 - qc2);
         r[5] = yp[5] - v;
         r[6] = self.m * yp[6] - (self.a * dp - fex - fstop);
+    }
+
+    /// The derivative consistent with `y` in the modes `md`, from `yp`: each row i is affine in
+    /// ẏ_i alone (coefficients L, J, C1, C2, 1, 1, M), so one division per row makes F zero.
+    pub fn consistent_yp(&self, md: &Modes, y: &[f64], yp: &mut [f64]) {
+        let mut r = [0.0; N];
+        self.residual(md, y, yp, &mut r);
+        let x = y[5];
+        let c = [
+            self.l,
+            self.j,
+            (self.v10 + self.a * x) / self.b,
+            (self.v20 - self.a * x) / self.b,
+            1.0,
+            1.0,
+            self.m,
+        ];
+        for i in 0..N {
+            yp[i] -= r[i] / c[i];
+        }
     }
 
     /// Analytic `∂F/∂y + cj·∂F/∂ẏ`, column-major `N × N` via `set(row, col, value)`.

@@ -1,13 +1,19 @@
 //! Generator of a model with `n` independent copies of the EHA (bench helper): copy `k` gets its
-//! own command step at `0.1 + 0.01·k/n` s, so the copies never switch at the same time.
+//! own command step at `0.1 + 0.01·k/n` s, so the copies never switch at the same time (or, with
+//! [`eha_fleet_steps`] and `spread = false`, every copy at 0.1 s).
 #![allow(dead_code)]
 
 /// RON text of `n` independent EHAs (`models/eha.ron`'s physics), simulated to `stop`.
 pub fn eha_fleet(n: usize, stop: f64, linear_solver: &str) -> String {
+    eha_fleet_steps(n, stop, linear_solver, true)
+}
+
+/// As [`eha_fleet`], with the command steps spread over 0.1–0.11 s or all at 0.1 s.
+pub fn eha_fleet_steps(n: usize, stop: f64, linear_solver: &str, spread: bool) -> String {
     let mut comps = String::new();
     let mut conns = String::new();
     for k in 0..n {
-        let t = 0.1 + 0.01 * k as f64 / n as f64;
+        let t = if spread { 0.1 + 0.01 * k as f64 / n as f64 } else { 0.1 };
         let p = format!("e{k}_");
         comps.push_str(&format!(
             r#"

@@ -3,6 +3,8 @@
 
 #[path = "../benches/eha_hand.rs"]
 mod eha_hand;
+#[path = "../benches/fleet.rs"]
+mod fleet;
 
 #[test]
 fn netlist_and_hand_written_eha_agree() {
@@ -87,4 +89,36 @@ fn netlist_and_hand_written_duty_cycle_have_the_same_events() {
     assert_eq!(m.t.len(), hand.t.len());
     let dx = x.iter().zip(&hand.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(dx < 1e-8, "max |Δx| = {dx:e} m");
+}
+
+/// The fleet benchmark's netlist (`benches/fleet.rs`) against the hand-written fleet
+/// (`benches/eha_hand/fleet.rs`, one IDA, KLU, closed-form ẏ at the command steps instead of
+/// IDACalcIC): copy 0's x at every output of 0–0.4 s, spread and identical command steps. The
+/// expected trajectory is the hand-written model's; the bound is the solver tolerance's
+/// (the single EHA agrees to 1e-9 m at these tolerances, `netlist_and_hand_written_eha_agree`).
+#[test]
+fn fleet_netlist_and_hand_written_fleet_agree() {
+    let (n, stop, rtol, atol) = (3, 0.4, 1e-10, 1e-10);
+    for spread in [true, false] {
+        let hand =
+            eha_hand::fleet::simulate_fleet(eha_hand::Eha::nominal(), n, spread, stop, 1e-3, rtol, atol);
+        assert_eq!(hand.restarts, if spread { n } else { 1 }, "one restart per distinct command time");
+        let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet_steps(n, stop, "klu", spread)).unwrap();
+        let mut opts = kirchhoff::solver::Options::new(nl.simulation.clone());
+        opts.settings.rtol = rtol;
+        opts.settings.atol = atol;
+        let (m, _) = kirchhoff::run_netlist(&nl, &opts).unwrap();
+        let x = m.column("x").unwrap();
+        assert_eq!(m.t.len(), hand.run.t.len());
+        let mut dx: f64 = 0.0;
+        for (k, &xk) in x.iter().enumerate() {
+            assert!((m.t[k] - hand.run.t[k]).abs() < 1e-12);
+            dx = dx.max((xk - hand.run.x[k]).abs());
+        }
+        eprintln!("fleet of {n}, spread {spread}: max |Δx| = {dx:e} m");
+        assert!(dx < 1e-9, "max |Δx| = {dx} m");
+        // Not a trivial agreement: by 0.4 s the 10 mm step is under way (6.6 mm in the
+        // hand-written model; the single EHA reaches 9.99 mm by 2 s).
+        assert!(*hand.run.x.last().unwrap() > 5e-3);
+    }
 }
