@@ -68,6 +68,18 @@ pub trait System {
         y: &[f64],
         yp: &[f64],
     ) -> Option<&'static str>;
+    /// [`System::on_surface`] for several crossings at one point `(t, y, ẏ)`, in order:
+    /// `offers[k] = (comp, local, dir)`, and what happened to each. The full values are expanded
+    /// once, and again after each switch (the new modes may change what the substitutions
+    /// compute), so that each offer sees what a call of `on_surface` of its own would see, at
+    /// the cost of one expansion per switch instead of one per offer.
+    fn on_surfaces(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        offers: &[(usize, usize, Direction)],
+    ) -> Vec<Option<&'static str>>;
     /// Applies time event `k` (of the model's sorted time events); returns its name.
     fn on_time_event(&mut self, k: usize) -> &'static str;
     /// Sets every component's modes from the values `y`, `ẏ` at `t`. The derivatives matter: a
@@ -153,6 +165,27 @@ impl System for Dae {
     ) -> Option<&'static str> {
         let (z, zp) = self.form.expand(&self.full, t, y, yp, Need::All);
         self.full.on_surface(comp, local, dir, t, z, zp)
+    }
+
+    fn on_surfaces(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        offers: &[(usize, usize, Direction)],
+    ) -> Vec<Option<&'static str>> {
+        let mut out = Vec::with_capacity(offers.len());
+        while out.len() < offers.len() {
+            let (z, zp) = self.form.expand(&self.full, t, y, yp, Need::All);
+            while let Some(&(comp, local, dir)) = offers.get(out.len()) {
+                let what = self.full.on_surface(comp, local, dir, t, z, zp);
+                out.push(what);
+                if what.is_some() {
+                    break; // the modes changed: expand again for the next offer
+                }
+            }
+        }
+        out
     }
 
     fn on_time_event(&mut self, k: usize) -> &'static str {

@@ -55,6 +55,78 @@ impl Run<'_> {
         Ok(true)
     }
 
+    /// Surfaces offered to their components with the side they are on (`sides`, in order), at a
+    /// restart: what [`Run::surface_event`] does for each, except that these switches are not
+    /// crossings and do not count towards chattering, and that the full values are expanded once
+    /// for all the offers between two switches ([`System::on_surfaces`]) rather than once per
+    /// surface, which made a restart of a model with N components cost O(N²). Returns the
+    /// surfaces that switched.
+    pub(crate) fn offer_sides(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        sides: &[(usize, Direction)],
+    ) -> Result<Vec<usize>, Fail> {
+        let mut changed = Vec::new();
+        let mut batch: Vec<(usize, Direction)> = Vec::new();
+        for &(s, d) in sides {
+            if let Some(limit) = self.ida.problem().dae.surfaces[s].limit {
+                // In order: the offers before a limit are taken before it.
+                self.offer_batch(t, y, yp, &mut batch, &mut changed)?;
+                if d == Direction::Falling {
+                    self.limit_crossed(s, limit, t)?;
+                }
+                continue;
+            }
+            if let Some(&(tl, dl)) = self.last_switch.get(&s) {
+                if dl != d && t - tl < self.flicker_window() {
+                    self.summary.flickers_ignored += 1;
+                    continue;
+                }
+            }
+            batch.push((s, d));
+        }
+        self.offer_batch(t, y, yp, &mut batch, &mut changed)?;
+        Ok(changed)
+    }
+
+    /// The offers of [`Run::offer_sides`] up to a limit surface, at one expansion per switch.
+    fn offer_batch(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        batch: &mut Vec<(usize, Direction)>,
+        changed: &mut Vec<usize>,
+    ) -> Result<(), Fail> {
+        if batch.is_empty() {
+            return Ok(());
+        }
+        let dae = &mut self.ida.problem_mut().dae;
+        let offers: Vec<(usize, usize, Direction)> =
+            batch.iter().map(|&(s, d)| (dae.surfaces[s].comp, dae.surfaces[s].local, d)).collect();
+        let done = dae.on_surfaces(t, y, yp, &offers);
+        for ((s, d), what) in batch.drain(..).zip(done) {
+            let Some(what) = what else { continue };
+            self.last_switch.insert(s, (t, d));
+            let (component, sname) = {
+                let dae = &self.ida.problem().dae;
+                (dae.components()[dae.surfaces[s].comp].name.clone(), dae.surfaces[s].name)
+            };
+            // A switch of its own is one switch within the window (as `surface_event` with no
+            // earlier ones): chattering only when the count allowed is zero.
+            if self.opts.chatter_count == 0 {
+                let (surface, window) = (sname.to_string(), self.opts.chatter_window);
+                let e = SolveError::Chattering { t, component, surface, count: 1, window };
+                return Err((e, self.stats_so_far()));
+            }
+            self.log(Event { t, component, event: what.to_string(), direction: d.sign() })?;
+            changed.push(s);
+        }
+        Ok(())
+    }
+
     /// How soon after a switch a reversal of the same surface is taken for round-off at the
     /// restart point: 1e-9 of the run's length (at least 1 ns).
     pub(crate) fn flicker_window(&self) -> f64 {

@@ -102,22 +102,18 @@ impl Run<'_> {
             y.copy_from_slice(self.ida.y());
             yp.copy_from_slice(self.ida.yp());
             self.ida.problem_mut().dae.surface_values(t, &y, &yp, &mut g_after);
-            let mut changed = Vec::new();
+            let mut sides = Vec::new();
             for (s, &g) in g_after.iter().enumerate() {
                 if skip.contains(&s) || !self.follows_sides(s) {
                     continue;
                 }
-                let dir = match g {
-                    g if g > 0.0 => Direction::Rising,
-                    g if g < 0.0 => Direction::Falling,
-                    _ => continue,
-                };
-                // Switches chosen from the side a surface is on are not crossings: they do not
-                // count towards its chattering.
-                if self.surface_event(s, dir, t, &y, &yp, &mut Vec::new())? {
-                    changed.push(s);
+                match g {
+                    g if g > 0.0 => sides.push((s, Direction::Rising)),
+                    g if g < 0.0 => sides.push((s, Direction::Falling)),
+                    _ => {}
                 }
             }
+            let changed = self.offer_sides(t, &y, &yp, &sides)?;
             if changed.is_empty() {
                 return Ok(());
             }
