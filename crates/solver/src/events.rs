@@ -159,6 +159,10 @@ impl Run<'_> {
     pub(crate) fn time_events_at_stop(&mut self, end_fired: &[usize]) -> Result<(), Fail> {
         let t = self.t;
         let mut changed = !end_fired.is_empty();
+        if self.next_te < self.time_events.len() && self.time_events[self.next_te] <= t {
+            let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
+            self.note_residual_before(t, &y, &yp);
+        }
         while self.next_te < self.time_events.len() && self.time_events[self.next_te] <= t {
             let (what, component) = {
                 let dae = &mut self.ida.problem_mut().dae;

@@ -67,6 +67,21 @@ impl Run<'_> {
         self.scan.seed(t, &self.g_prev);
     }
 
+    /// Notes the residual at the point `(t, y, ẏ)` where switches are about to be made, in the
+    /// modes before them, unless it is noted for `t` already (an earlier switch of this instant).
+    pub(crate) fn note_residual_before(&mut self, t: f64, y: &[f64], yp: &[f64]) {
+        if self.r_before.as_ref().is_none_or(|(tb, _)| *tb != t) {
+            self.r_before = Some((t, self.residual_at(t, y, yp)));
+        }
+    }
+
+    /// The residual `F(t, y, ẏ)` in the current modes.
+    pub(crate) fn residual_at(&mut self, t: f64, y: &[f64], yp: &[f64]) -> Vec<f64> {
+        let mut r = vec![0.0; y.len()];
+        self.ida.problem_mut().dae.residual(t, y, yp, &mut r);
+        r
+    }
+
     /// Whether surface `s`'s component chooses its modes from the sides of its surfaces.
     pub(crate) fn follows_sides(&self, s: usize) -> bool {
         let dae = &self.ida.problem().dae;
@@ -94,13 +109,24 @@ impl Run<'_> {
             .max(1e-12 * t.abs().max(1.0));
         let mut skip: Vec<usize> = just_fired.to_vec();
         let (mut y, mut yp) = (y.to_vec(), yp.to_vec());
+        // The residual the values had before this pass's switches: IDA's own (at a step's end or
+        // on its interpolant), then the consistent values'.
+        let mut r_ref = self.r_before.take().filter(|(tb, _)| *tb == t).map(|(_, r)| r);
         for _ in 0..=nsurf.max(1) {
             let st = self.ida.stats().map_err(|e| self.fail(e))?;
             self.acc = add_stats(self.acc, st);
             self.ida.reinit(t, &y, &yp).map_err(|e| self.fail(e))?;
-            self.consistent_init(t + h, t)?;
-            y.copy_from_slice(self.ida.y());
-            yp.copy_from_slice(self.ida.yp());
+            let r_now = r_ref.as_ref().map(|_| self.residual_at(t, &y, &yp));
+            if r_ref.as_deref().zip(r_now.as_deref()).is_some_and(|(r0, r)| still_consistent(r0, r)) {
+                // A switch of a signal or a mode that left every equation as well satisfied as
+                // before: IDA goes on from its values, as from those of a step (no IDACalcIC).
+                self.summary.restarts_without_ic += 1;
+            } else {
+                self.consistent_init(t + h, t)?;
+                y.copy_from_slice(self.ida.y());
+                yp.copy_from_slice(self.ida.yp());
+                r_ref = Some(self.residual_at(t, &y, &yp));
+            }
             self.ida.problem_mut().dae.surface_values(t, &y, &yp, &mut g_after);
             let mut sides = Vec::new();
             for (s, &g) in g_after.iter().enumerate() {
@@ -150,4 +176,14 @@ impl Run<'_> {
             (SolveError::Ida { t, source: e, hint: Some(hint) }, self.ida.stats().ok())
         })
     }
+}
+
+/// Whether values whose residual was `r0` (IDA's own solution, which its Newton iteration
+/// accepted, or consistent values) are still consistent with residual `r` after a switch: every
+/// equation is satisfied at least half as well as before (`|r_i| ≤ 2·|r0_i|`), so the
+/// switch moved nothing beyond what IDA's tolerance already left. A signal step that changes a
+/// derivative (a command step into a motor's voltage) or a force that jumps (an end stop engaging
+/// at speed) fails, and IDACalcIC computes the new consistent values.
+fn still_consistent(r0: &[f64], r: &[f64]) -> bool {
+    r0.iter().zip(r).all(|(&a, &b)| b == a || b.abs() <= 2.0 * a.abs())
 }

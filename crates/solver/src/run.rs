@@ -90,6 +90,9 @@ pub(crate) struct Run<'a> {
     progress: (f64, u64),
     /// The surfaces switched at the last restart and its time, checked after the next step.
     pub(crate) verify: (f64, Vec<usize>),
+    /// The residual at the point of the switches being made, in the modes before them (its time
+    /// and values), for the restart to judge whether the values are still consistent.
+    pub(crate) r_before: Option<(f64, Vec<f64>)>,
 }
 
 /// A surface crossing located inside the last step: its time, the surfaces that crossed by then
@@ -127,6 +130,7 @@ pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
         rows: 0,
         interior_events: 0,
         flickers_ignored: 0,
+        restarts_without_ic: 0,
         steps_scanned: 0,
         warnings: Vec::new(),
         activity: Vec::new(),
@@ -204,6 +208,7 @@ impl<'a> Run<'a> {
             stalled: 0,
             progress: (start, 0),
             verify: (start, Vec::new()),
+            r_before: None,
         })
     }
 }
@@ -230,6 +235,7 @@ impl Run<'_> {
                 break;
             }
             self.check_interrupt()?;
+            self.r_before = None;
             let target = if stop_there { self.next_target().min(t_to) } else { self.next_target() };
             self.ida.set_stop_time(target).map_err(|e| self.fail(e))?;
             let step = self.ida.solve(target, Task::OneStep).map_err(|e| self.fail(e))?;
@@ -438,6 +444,7 @@ impl Run<'_> {
             Err((SolveError::NotFinite { .. }, _)) if at_limit => {}
             r => r?,
         }
+        self.note_residual_before(tc, &y, &yp);
         let mut switched = Vec::new();
         for (s, dir) in fired {
             let mut recent = std::mem::take(&mut self.recent[s]);
@@ -480,6 +487,9 @@ impl Run<'_> {
         let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
         let mut again = Vec::new();
         let pending: Vec<usize> = pending.into_iter().filter(|&s| self.follows_sides(s)).collect();
+        if !pending.is_empty() {
+            self.note_residual_before(step.t, &y, &yp);
+        }
         for s in pending {
             let dir = match self.g_prev[s] {
                 g if g > 0.0 => Direction::Rising,

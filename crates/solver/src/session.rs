@@ -170,6 +170,8 @@ impl Session {
         let (y, yp) = (self.here.y.clone(), self.here.yp.clone());
         let next = self.run.next_target();
         self.run.last_switch.clear();
+        // The input's change is not measured against the residual before it: IDACalcIC.
+        self.run.r_before = None;
         let r = self.run.restart(t, &y, &yp, next, &[]);
         self.check(r)?;
         self.run.t = t;

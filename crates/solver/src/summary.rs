@@ -42,6 +42,9 @@ pub struct Summary {
     pub interior_events: usize,
     /// Reversals of a surface within nanoseconds of its last switch, ignored as round-off.
     pub flickers_ignored: usize,
+    /// Restarts (passes of a re-initialisation) that kept IDA's values without `IDACalcIC`: the
+    /// switch left the equations as well satisfied as IDA's own solution was.
+    pub restarts_without_ic: usize,
     /// Steps whose cubic screen sent them to the full interior scan.
     pub steps_scanned: usize,
     /// Warnings (a negative pressure that the run allows), in order.
