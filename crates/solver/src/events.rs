@@ -72,9 +72,9 @@ impl Run<'_> {
         let mut batch: Vec<(usize, Direction)> = Vec::new();
         for &(s, d) in sides {
             if let Some(limit) = self.ida.problem().dae.surfaces[s].limit {
-                // In order: the offers before a limit are taken before it.
-                self.offer_batch(t, y, yp, &mut batch, &mut changed)?;
                 if d == Direction::Falling {
+                    // In order: the offers before a limit that is crossed are taken before it.
+                    self.offer_batch(t, y, yp, &mut batch, &mut changed)?;
                     self.limit_crossed(s, limit, t)?;
                 }
                 continue;
