@@ -10,7 +10,9 @@
 //! `profile_eha ratio N` alternates the two N times and prints the fastest and the median of
 //! each and their ratios: on a shared machine the fastest of many alternating runs is the
 //! steadiest estimate of the ratio. `profile_eha fleet N [dense|klu]` solves N independent EHAs
-//! (`benches/fleet.rs`, 0–0.15 s) once and prints IDA's statistics and the time per step.
+//! (`benches/fleet.rs`, 0–0.15 s) once and prints IDA's statistics and the time per step;
+//! `profile_eha fleet-hand N` the hand-written fleet of N (`benches/eha_hand/fleet.rs`, KLU) on
+//! the same interval.
 
 #[path = "../benches/eha_hand.rs"]
 mod eha_hand;
@@ -86,8 +88,22 @@ fn main() {
                 solve / st.steps as f64 * 1e6
             );
         }
+        "fleet-hand" => {
+            let n: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(10);
+            let t = std::time::Instant::now();
+            let f =
+                eha_hand::fleet::simulate_fleet(eha_hand::Eha::nominal(), n, true, 0.15, 1e-3, 1e-6, 1e-8);
+            let solve = t.elapsed().as_secs_f64();
+            let r = &f.run;
+            println!(
+                "hand-written fleet N={n} klu: solve {solve:.3} s; {} steps, {} residual and {} Jacobian evaluations, {} restarts",
+                r.steps, r.residual_evals, r.jacobian_evals, f.restarts
+            );
+        }
         other => {
-            eprintln!("usage: profile_eha [netlist|hand|ratio N|fleet N dense|klu], not `{other}`");
+            eprintln!(
+                "usage: profile_eha [netlist|hand|ratio N|fleet N dense|klu|fleet-hand N], not `{other}`"
+            );
             std::process::exit(2);
         }
     }
