@@ -37,8 +37,10 @@ pub(crate) struct Scan {
     /// the surfaces there.
     hist_t: Vec<f64>,
     hist_g: Vec<Vec<f64>>,
-    /// Each surface's rate at the last step end (from the polynomial through the history).
+    /// Each surface's rate at the last step end (from the polynomial through the history), and
+    /// the rates at the new step end being screened.
     rate: Vec<f64>,
+    rate_end: Vec<f64>,
     /// Steps that the screen sent to the full scan, and steps screened.
     pub(crate) scanned: usize,
     pub(crate) screened: usize,
@@ -59,6 +61,7 @@ impl Scan {
             hist_t: Vec::with_capacity(Self::HISTORY),
             hist_g: Vec::with_capacity(Self::HISTORY),
             rate: vec![0.0; nsurf],
+            rate_end: vec![0.0; nsurf],
             scanned: 0,
             screened: 0,
             y: vec![0.0; n],
@@ -170,24 +173,17 @@ impl Scan {
                 }
                 w
             };
-            let rate_at = |w: &[f64; Self::HISTORY], s: usize| -> f64 {
-                w.iter().zip(&self.hist_g).map(|(wi, g)| wi * g[s]).sum()
-            };
             // The start's rate is the one computed when it was the end of the previous step
             // (from the nodes up to it); right after the history has grown to three, from those.
             let w_end = weights(k - 1);
             if k == 3 {
-                let w_start = weights(k - 2);
-                for s in 0..self.rate.len() {
-                    self.rate[s] = rate_at(&w_start, s);
-                }
+                rates(&weights(k - 2), &self.hist_g, &mut self.rate);
             }
+            rates(&w_end, &self.hist_g, &mut self.rate_end);
             let (g0, g1) = (&self.hist_g[k - 2], &self.hist_g[k - 1]);
             let mut any = false;
-            for s in 0..g1.len() {
+            for (s, (&r0, &r1)) in self.rate.iter().zip(&self.rate_end).enumerate() {
                 let (a, b) = (g0[s], g1[s]);
-                let r1 = rate_at(&w_end, s);
-                let r0 = std::mem::replace(&mut self.rate[s], r1);
                 if any || a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
                     continue; // IDA itself reports sign changes at the step ends.
                 }
@@ -224,6 +220,8 @@ impl Scan {
                 }
                 any = lowest <= 0.5 * a.min(b);
             }
+            // The new end's rates are the next step's start rates.
+            std::mem::swap(&mut self.rate, &mut self.rate_end);
             any
         };
         if !suspicious {
@@ -382,5 +380,18 @@ impl Scan {
         } else {
             None
         })
+    }
+}
+
+/// Every surface's rate from the weights `w` of the history's nodes: `out[s] = Σ_i w_i·g_i[s]`,
+/// summed node by node from −0.0 (as `Iterator::sum` of `f64` does, so that the rates are the
+/// same to the last bit as summing surface by surface), one pass over each node's contiguous
+/// values.
+fn rates(w: &[f64; Scan::HISTORY], hist: &[Vec<f64>], out: &mut [f64]) {
+    out.fill(-0.0);
+    for (&wi, g) in w.iter().zip(hist) {
+        for (o, &x) in out.iter_mut().zip(g) {
+            *o += wi * x;
+        }
     }
 }
