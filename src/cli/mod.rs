@@ -1,8 +1,8 @@
 //! The command line: arguments parsed into a validated configuration in one place, each command a
 //! function, errors printed once with their location and a non-zero exit code.
 //!
-//! Each command has its module (`simulate`, `compare`, `check`, `components`; `generate` is
-//! here); `overrides` is where the command line's run settings are laid over a model file's and
+//! Each command has its module (`simulate`, `compare`, `check`, `components`, `sweep` with
+//! `sweep-merge`; `generate` is here); `progress` holds the progress bars; `overrides` is where the command line's run settings are laid over a model file's and
 //! checked with the same validator as the file's.
 
 use std::io::Write;
@@ -20,14 +20,17 @@ mod components;
 mod export_fmu;
 mod linearize;
 mod overrides;
+mod progress;
 mod simulate;
 mod sinks;
+mod sweep;
 
 pub use compare::CompareArgs;
 pub use export_fmu::ExportFmuArgs;
 pub use linearize::LinearizeArgs;
 use overrides::RunOverrides;
 use simulate::SimulateArgs;
+pub use sweep::{Format, Method, SweepArgs, SweepMergeArgs};
 
 // The exit codes, as the README's table lists them.
 /// Exit code for a model (or a results file) that does not parse or compile, including a bad
@@ -109,6 +112,11 @@ pub enum Command {
     /// Export a model as an FMI 2.0 FMU (Model Exchange and/or Co-Simulation) for Simulink,
     /// OpenModelica, FMPy and other importers.
     ExportFmu(ExportFmuArgs),
+    /// Run a parameter study: many cases of one model in parallel, each case's outputs and a
+    /// summary (one row per case) in a study folder.
+    Sweep(SweepArgs),
+    /// Merge the folders of a study's shards into one study folder.
+    SweepMerge(SweepMergeArgs),
     /// Compile a model without solving and print its structure.
     Check {
         /// Model file (RON).
@@ -180,6 +188,8 @@ pub fn main(cli: Cli) -> ExitCode {
         Command::Compare(args) => compare::compare(&args),
         Command::Linearize(args) => linearize::linearize(&args),
         Command::ExportFmu(args) => export_fmu::export_fmu(&args),
+        Command::Sweep(args) => sweep::sweep(&args),
+        Command::SweepMerge(args) => sweep::merge(&args),
         Command::Check { model } => check::check(&model),
         Command::Components { name } => components::components(name.as_deref()),
         Command::Generate { kind, n, output } => generate(kind, n, output.as_deref()),

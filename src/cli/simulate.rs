@@ -102,12 +102,14 @@ pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
     opts.interrupt = Some(interrupt);
     opts.activity = a.activity.is_some();
     let mut memory = a.plot.as_ref().map(|_| solver::Memory::default());
-    let mut sinks: Vec<&mut dyn Sink> = vec![results.as_mut()];
+    let mut bar = super::progress::TimeBar::new(nl.simulation.start, nl.simulation.stop, a.quiet);
+    let mut sinks: Vec<&mut dyn Sink> = vec![results.as_mut(), &mut bar];
     sinks.extend(events.as_mut().map(|e| e as &mut dyn Sink));
     sinks.extend(memory.as_mut().map(|m| m as &mut dyn Sink));
     let result = solver::simulate(dae, &opts, &mut Fanout(sinks));
     drop(results);
     drop(events);
+    drop(bar);
     match result {
         Ok(s) => {
             if !a.quiet {

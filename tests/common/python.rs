@@ -1,5 +1,5 @@
 //! The tests' Python: the virtual environment `scripts/setup` creates at `<repo>/.venv` with FMPy,
-//! scipy and numpy at pinned versions.
+//! scipy, numpy and pyarrow at pinned versions.
 //!
 //! A test that needs it fails when it is missing instead of skipping: CI always runs
 //! `scripts/setup`, so a missing environment is a broken setup, not an optional feature.

@@ -1,4 +1,4 @@
-//! Plots of results and comparisons, as PNG or SVG (chosen by the file extension), drawn with
+//! Plots of results, comparisons and histograms (a study's metrics), as PNG or SVG (chosen by the file extension), drawn with
 //! `plotters`.
 //!
 //! Text is rendered with a TrueType font read from disk at run time — nothing is downloaded and
@@ -367,6 +367,91 @@ pub fn plot_comparison(
     )
 }
 
+/// A sample to draw as a histogram: its name, unit and values (non-finite values are left out).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// What was measured (`x.rise_time`).
+    pub name: String,
+    /// Its unit (`s`), or empty.
+    pub unit: String,
+    /// The values.
+    pub values: Vec<f64>,
+}
+
+/// The counts of `values` in `bins` equal bins from `lo` to `hi` (the last bin includes `hi`).
+pub fn histogram(values: &[f64], lo: f64, hi: f64, bins: usize) -> Vec<usize> {
+    let mut counts = vec![0; bins.max(1)];
+    let width = (hi - lo) / counts.len() as f64;
+    for &v in values.iter().filter(|v| v.is_finite() && **v >= lo && **v <= hi) {
+        let k = if width > 0.0 { ((v - lo) / width) as usize } else { 0 };
+        counts[k.min(bins.max(1) - 1)] += 1;
+    }
+    counts
+}
+
+fn draw_histograms<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    samples: &[Sample],
+    bins: usize,
+    title: &str,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| e.to_string();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(|e| err(&e))?;
+    let (cols, rows) = grid(samples.len());
+    for (cell, s) in root.split_evenly((rows, cols)).iter().zip(samples) {
+        let finite: Vec<f64> = s.values.iter().copied().filter(|v| v.is_finite()).collect();
+        let x = y_range([finite.as_slice()]);
+        let counts = histogram(&finite, x.start, x.end, bins);
+        let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.08;
+        let width = (x.end - x.start) / bins.max(1) as f64;
+        let mean = finite.iter().sum::<f64>() / finite.len().max(1) as f64;
+        let caption = format!("{}: {} cases, mean {}", s.name, finite.len(), tick(mean, width / 10.0));
+        let mut ch = ChartBuilder::on(cell)
+            .margin(8)
+            .margin_right(20)
+            .caption(caption, ("sans-serif", 18))
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x.clone(), 0.0..top)
+            .map_err(|e| err(&e))?;
+        let xs = (x.end - x.start) / 16.0;
+        let x_fmt = |v: &f64| tick(*v, xs);
+        ch.configure_mesh()
+            .x_desc(label(&s.name, &s.unit))
+            .y_desc("cases")
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .x_labels(6)
+            .x_label_formatter(&x_fmt)
+            .y_label_formatter(&|v: &f64| format!("{v:.0}"))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| err(&e))?;
+        ch.draw_series(counts.iter().enumerate().map(|(k, &n)| {
+            let x0 = x.start + k as f64 * width;
+            Rectangle::new([(x0, 0.0), (x0 + width, n as f64)], COLOR_SINGLE.mix(0.8).filled())
+        }))
+        .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))
+}
+
+/// Plots each sample as a histogram of `bins` equal bins in its own panel, to a PNG or SVG file.
+pub fn plot_histograms(path: &Path, samples: &[Sample], bins: usize, title: &str) -> Result<(), Error> {
+    if samples.is_empty() {
+        return Err(Error::Plot { path: path.display().to_string(), message: "no samples to plot".into() });
+    }
+    let (cols, rows) = grid(samples.len());
+    let size = (cols as u32 * 620, rows as u32 * 380 + 40);
+    with_backend(
+        path,
+        size,
+        |a| draw_histograms(a, samples, bins, title),
+        |a| draw_histograms(a, samples, bins, title),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -405,6 +490,12 @@ mod tests {
         assert_eq!(axis_offset(2.498e6, 2.5054e6), 0.0);
         assert_eq!(axis_offset(-1.0, 1.0), 0.0);
         assert_eq!(axis_offset(3.0, 3.0), 0.0);
+    }
+
+    #[test]
+    fn histogram_counts_every_value_once() {
+        // Bins [0,1), [1,2), [2,3]: the top edge belongs to the last bin.
+        assert_eq!(histogram(&[0.0, 0.5, 1.0, 2.5, 3.0, f64::NAN, 4.0], 0.0, 3.0, 3), [2, 1, 2]);
     }
 
     #[test]
