@@ -41,7 +41,8 @@ fn run(args: &[String]) -> Result<(), String> {
     let header = r.headers().map_err(|e| e.to_string())?.clone();
     let rows: Vec<csv::StringRecord> = r.records().collect::<Result<_, _>>().map_err(|e| e.to_string())?;
     let samples: Vec<Sample> = specs.iter().map(|s| sample(&rows, &header, s)).collect::<Result<_, _>>()?;
-    let title = format!("{} ({} cases)", dir.trim_end_matches('/'), rows.len());
+    let name = Path::new(dir).file_name().map_or(dir.clone(), |n| n.to_string_lossy().into_owned());
+    let title = format!("{name} ({} cases)", rows.len());
     plot_histograms(Path::new(out), &samples, 30, &title).map_err(|e| e.to_string())
 }
 

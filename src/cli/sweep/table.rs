@@ -1,4 +1,4 @@
-//! The study's tables: a column list written as Parquet (Arrow arrays, snappy) and as CSV. The
+//! The study's tables: a column list written as Parquet (Arrow arrays, uncompressed) and as CSV. The
 //! summary (one row per case) and a case's outputs (one row per output time) are both tables.
 //!
 //! CSV numbers are Rust's shortest round-trip form (`{}`), so a value read back is the one
@@ -102,7 +102,12 @@ pub(super) fn write_parquet(path: &Path, columns: &[Column]) -> Result<(), Strin
     let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| err(&e))?;
     let tmp = tmp_path(path);
     let file = std::fs::File::create(&tmp).map_err(|e| err(&e))?;
-    let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
+    // No dictionary encoding: the values are floats that rarely repeat, and trying a dictionary
+    // first and falling back to plain encoding was most of the cost of writing a case's file.
+    let props = WriterProperties::builder()
+        .set_compression(Compression::UNCOMPRESSED)
+        .set_dictionary_enabled(false)
+        .build();
     let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| err(&e))?;
     w.write(&batch).map_err(|e| err(&e))?;
     w.close().map_err(|e| err(&e))?;
