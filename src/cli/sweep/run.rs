@@ -45,29 +45,30 @@ pub(super) enum Outcome {
 /// `Err` is a file that could not be written.
 pub(super) fn run_case(plan: &Plan, case: usize, params: &[f64]) -> Result<Outcome, String> {
     let t0 = Instant::now();
-    let failed = |error: String, steps: u64, solve_s: f64, outputs| CaseRecord {
+    // A case refused before its solve: a parameter value its check rejects, or no system.
+    let refused = |error: String| CaseRecord {
         case,
         params: params.to_vec(),
         status: Status::Failed,
         error: Some(error),
-        steps,
+        steps: 0,
         wall_s: 0.0,
-        solve_s,
-        outputs,
+        solve_s: 0.0,
+        outputs: Vec::new(),
         events: Default::default(),
     };
     let mut nl = plan.netlist.clone();
     let mut record = None;
     for (path, &v) in plan.paths.iter().zip(params) {
         if let Err(d) = nl.set_parameter_si(path, v) {
-            record = Some(failed(d.message, 0, 0.0, Vec::new()));
+            record = Some(refused(d.message));
             break;
         }
     }
     let mut record = match record {
         Some(r) => r,
         None => match crate::compiler::compile(&nl) {
-            Err(d) => failed(format!("the model does not compile: {}", d.message), 0, 0.0, Vec::new()),
+            Err(d) => refused(format!("the model does not compile: {}", d.message)),
             Ok(dae) => match solve(plan, case, &nl, dae)? {
                 Some(r) => r,
                 None => return Ok(Outcome::Interrupted),
