@@ -114,7 +114,7 @@ fn solve(
         Err(f) => (f.summary, Some(f.error.to_string())),
     };
     if !plan.csv && !mem.t.is_empty() {
-        table::write_parquet(&tmp, &table::outputs(&mem))?;
+        table::write_parquet(&tmp, table::outputs(&mem))?;
     }
     if tmp.exists() {
         std::fs::rename(&tmp, &path)

@@ -167,8 +167,8 @@ pub(super) fn summary_columns(study: &Study, records: &[CaseRecord]) -> Vec<Colu
 /// Writes `summary.parquet` and `summary.csv` of `records` into `dir`.
 pub(super) fn write_summary(dir: &Path, study: &Study, records: &[CaseRecord]) -> Result<(), String> {
     let cols = summary_columns(study, records);
-    super::table::write_parquet(&dir.join("summary.parquet"), &cols)?;
-    super::table::write_csv(&dir.join("summary.csv"), &cols)
+    super::table::write_csv(&dir.join("summary.csv"), &cols)?;
+    super::table::write_parquet(&dir.join("summary.parquet"), cols)
 }
 
 /// The records of the cases `which` selects that are done in `dir`, sorted by case.

@@ -13,7 +13,7 @@ use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array}
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
-use parquet::file::properties::WriterProperties;
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
 
 use super::record::{tmp_path, write_atomic};
 
@@ -23,6 +23,8 @@ pub(super) enum Values {
     U64(Vec<u64>),
     /// Numbers, `None` where there is none.
     F64(Vec<Option<f64>>),
+    /// Numbers, all there (a run's outputs: no validity bitmap to build or write).
+    Full(Vec<f64>),
     /// Text, `None` where there is none.
     Str(Vec<Option<String>>),
 }
@@ -43,6 +45,7 @@ impl Column {
         match &self.values {
             Values::U64(v) => v.len(),
             Values::F64(v) => v.len(),
+            Values::Full(v) => v.len(),
             Values::Str(v) => v.len(),
         }
     }
@@ -51,6 +54,7 @@ impl Column {
         match &self.values {
             Values::U64(v) => v[k].to_string(),
             Values::F64(v) => v[k].map_or(String::new(), |x| x.to_string()),
+            Values::Full(v) => v[k].to_string(),
             Values::Str(v) => v[k].clone().unwrap_or_default(),
         }
     }
@@ -70,13 +74,14 @@ pub(super) fn write_csv(path: &Path, columns: &[Column]) -> Result<(), String> {
 }
 
 /// Writes `columns` as one Parquet row group to `path` (atomically).
-pub(super) fn write_parquet(path: &Path, columns: &[Column]) -> Result<(), String> {
+pub(super) fn write_parquet(path: &Path, columns: Vec<Column>) -> Result<(), String> {
     let fields: Vec<Field> = columns
         .iter()
         .map(|c| {
             let (ty, nullable) = match &c.values {
                 Values::U64(_) => (DataType::UInt64, false),
                 Values::F64(v) => (DataType::Float64, v.iter().any(Option::is_none)),
+                Values::Full(_) => (DataType::Float64, false),
                 Values::Str(v) => (DataType::Utf8, v.iter().any(Option::is_none)),
             };
             let f = Field::new(&c.name, ty, nullable);
@@ -89,12 +94,13 @@ pub(super) fn write_parquet(path: &Path, columns: &[Column]) -> Result<(), Strin
         .collect();
     let schema = Arc::new(Schema::new(fields));
     let arrays: Vec<ArrayRef> = columns
-        .iter()
+        .into_iter()
         .map(|c| -> ArrayRef {
-            match &c.values {
-                Values::U64(v) => Arc::new(UInt64Array::from(v.clone())),
-                Values::F64(v) => Arc::new(Float64Array::from(v.clone())),
-                Values::Str(v) => Arc::new(StringArray::from(v.clone())),
+            match c.values {
+                Values::U64(v) => Arc::new(UInt64Array::from(v)),
+                Values::F64(v) => Arc::new(Float64Array::from(v)),
+                Values::Full(v) => Arc::new(Float64Array::from(v)),
+                Values::Str(v) => Arc::new(StringArray::from(v)),
             }
         })
         .collect();
@@ -104,9 +110,11 @@ pub(super) fn write_parquet(path: &Path, columns: &[Column]) -> Result<(), Strin
     let file = std::fs::File::create(&tmp).map_err(|e| err(&e))?;
     // No dictionary encoding: the values are floats that rarely repeat, and trying a dictionary
     // first and falling back to plain encoding was most of the cost of writing a case's file.
+    // Nor statistics: the files are read whole, never filtered by row group or page.
     let props = WriterProperties::builder()
         .set_compression(Compression::UNCOMPRESSED)
         .set_dictionary_enabled(false)
+        .set_statistics_enabled(EnabledStatistics::None)
         .build();
     let mut w = ArrowWriter::try_new(file, schema, Some(props)).map_err(|e| err(&e))?;
     w.write(&batch).map_err(|e| err(&e))?;
@@ -116,10 +124,10 @@ pub(super) fn write_parquet(path: &Path, columns: &[Column]) -> Result<(), Strin
 
 /// A run's outputs as columns: `t` and one per output, each with its unit.
 pub(super) fn outputs(mem: &crate::solver::Memory) -> Vec<Column> {
-    let mut cols = vec![Column::new("t", "s", Values::F64(mem.t.iter().map(|&t| Some(t)).collect()))];
+    let mut cols = vec![Column::new("t", "s", Values::Full(mem.t.clone()))];
     for (k, name) in mem.names.iter().enumerate() {
-        let values = mem.rows.iter().map(|r| Some(r[k])).collect();
-        cols.push(Column::new(name.clone(), mem.units[k].clone(), Values::F64(values)));
+        let values = mem.rows.iter().map(|r| r[k]).collect();
+        cols.push(Column::new(name.clone(), mem.units[k].clone(), Values::Full(values)));
     }
     cols
 }
