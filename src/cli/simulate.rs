@@ -225,6 +225,12 @@ fn print_summary(
             list.join(", ")
         );
     }
+    if s.restarts_without_ic > 0 {
+        println!(
+            "  {} restarts kept IDA's values without IDACalcIC (the switch left the equations as well satisfied as before)",
+            s.restarts_without_ic
+        );
+    }
     println!(
         "  wall time {:.1} ms (parse {:.1} ms, compile {:.1} ms, solve {:.1} ms)",
         total.as_secs_f64() * 1e3,
