@@ -59,7 +59,8 @@ fn num(row: &HashMap<String, String>, col: &str) -> f64 {
 }
 
 /// The exact RC response's final value at t = 5 s and its 10–90 % rise time, measured as
-/// `step_metrics` does: normalised by the value at 5 s, not by the asymptote 10 V.
+/// `step_metrics` does: normalised by the value at 5 s, not by the asymptote 10 V (the
+/// responses that get one have settled to within 1.5 % of it).
 fn rc_exact(r: f64, c: f64) -> (f64, f64) {
     let tau = r * c;
     let f = 1.0 - (-5.0 / tau).exp();
@@ -97,7 +98,17 @@ fn a_grid_of_r_and_c_gives_the_closed_form_in_every_case() {
         // rtol 1e-8 in the model; the rise time is interpolated linearly between 10 ms rows,
         // which is off by at most h²/(8τ) ≈ 2.5e-5 s for τ ≥ 0.5 s.
         assert!((num(row, "v.final") - final_value).abs() < 1e-6, "{row:?}: v(5 s) = {final_value}");
-        assert!((num(row, "v.rise_time") - rise).abs() < 1e-4, "{row:?}: rise {rise}");
+        // Step metrics only for a response that has settled (`looks_like_step`, as `compare`
+        // decides): over the last 10 % of the run, 4.5–5 s, within 2 % of the step of v(5 s).
+        // From the closed form that drift is (e^(−4.5/τ) − e^(−5/τ)) / (1 − e^(−5/τ)): 0.0146 at
+        // τ = 1.5 s (a step), 0.0254 at τ = 2 s (still charging: no rise time given).
+        let tau = want_r[k] * [1e-3, 2e-3][k % 2];
+        let drift = ((-4.5 / tau).exp() - (-5.0 / tau).exp()) / (1.0 - (-5.0 / tau).exp());
+        if drift <= 0.02 {
+            assert!((num(row, "v.rise_time") - rise).abs() < 1e-4, "{row:?}: rise {rise}");
+        } else {
+            assert_eq!(row["v.rise_time"], "", "τ = {tau} s has not settled: {row:?}");
+        }
         assert_eq!(num(row, "v.max"), num(row, "v.final"), "a charging capacitor peaks at the end");
         assert_eq!(num(row, "v.min"), 0.0);
         assert!(dir.join(format!("cases/{k:05}.parquet")).is_file());

@@ -6,7 +6,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::analysis::step::step_metrics;
+use crate::analysis::step::{looks_like_step, step_metrics};
 use crate::solver::Memory;
 
 /// A case's end.
@@ -38,7 +38,8 @@ pub(super) struct OutputMetrics {
     pub(super) min: Option<f64>,
     pub(super) max: Option<f64>,
     /// 10–90 % rise time [s] of the response as a step response ([`step_metrics`], step time
-    /// detected where the response starts).
+    /// detected where the response starts), for a response that settles to a new level
+    /// ([`looks_like_step`], as `compare` decides it).
     pub(super) rise_time: Option<f64>,
     /// Overshoot [% of the step].
     pub(super) overshoot: Option<f64>,
@@ -86,7 +87,10 @@ pub(super) fn metrics(mem: &Memory) -> Vec<OutputMetrics> {
     (0..mem.names.len())
         .map(|k| {
             let y: Vec<f64> = mem.rows.iter().map(|r| r[k]).collect();
-            let step = step_metrics(&mem.t, &y, None);
+            // As `compare` does by default: only a response that settles to a new level is
+            // measured as a step (a velocity that returns to rest would get a rise time and an
+            // overshoot of its last few micrometres per second).
+            let step = looks_like_step(&mem.t, &y, None).then(|| step_metrics(&mem.t, &y, None)).flatten();
             let (min, max) = if y.is_empty() {
                 (None, None)
             } else {
