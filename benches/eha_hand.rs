@@ -92,6 +92,27 @@ pub struct Modes {
     pub fex: usize,
 }
 
+/// Applies a root of surface `s` in direction `d` (IDA's sign) to `md`; whether a mode changed.
+pub fn on_root(md: &mut Modes, s: usize, d: i32) -> bool {
+    let before = (md.sat, md.cv1, md.cv2, md.upper, md.lower);
+    match (s, d) {
+        (0, 1) if md.sat == 0 => md.sat = 1,
+        (0, -1) if md.sat == 1 => md.sat = 0,
+        (1, -1) if md.sat == 0 => md.sat = 2,
+        (1, 1) if md.sat == 2 => md.sat = 0,
+        (2, 1) => md.cv1 = true,
+        (2, -1) => md.cv1 = false,
+        (3, 1) => md.cv2 = true,
+        (3, -1) => md.cv2 = false,
+        (4, 1) => md.upper = true,
+        (4, -1) => md.upper = false,
+        (5, 1) => md.lower = true,
+        (5, -1) => md.lower = false,
+        _ => {}
+    }
+    before != (md.sat, md.cv1, md.cv2, md.upper, md.lower)
+}
+
 fn step_value(steps: &[(f64, f64)], k: usize) -> f64 {
     if k == 0 {
         0.0
@@ -350,23 +371,7 @@ pub fn simulate(p: Eha, stop: f64, dt: f64, rtol: f64, atol: f64) -> Run {
             StepKind::Root => {
                 ida.roots_found(&mut roots).unwrap();
                 for (s, &d) in roots.iter().enumerate() {
-                    let before = md;
-                    match (s, d) {
-                        (0, 1) if md.sat == 0 => md.sat = 1,
-                        (0, -1) if md.sat == 1 => md.sat = 0,
-                        (1, -1) if md.sat == 0 => md.sat = 2,
-                        (1, 1) if md.sat == 2 => md.sat = 0,
-                        (2, 1) => md.cv1 = true,
-                        (2, -1) => md.cv1 = false,
-                        (3, 1) => md.cv2 = true,
-                        (3, -1) => md.cv2 = false,
-                        (4, 1) => md.upper = true,
-                        (4, -1) => md.upper = false,
-                        (5, 1) => md.lower = true,
-                        (5, -1) => md.lower = false,
-                        _ => {}
-                    }
-                    if format!("{before:?}") != format!("{md:?}") {
+                    if on_root(&mut md, s, d) {
                         run.events.push((t, s as i32));
                         changed = true;
                     }

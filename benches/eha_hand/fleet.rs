@@ -6,7 +6,7 @@
 //! command by 10 mm at `0.1 + 0.01·k/N` s (spread), or every copy at 0.1 s (identical), exactly
 //! the times `benches/fleet.rs` writes into the netlist.
 
-use super::{Eha, Modes, Run, N};
+use super::{on_root, Eha, Modes, Run, N};
 use std::cell::RefCell;
 use std::rc::Rc;
 use sundials_wrapper::{Atol, IcMode, Ida, SparsePattern, StepKind, Task};
@@ -52,27 +52,6 @@ fn block(p: &Eha) -> Block {
         }
     }
     Block { entries, at }
-}
-
-/// Applies a root of surface `s` in direction `d` to `md`; whether a mode changed.
-fn on_root(md: &mut Modes, s: usize, d: i32) -> bool {
-    let before = (md.sat, md.cv1, md.cv2, md.upper, md.lower);
-    match (s, d) {
-        (0, 1) if md.sat == 0 => md.sat = 1,
-        (0, -1) if md.sat == 1 => md.sat = 0,
-        (1, -1) if md.sat == 0 => md.sat = 2,
-        (1, 1) if md.sat == 2 => md.sat = 0,
-        (2, 1) => md.cv1 = true,
-        (2, -1) => md.cv1 = false,
-        (3, 1) => md.cv2 = true,
-        (3, -1) => md.cv2 = false,
-        (4, 1) => md.upper = true,
-        (4, -1) => md.upper = false,
-        (5, 1) => md.lower = true,
-        (5, -1) => md.lower = false,
-        _ => {}
-    }
-    before != (md.sat, md.cv1, md.cv2, md.upper, md.lower)
 }
 
 /// Simulates `n` copies of `p` (whose `cmd` is replaced by each copy's 10 mm step) from 0 to
