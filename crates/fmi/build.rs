@@ -1,7 +1,7 @@
 //! Links SUNDIALS and KLU statically into the FMU's shared object, so that an FMU needs nothing
 //! installed on the importing machine but the C library.
 //!
-//! `sundials-sys` and `suitesparse_sys` ask for `-lsundials_ida`, `-lklu`, … as shared libraries
+//! `sundials-sys` and `suitesparse_sys` ask for `-lsundials_idas`, `-lklu`, … as shared libraries
 //! (they do for a system SUNDIALS whatever their features say). The linker takes, for each `-l`,
 //! the first directory of its search path that holds the library, and in that directory the
 //! shared object before the archive. A directory of ours, searched before the system's, that
@@ -12,10 +12,10 @@
 
 use std::path::{Path, PathBuf};
 
-/// The archives the FMU links: SUNDIALS' IDA with its vectors, matrices and solvers, and KLU with
+/// The archives the FMU links: SUNDIALS' IDAS (IDA with forward sensitivities) with its vectors, matrices and solvers, and KLU with
 /// the orderings it calls.
 const ARCHIVES: &[&str] = &[
-    "sundials_ida",
+    "sundials_idas",
     "sundials_nvecserial",
     "sundials_sunlinsolband",
     "sundials_sunlinsoldense",

@@ -37,6 +37,9 @@
 //! # SUNDIALS version
 //! Written against SUNDIALS 6.4.1 (Debian bookworm). That release has no
 //! `IDAClearStopTime`; [`Ida::clear_stop_time`] emulates it (see there).
+//! The library linked is IDAS (`libsundials_idas`, `sundials-sys` feature
+//! `idas`): it exports the same `IDA*` functions as IDA, plus the forward
+//! sensitivity functions (`IDASens*`), so the two cannot both be linked.
 //!
 //! With the `vendored` feature the crate links SUNDIALS 7 instead (built by
 //! `sundials-sys` from its bundled sources) and compiles the few
