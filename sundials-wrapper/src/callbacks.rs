@@ -79,6 +79,8 @@ pub(crate) struct UserData {
     pub(crate) roots: Option<Erased>,
     pub(crate) jac: Option<Erased>,
     pub(crate) sparse: Option<SparseIndex>,
+    /// The forward sensitivity residual closure ([`crate::Ida::sens_init`]).
+    pub(crate) sens: Option<Erased>,
     /// First fatal error or panic since the slot was last cleared.
     pub(crate) failure: Option<Failure>,
     /// Last message IDA sent to the error handler since the slot was cleared.
@@ -141,7 +143,7 @@ unsafe fn guarded(
 /// # Safety
 /// `v` must be a live serial vector of length `n` whose data is not mutably
 /// aliased for `'a`.
-unsafe fn slice<'a>(v: sys::N_Vector, n: usize) -> &'a [f64] {
+pub(crate) unsafe fn slice<'a>(v: sys::N_Vector, n: usize) -> &'a [f64] {
     if n == 0 {
         return &[];
     }
@@ -156,7 +158,7 @@ unsafe fn slice<'a>(v: sys::N_Vector, n: usize) -> &'a [f64] {
 ///
 /// # Safety
 /// As for [`slice`], and the data must not be aliased at all for `'a`.
-unsafe fn slice_mut<'a>(v: sys::N_Vector, n: usize) -> &'a mut [f64] {
+pub(crate) unsafe fn slice_mut<'a>(v: sys::N_Vector, n: usize) -> &'a mut [f64] {
     if n == 0 {
         return &mut [];
     }
@@ -337,6 +339,58 @@ where
         let args = JacArgs { t, cj, y: slice(yy, n), yp: slice(yp, n), r: slice(rr, n) };
         let p = &mut *(*ud).problem.ptr.cast::<P>();
         guarded(ud, "jacobian", t, true, || f(p, &args, values))
+    }
+}
+
+/// `IDASensResFn` trampoline for a sensitivity residual closure of type `S`.
+///
+/// # Safety
+/// Called by IDAS only, with `user_data` = the solver's `UserData` whose `sens` was built from
+/// an `S` and `problem` from a `P`; `yy`, `yp`, `rr` are serial vectors of length `n`, and
+/// `yys`, `yps`, `rrs` arrays of `ns` such vectors, the outputs distinct from the inputs.
+#[allow(clippy::too_many_arguments)]
+pub(crate) unsafe extern "C" fn sens_residual_trampoline<S, P>(
+    ns: c_int,
+    t: sys::sunrealtype,
+    yy: sys::N_Vector,
+    yp: sys::N_Vector,
+    rr: sys::N_Vector,
+    yys: *mut sys::N_Vector,
+    yps: *mut sys::N_Vector,
+    rrs: *mut sys::N_Vector,
+    user_data: *mut c_void,
+    _tmp1: sys::N_Vector,
+    _tmp2: sys::N_Vector,
+    _tmp3: sys::N_Vector,
+) -> c_int
+where
+    S: FnMut(&mut P, &crate::SensArgs, &mut crate::SensOut) -> CallbackResult + 'static,
+    P: 'static,
+{
+    let ud = user_data.cast::<UserData>();
+    // SAFETY: see the function contract. The pointer arrays hold `ns` vectors each (IDAS's
+    // own arrays, alive during the call); the closure and the problem live in their own
+    // allocations, borrowed as in `residual_trampoline`.
+    unsafe {
+        let n = (*ud).n;
+        let Some(erased) = (*ud).sens.as_ref() else {
+            return -1;
+        };
+        let f = &mut *erased.ptr.cast::<S>();
+        let ns = usize::try_from(ns).unwrap_or(0);
+        let (s, sp, out) = if ns == 0 {
+            (&[][..], &[][..], &[][..])
+        } else {
+            (
+                std::slice::from_raw_parts(yys, ns),
+                std::slice::from_raw_parts(yps, ns),
+                std::slice::from_raw_parts(rrs, ns),
+            )
+        };
+        let args = crate::SensArgs { t, y: slice(yy, n), yp: slice(yp, n), r: slice(rr, n), s, sp, n };
+        let mut o = crate::SensOut { r: out, n };
+        let p = &mut *(*ud).problem.ptr.cast::<P>();
+        guarded(ud, "sensitivity residual", t, true, || f(p, &args, &mut o))
     }
 }
 

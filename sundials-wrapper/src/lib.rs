@@ -61,6 +61,7 @@
 mod callbacks;
 mod error;
 mod handles;
+mod sens;
 mod timing;
 
 use std::ffi::{c_char, c_int, c_long, CStr};
@@ -73,6 +74,7 @@ use callbacks::{Erased, Failure, SparseIndex, UserData, UserDataOwner};
 use handles::{Context, IdaMem, LinearSolver, LinearSystem, Matrix, NVector};
 
 pub use error::{CallbackError, Error};
+pub use sens::{SensArgs, SensOut};
 pub use timing::{linear_solver_time, LinearSolverTime};
 
 // Loads suitesparse_sys so that its `-lklu -lamd -lcolamd -lbtf
@@ -408,6 +410,9 @@ pub struct Ida<P = ()> {
     yy: NVector,
     yp: NVector,
     scratch: NVector,
+    /// The forward sensitivities' vectors, once [`Ida::sens_init`] was called (IDAS's own
+    /// sensitivity memory is freed with the IDA memory).
+    sens: Option<Box<sens::SensVectors>>,
     user_data: UserDataOwner,
     ctx: Context,
     n: usize,
@@ -579,6 +584,7 @@ impl<P: 'static> Ida<P> {
             roots: None,
             jac: None,
             sparse: None,
+            sens: None,
             failure: None,
             last_message: String::with_capacity(256),
             has_message: false,
@@ -590,6 +596,7 @@ impl<P: 'static> Ida<P> {
             yy,
             yp,
             scratch,
+            sens: None,
             user_data,
             ctx,
             n,
@@ -1133,6 +1140,11 @@ impl<P: 'static> Ida<P> {
     /// `IDASolve` towards `tout`. Afterwards `y()`/`yp()` hold the solution at
     /// `step.t`.
     pub fn solve(&mut self, tout: f64, task: Task) -> Result<Step, Error> {
+        if self.sens.as_ref().is_some_and(|v| v.stale) {
+            return Err(Error::Invalid(
+                "the sensitivities were switched off by reinit; call sens_reinit before solve".into(),
+            ));
+        }
         self.ready_to_run()?;
         self.neutralise_stop_time(tout)?;
         self.clear_slots();
@@ -1206,7 +1218,8 @@ impl<P: 'static> Ida<P> {
     }
 
     /// `IDAReInit`: restart from (t0, y0, yp0), keeping the linear solver,
-    /// root functions and options.
+    /// root functions and options. Forward sensitivities, if any, are switched
+    /// off until [`Ida::sens_reinit`] gives their values at `t0`.
     pub fn reinit(&mut self, t0: f64, y0: &[f64], yp0: &[f64]) -> Result<(), Error> {
         check_len("y0", y0.len(), self.n)?;
         check_len("yp0", yp0.len(), self.n)?;
@@ -1216,6 +1229,7 @@ impl<P: 'static> Ida<P> {
         // SAFETY: `mem` is live; IDA copies the vectors.
         let flag = unsafe { sys::IDAReInit(self.mem.raw(), t0, self.yy.raw(), self.yp.raw()) };
         self.check("IDAReInit", flag)?;
+        self.sens_off_after_reinit()?;
         self.started = false;
         self.restart_required = None;
         Ok(())
