@@ -107,6 +107,10 @@ impl<P: 'static> Ida<P> {
     /// sensitivity residual `res(problem, args, out)`: `out.get_mut(k) = F_y s_k + F_ẏ ṡ_k +
     /// F_p,k`. Once only per integrator. Tolerances: [`Ida::sens_tolerances`] (IDAS's default
     /// estimates them from the states').
+    ///
+    /// IDAS sets up the sensitivities' corrector in the one-time setup of the first
+    /// `IDACalcIC`/`IDASolve` after `IDAInit`/`IDAReInit`: after [`Ida::calc_ic`] or
+    /// [`Ida::solve`], [`Ida::solve`] refuses until [`Ida::reinit`] and [`Ida::sens_reinit`].
     pub fn sens_init<S>(&mut self, s0: &[f64], sp0: &[f64], res: S) -> Result<(), Error>
     where
         S: FnMut(&mut P, &SensArgs, &mut SensOut) -> CallbackResult + 'static,
@@ -149,6 +153,11 @@ impl<P: 'static> Ida<P> {
             return Err(self.make_ida_error("IDASensInit", flag, false));
         }
         self.sens = Some(v);
+        if self.started {
+            // IDAS sets up the sensitivities' corrector in its one-time setup, which
+            // `calc_ic`/`solve` already ran.
+            self.restart_required = Some("sensitivities were initialised");
+        }
         Ok(())
     }
 

@@ -102,6 +102,18 @@ pub enum SolveError {
         /// Time reached.
         t: f64,
     },
+    /// The run's options or parameters are wrong (sample times out of order, a perturbed model
+    /// with another structure).
+    #[error("{0}")]
+    Invalid(String),
+    /// A sensitivity could not be computed.
+    #[error("sensitivities failed at t = {t:.9} s: {message}")]
+    Sensitivity {
+        /// Time.
+        t: f64,
+        /// What went wrong.
+        message: String,
+    },
     /// Writing results failed.
     #[error("writing results failed: {0}")]
     Io(#[from] std::io::Error),

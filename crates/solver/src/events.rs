@@ -169,6 +169,7 @@ impl Run<'_> {
                 let what = dae.on_time_event(self.next_te);
                 (what, dae.components()[dae.time_events[self.next_te].comp].name.clone())
             };
+            self.sens_time_event(self.next_te);
             self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
             self.next_te += 1;
             changed = true;

@@ -17,6 +17,8 @@ pub(crate) struct Problem {
     pub(crate) bad_row: Option<usize>,
     /// The run's profiler, when it is profiled ([`crate::profile`]).
     pub(crate) profile: Option<Box<Profiler>>,
+    /// The perturbed systems of a sensitivity run ([`crate::sensitivity`]).
+    pub(crate) sens: Option<Box<crate::sensitivity::Models>>,
 }
 
 impl Problem {
@@ -49,7 +51,7 @@ pub(crate) fn integrator(dae: Dae, ls: LinearSolver, o: &Settings) -> Result<Ida
         row_idx: dae.pattern.row_idx.clone(),
     });
     let ida_err = |e: sundials_wrapper::Error| (SolveError::Ida { t: o.start, source: e, hint: None }, None);
-    let problem = Problem { dae, bad_row: None, profile: None };
+    let problem = Problem { dae, bad_row: None, profile: None, sens: None };
     let mut ida = Ida::with_problem(o.start, &y0, &vec![0.0; n], problem, |p: &mut Problem, t, y, yp, r| {
         match p.profile.as_deref_mut() {
             None => p.dae.residual(t, y, yp, r),

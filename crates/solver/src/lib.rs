@@ -17,6 +17,7 @@
 //! | `activity` | each component's ∫\|P\| dt, Amesim's activity index |
 //! | `profile` | `simulate --profile`: time by part, step-limiting unknowns, event costs, component costs |
 //! | `output`, `project` | the rows: sampling, projection onto the equations, the last row at the stop |
+//! | `sensitivity` | [`simulate_sensitivities`]: the outputs' derivatives with respect to parameters (IDAS) |
 #![warn(missing_docs)]
 // The error of the run loop carries IDA's message and the statistics up to the failure; it is
 // returned once per run, so its size is irrelevant and boxing it would only add noise.
@@ -37,6 +38,7 @@ mod project;
 mod restart;
 mod run;
 mod scan;
+mod sensitivity;
 mod session;
 mod sink;
 mod summary;
@@ -44,6 +46,7 @@ mod summary;
 pub use error::{Failure, SolveError};
 pub use options::{ErrorControl, LinearSolver, Options, Settings, KLU_THRESHOLD};
 pub use profile::{ComponentCost, EventCost, Limiter, Profile, SAMPLE_EVERY};
+pub use sensitivity::{simulate_sensitivities, Parameter, Sensitivities};
 pub use session::Session;
 pub use sink::{Memory, Sink};
 pub use summary::{Activity, Event, FinalState, Summary};
@@ -80,6 +83,10 @@ impl Consistency {
 pub fn simulate(dae: Dae, opts: &Options, sink: &mut dyn Sink) -> Result<Summary, Box<Failure>> {
     let wall0 = Instant::now();
     let ls = opts.linear_solver_for(dae.n);
+    if let Err(message) = options::check_sample_times(opts) {
+        let summary = run::new_summary(dae.n, ls, opts.settings.start);
+        return Err(Box::new(Failure { error: SolveError::Invalid(message), summary }));
+    }
     let (result, mut summary) = run::solve(dae, ls, opts.clone(), Box::new(&mut *sink));
     // A sink that writes at the end (a MAT file) fails here: that fails a run that had succeeded;
     // a run that had already failed keeps its first error.

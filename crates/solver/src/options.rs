@@ -37,6 +37,10 @@ pub struct Options {
     /// Profile the run: where its time went, which unknowns limited its steps, what its events
     /// cost ([`crate::Summary::profile`]). Off by default; it costs nothing when off.
     pub profile: bool,
+    /// The rows' times instead of the output step's grid: strictly increasing, within the run's
+    /// `[start, stop]`. The rows are interpolated and projected as on the grid. `None` (the
+    /// default): the grid, or every step without an output step.
+    pub sample_times: Option<Arc<[f64]>>,
 }
 
 impl Options {
@@ -50,6 +54,7 @@ impl Options {
             interrupt: None,
             activity: false,
             profile: false,
+            sample_times: None,
         }
     }
 
@@ -62,6 +67,22 @@ impl Options {
             chosen => chosen,
         }
     }
+}
+
+/// Checks [`Options::sample_times`]: finite, strictly increasing, within `[start, stop]`.
+pub(crate) fn check_sample_times(opts: &Options) -> Result<(), String> {
+    let Some(ts) = opts.sample_times.as_deref() else { return Ok(()) };
+    let (start, stop) = (opts.settings.start, opts.settings.stop);
+    if let Some(&t) = ts.iter().find(|t| !t.is_finite()) {
+        return Err(format!("sample time {t} is not a number"));
+    }
+    if let Some(w) = ts.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(format!("sample times must increase strictly: {} is followed by {}", w[0], w[1]));
+    }
+    if let Some(&t) = ts.iter().find(|&&t| t < start || t > stop) {
+        return Err(format!("sample time {t} s is outside the run's [{start}, {stop}] s"));
+    }
+    Ok(())
 }
 
 impl Default for Options {

@@ -65,10 +65,11 @@ impl Run<'_> {
         row.y.resize(dae.n, 0.0);
         row.yp.resize(dae.n, 0.0);
         // The projection starts from the interpolated derivatives.
-        let need_yp = dae.outputs_need_derivatives() || self.projection.is_some();
-        match self.opts.settings.output_step {
-            None => self.emit_at(t, first, at_solution, &mut row)?,
-            Some(h) => self.emit_samples(h, t, at_solution, need_yp, &mut row)?,
+        let need_yp = dae.outputs_need_derivatives() || self.projection.is_some() || self.sens.is_some();
+        if self.opts.sample_times.is_some() || self.opts.settings.output_step.is_some() {
+            self.emit_samples(t, at_solution, need_yp, &mut row)?;
+        } else {
+            self.emit_at(t, first, at_solution, &mut row)?;
         }
         self.out_buf = row;
         self.summary.t_end = t;
@@ -125,22 +126,27 @@ impl Run<'_> {
         Ok(())
     }
 
-    /// The rows at the multiples of the output step `h` up to `t`.
+    /// Sample `k`'s time: [`crate::Options::sample_times`]`[k]`, else the `k`-th multiple of the
+    /// output step; `None` past the last.
+    fn sample_time(&self, k: u64) -> Option<f64> {
+        if let Some(ts) = self.opts.sample_times.as_deref() {
+            return usize::try_from(k).ok().and_then(|k| ts.get(k).copied());
+        }
+        let h = self.opts.settings.output_step?;
+        let raw = self.opts.settings.start + k as f64 * h;
+        // The last sample may fall a rounding error past the stop time: put it at the stop.
+        (raw <= self.opts.settings.stop + 1e-9 * h).then(|| raw.min(self.opts.settings.stop))
+    }
+
+    /// The rows at the sample times (the output step's multiples or the given times) up to `t`.
     fn emit_samples(
         &mut self,
-        h: f64,
         t: f64,
         at_solution: bool,
         need_yp: bool,
         row: &mut RowBuffers,
     ) -> Result<(), Fail> {
-        loop {
-            let raw = self.opts.settings.start + self.out_k as f64 * h;
-            if raw > self.opts.settings.stop + 1e-9 * h {
-                break;
-            }
-            // The last sample may fall a rounding error past the stop time: put it at the stop.
-            let tk = raw.min(self.opts.settings.stop);
+        while let Some(tk) = self.sample_time(self.out_k) {
             if tk > t + 1e-12 * t.abs().max(1.0) {
                 break;
             }
@@ -155,6 +161,9 @@ impl Run<'_> {
                 }
             }
             self.outputs_at(tk, row);
+            if self.sens.is_some() {
+                self.sens_row(tk, row)?;
+            }
             self.write_row(tk, row)?;
             self.out_k += 1;
         }
@@ -185,7 +194,8 @@ impl Run<'_> {
     /// run (or is longer than it).
     pub(crate) fn last_row(&mut self) -> Result<(), Fail> {
         let stop = self.opts.settings.stop;
-        if self.opts.settings.output_step.is_none() || self.t < stop || self.summary.t_last_row >= stop {
+        let grid = self.opts.settings.output_step.is_some() && self.opts.sample_times.is_none();
+        if !grid || self.t < stop || self.summary.t_last_row >= stop {
             return Ok(());
         }
         let mut row = std::mem::take(&mut self.out_buf);

@@ -489,6 +489,23 @@ impl Run<'_> {
         next: f64,
         just_fired: &[usize],
     ) -> Result<(), Fail> {
+        if self.sens.is_none() {
+            return self.restart_profiled_plain(t, y, yp, next, just_fired);
+        }
+        self.sens_before_restart(t, y, yp, just_fired)?;
+        self.restart_profiled_plain(t, y, yp, next, just_fired)?;
+        self.sens_after_restart(t)
+    }
+
+    /// [`Run::restart_profiled`] without the sensitivities.
+    fn restart_profiled_plain(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        next: f64,
+        just_fired: &[usize],
+    ) -> Result<(), Fail> {
         if self.ida.problem().profile.is_none() {
             return self.restart(t, y, yp, next, just_fired);
         }

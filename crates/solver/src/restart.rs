@@ -51,6 +51,7 @@ impl Run<'_> {
         for (s, l) in limits {
             self.limit_crossed(s, l, o.start)?;
         }
+        self.sens_start()?;
         self.emit_upto(o.start, true, true)?;
         self.restarted_at(o.start);
         Ok(())
@@ -70,6 +71,7 @@ impl Run<'_> {
     /// Notes the residual at the point `(t, y, ẏ)` where switches are about to be made, in the
     /// modes before them, unless it is noted for `t` already (an earlier switch of this instant).
     pub(crate) fn note_residual_before(&mut self, t: f64, y: &[f64], yp: &[f64]) {
+        self.sens_note_modes(t);
         if self.r_before.as_ref().is_none_or(|(tb, _)| *tb != t) {
             self.r_before = Some((t, self.residual_at(t, y, yp)));
         }

@@ -94,6 +94,8 @@ pub(crate) struct Run<'a> {
     /// The residual at the point of the switches being made, in the modes before them (its time
     /// and values), for the restart to judge whether the values are still consistent.
     pub(crate) r_before: Option<(f64, Vec<f64>)>,
+    /// A sensitivity run's state ([`crate::sensitivity`]); `None` in `simulate`.
+    pub(crate) sens: Option<Box<crate::sensitivity::hooks::SensRun>>,
 }
 
 /// A surface crossing located inside the last step: its time, the surfaces that crossed by then
@@ -216,12 +218,13 @@ impl<'a> Run<'a> {
             progress: (start, 0),
             verify: (start, Vec::new()),
             r_before: None,
+            sens: None,
         })
     }
 }
 
 impl Run<'_> {
-    fn go(&mut self) -> RunResult {
+    pub(crate) fn go(&mut self) -> RunResult {
         self.timed(Part::Restarts, Run::initialise)?;
         let stop = self.opts.settings.stop;
         self.advance_to(stop, false)?;
