@@ -143,3 +143,77 @@ fn rc_sensitivities_to_r_c_and_the_source_match_the_closed_form() {
         assert!(err < 1e-6, "di/dp{k}: relative error {err:e}: {got:?} vs {want:?}");
     }
 }
+
+#[test]
+fn sensitivity_values_are_the_plain_runs_rows() {
+    // The sensitivities stay out of IDAS's error test, so the states take the plain run's steps:
+    // the values are the rows `simulate` writes at the same sample times.
+    let s = sensitivities("rc", RC, &[], &[("r.r", 1e3), ("c.c", 1e-3)], &TIMES, (1e-10, 1e-12));
+    let mem = plain("rc", RC, &[], &TIMES, (1e-10, 1e-12));
+    let rows: Vec<f64> = mem.rows.concat();
+    let worst = s.values.iter().zip(&rows).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert_eq!(s.values, rows, "largest difference {worst:e}");
+}
+
+#[test]
+fn capacitor_initial_voltage_sensitivity_matches_the_closed_form() {
+    // v = V + (v0 − V)·e^{−t/RC} from v0 = 2 V: ∂v/∂v0 = e^{−t/RC} (1 at the start: the state's
+    // start value is the parameter), ∂v/∂R = (v0 − V)·t/(R²C)·e^{−t/RC}.
+    let (r, c, v, v0) = (1e3, 1e-3, 10.0, 2.0);
+    let base = [("c.v0", v0)];
+    let s = sensitivities("rc", RC, &base, &[("c.v0", v0), ("r.r", r)], &TIMES, (1e-10, 1e-12));
+    let e = |t: f64| (-t / (r * c)).exp();
+    let got: Vec<f64> = (0..TIMES.len()).map(|i| s.get(i, 0, 0)).collect();
+    let want: Vec<f64> = TIMES.iter().map(|&t| e(t)).collect();
+    let err = rel_error(&got, &want);
+    eprintln!("dv/dv0: relative error {err:e}");
+    assert!(err < 1e-6, "dv/dv0: relative error {err:e}: {got:?} vs {want:?}");
+    let got: Vec<f64> = (0..TIMES.len()).map(|i| s.get(i, 0, 1)).collect();
+    let want: Vec<f64> = TIMES.iter().map(|&t| (v0 - v) * t / (r * r * c) * e(t)).collect();
+    let err = rel_error(&got, &want);
+    eprintln!("dv/dR from v0 = 2 V: relative error {err:e}");
+    assert!(err < 1e-6, "dv/dR: relative error {err:e}: {got:?} vs {want:?}");
+}
+
+/// A switch closed by a state event whose time depends on the parameter: an integrator ramps
+/// the control as y = k·t and the switch closes at y = 0.5, τ = 0.5/k, connecting 10 V through
+/// R + r_on = 1000.001 Ω to 1 mF. Before τ no current flows (g_off = 0), so v = 0; after it
+/// v = V·(1 − e^{−(t − τ)/T}), T = (R + r_on)·C.
+const RAMP_SWITCH: &str = r#"(
+    version: 1,
+    components: {
+        "one":  Constant(k: 1),
+        "ramp": Integrator(k: 2),
+        "src":  VoltageSource(v: "10 V"),
+        "sw":   Switch(r_on: "1e-3 Ohm", g_off: "0 S"),
+        "r":    Resistor(r: "1 kOhm"),
+        "c":    Capacitor(c: "1 mF", v0: "0 V"),
+        "gnd":  Ground,
+    },
+    connections: [
+        ["one.y", "ramp.u"], ["ramp.y", "sw.control"],
+        ["src.p", "sw.p"], ["sw.n", "r.p"], ["r.n", "c.p"], ["c.n", "src.n", "gnd.p"],
+    ],
+    outputs: { "v": "c.v" },
+    simulation: (start: 0, stop: 3, output_step: "10 ms", rtol: 1e-8, atol: 1e-10),
+)"#;
+
+#[test]
+fn a_switching_time_that_depends_on_the_parameter_makes_the_states_sensitivity_jump() {
+    // Differentiating v = V·(1 − e^{−(t − τ)/T}) with τ = 0.5/k: ∂v/∂k = −(V/T)·e^{−(t−τ)/T}·dτ/dk
+    // = (V/T)·e^{−(t−τ)/T}·0.5/k² after τ, 0 before. v itself does not depend on k: without the
+    // jump s⁺ = s⁻ + (v̇⁻ − v̇⁺)·dτ/dk at the switch, the sensitivity would stay 0 throughout.
+    let (k, v, t_c) = (2.0, 10.0, 1000.001 * 1e-3);
+    let tau = 0.5 / k;
+    let times = [0.1, 0.2, 0.2501, 0.3, 0.5, 1.0, 2.0, 3.0];
+    let s = sensitivities("ramp_switch", RAMP_SWITCH, &[], &[("ramp.k", k)], &times, (1e-10, 1e-12));
+    let exact = |t: f64| if t < tau { 0.0 } else { v / t_c * (-(t - tau) / t_c).exp() * 0.5 / (k * k) };
+    let got: Vec<f64> = (0..times.len()).map(|i| s.get(i, 0, 0)).collect();
+    let want: Vec<f64> = times.iter().map(|&t| exact(t)).collect();
+    let err = rel_error(&got, &want);
+    eprintln!("dv/dk through the switch: relative error {err:e}; {got:?}");
+    assert!(err < 1e-6, "dv/dk: relative error {err:e}: {got:?} vs {want:?}");
+    // Right after the switch the whole sensitivity is the jump's (1.25 V per unit of k there):
+    // without it the error would be 100 %.
+    assert!((got[2] - want[2]).abs() < 1e-6 * want[2], "dv/dk at 0.2501 s: {} vs {}", got[2], want[2]);
+}
