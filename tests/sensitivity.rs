@@ -50,14 +50,25 @@ fn sensitivities(
 
 /// A plain run of `text` with `sets`, its rows at `times`.
 fn plain(name: &str, text: &str, sets: &[(&str, f64)], times: &[f64], tol: (f64, f64)) -> Memory {
+    plain_run(name, text, sets, times, tol).0
+}
+
+/// [`plain`] with the run's summary.
+fn plain_run(
+    name: &str,
+    text: &str,
+    sets: &[(&str, f64)],
+    times: &[f64],
+    tol: (f64, f64),
+) -> (Memory, kirchhoff::solver::Summary) {
     let (dae, nl) = compile_with(name, text, sets);
     let mut opts = Options::new(nl.simulation.clone());
     opts.settings.rtol = tol.0;
     opts.settings.atol = tol.1;
     opts.sample_times = Some(Arc::from(times));
     let mut mem = Memory::default();
-    solver::simulate(dae, &opts, &mut mem).unwrap_or_else(|f| panic!("{name}: {}", f.error));
-    mem
+    let summary = solver::simulate(dae, &opts, &mut mem).unwrap_or_else(|f| panic!("{name}: {}", f.error));
+    (mem, summary)
 }
 
 /// RC charged from `v0` by a step to V through R: v = V + (v0 − V)·e^{−t/RC}, and the
@@ -216,4 +227,93 @@ fn a_switching_time_that_depends_on_the_parameter_makes_the_states_sensitivity_j
     // Right after the switch the whole sensitivity is the jump's (1.25 V per unit of k there):
     // without it the error would be 100 %.
     assert!((got[2] - want[2]).abs() < 1e-6 * want[2], "dv/dk at 0.2501 s: {} vs {}", got[2], want[2]);
+}
+
+/// The sensitivities of `outputs` of the model file `file` with respect to `params` (path,
+/// value in the file, relative difference step) at every 10 ms, at `rtol` (atol 1e-2·rtol),
+/// against fourth-order central differences of whole simulations at p ± h, p ± 2h run at rtol
+/// 1e-12: per parameter and output, the largest difference relative to the largest magnitude of
+/// the differenced sensitivity over the run. The steps were chosen where the differences
+/// converge: smaller ones drown in the runs' step-sequence noise (at rtol 1e-10 two runs of
+/// nearby parameters differ by ~3e-7 of an output's range), larger ones in truncation (the
+/// bulk modulus sets a lightly damped oscillation's frequency, whose phase is strongly
+/// nonlinear in it). The values are checked against a plain run's rows too (printed).
+fn against_differences(
+    file: &str,
+    params: &[(&str, f64, f64)],
+    outputs: &[&str],
+    stop: f64,
+    rtol: f64,
+) -> Vec<(String, f64)> {
+    let text = std::fs::read_to_string(common::repo_path(file)).unwrap();
+    let times: Vec<f64> = (0..=(stop / 0.01).round() as usize).map(|i| i as f64 * 0.01).collect();
+    let tol = (rtol, 1e-2 * rtol);
+    let values: Vec<(&str, f64)> = params.iter().map(|&(p, v, _)| (p, v)).collect();
+    let s = sensitivities(file, &text, &[], &values, &times, tol);
+    let (plain_rows, plain_summary) = plain_run(file, &text, &[], &times, tol);
+    let rows = plain_rows.rows.concat();
+    let nout = s.outputs.len();
+    let mut worst = 0.0f64;
+    for o in 0..nout {
+        let a: Vec<f64> = (0..times.len()).map(|i| s.values[i * nout + o]).collect();
+        let b: Vec<f64> = (0..times.len()).map(|i| rows[i * nout + o]).collect();
+        worst = worst.max(rel_error(&a, &b));
+    }
+    eprintln!(
+        "{file} at rtol {rtol:e}: values against the plain run's rows: largest difference {worst:e} of an output's range; steps {} vs {}",
+        s.summary.stats.steps, plain_summary.stats.steps
+    );
+    let fd_tol = (1e-12, 1e-14);
+    let mut report = Vec::new();
+    for (k, &(p, v, rel)) in params.iter().enumerate() {
+        let h = rel * v;
+        let runs: Vec<Memory> = [-2.0, -1.0, 1.0, 2.0]
+            .iter()
+            .map(|o| plain(file, &text, &[(p, v + o * h)], &times, fd_tol))
+            .collect();
+        for name in outputs {
+            let o = s.outputs.iter().position(|n| n == name).unwrap();
+            let c: Vec<Vec<f64>> = runs.iter().map(|m| m.column(name).unwrap()).collect();
+            let fd: Vec<f64> = (0..times.len())
+                .map(|i| (8.0 * (c[2][i] - c[1][i]) - (c[3][i] - c[0][i])) / (12.0 * h))
+                .collect();
+            let got: Vec<f64> = (0..times.len()).map(|i| s.get(i, o, k)).collect();
+            let err = rel_error(&got, &fd);
+            eprintln!(
+                "{file} at rtol {rtol:e}: d{name}/d{p}: largest difference {err:e} of the range {:e}",
+                fd.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+            );
+            report.push((format!("d{name}/d{p}"), err));
+        }
+    }
+    report
+}
+
+mod common;
+
+/// The EHA's parameters: the bulk modulus (difference step 1e-4 of it) and the position
+/// gain (1e-3: at 1e-4 the duty cycle's run at kp = 7400.74 fails in IDACalcIC at the command
+/// step at rtol 1e-12, with IDA as with IDAS).
+const EHA_PARAMS: [(&str, f64, f64); 2] = [("cylinder.bulk_modulus", 6.5e8, 1e-4), ("kp.k", 7400.0, 1e-3)];
+
+#[test]
+fn eha_sensitivities_agree_with_differences_of_whole_simulations() {
+    // Seen: at rtol 1e-10 2.3e-4 (bulk modulus), 1.2e-7 (x, gain), 1.2e-4 (P1, gain); at rtol
+    // 1e-12 1.5e-6, 1.2e-8, 1.3e-5: the sensitivities' own integration error, which shrinks
+    // with the tolerance (they take the states' steps, outside the error test).
+    for (rtol, bound) in [(1e-10, 5e-4), (1e-12, 5e-5)] {
+        let report = against_differences("models/eha.ron", &EHA_PARAMS, &["x", "P1"], 2.0, rtol);
+        for (what, err) in report {
+            assert!(err < bound, "models/eha.ron at rtol {rtol:e}: {what} differs by {err:e} of its range");
+        }
+    }
+}
+
+#[test]
+fn eha_duty_cycle_sensitivities_agree_with_differences_through_the_valve_events() {
+    // 247 events (check valves opening and closing, the controller saturating, time events).
+    let report = against_differences("models/eha_duty.ron", &EHA_PARAMS, &["x", "P1"], 2.5, 1e-10);
+    for (what, err) in report {
+        assert!(err < 5e-4, "models/eha_duty.ron: {what} differs by {err:e} of its range");
+    }
 }
