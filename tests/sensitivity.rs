@@ -39,8 +39,22 @@ fn sensitivities(
     times: &[f64],
     tol: (f64, f64),
 ) -> Sensitivities {
+    sensitivities_with(name, text, base, params, times, tol, solver::LinearSolver::Auto)
+}
+
+/// [`sensitivities`] with the linear solver `ls`.
+fn sensitivities_with(
+    name: &str,
+    text: &str,
+    base: &[(&str, f64)],
+    params: &[(&str, f64)],
+    times: &[f64],
+    tol: (f64, f64),
+    ls: solver::LinearSolver,
+) -> Sensitivities {
     let (dae, nl) = compile_with(name, text, base);
     let mut opts = Options::new(nl.simulation.clone());
+    opts.settings.linear_solver = ls;
     opts.settings.rtol = tol.0;
     opts.settings.atol = tol.1;
     opts.sample_times = Some(Arc::from(times));
@@ -122,8 +136,15 @@ fn sample_times_out_of_order_or_outside_the_run_are_an_error() {
 
 #[test]
 fn rc_sensitivities_to_r_c_and_the_source_match_the_closed_form() {
+    for ls in [solver::LinearSolver::Dense, solver::LinearSolver::Klu] {
+        rc_sensitivities_with(ls);
+    }
+}
+
+fn rc_sensitivities_with(ls: solver::LinearSolver) {
     let (r, c, v) = (1e3, 1e-3, 10.0);
-    let s = sensitivities("rc", RC, &[], &[("r.r", r), ("c.c", c), ("source.v", v)], &TIMES, (1e-10, 1e-12));
+    let params = [("r.r", r), ("c.c", c), ("source.v", v)];
+    let s = sensitivities_with("rc", RC, &[], &params, &TIMES, (1e-10, 1e-12), ls);
     assert_eq!(s.outputs, ["v", "i"]);
     assert_eq!(s.times, TIMES);
     let tau = r * c;
@@ -143,16 +164,28 @@ fn rc_sensitivities_to_r_c_and_the_source_match_the_closed_form() {
         let got: Vec<f64> = (0..TIMES.len()).map(|i| s.get(i, 0, k)).collect();
         let want: Vec<f64> = TIMES.iter().map(|&t| exact_v[k](t)).collect();
         let err = rel_error(&got, &want);
-        eprintln!("dv/dp{k}: relative error {err:e}");
+        eprintln!("{ls:?}: dv/dp{k}: relative error {err:e}");
         assert!(err < 1e-6, "dv/dp{k}: relative error {err:e}: {got:?} vs {want:?}");
         // The current right after the step's time event at t = 0 (the first sample is its left
         // value, before the source switched, and is skipped).
         let got: Vec<f64> = (1..TIMES.len()).map(|i| s.get(i, 1, k)).collect();
         let want: Vec<f64> = TIMES[1..].iter().map(|&t| exact_i[k](t)).collect();
         let err = rel_error(&got, &want);
-        eprintln!("di/dp{k}: relative error {err:e}");
+        eprintln!("{ls:?}: di/dp{k}: relative error {err:e}");
         assert!(err < 1e-6, "di/dp{k}: relative error {err:e}: {got:?} vs {want:?}");
     }
+}
+
+#[test]
+fn a_perturbed_model_with_another_structure_is_an_error_naming_the_parameter() {
+    let (dae, nl) = compile_with("rc", RC, &[]);
+    let mut opts = Options::new(nl.simulation.clone());
+    opts.sample_times = Some(Arc::from(&TIMES[..]));
+    let mut p = parameter("rc", RC, &[], "r.r", 1e3, 1e-4);
+    p.perturbed[3] = compile_with("ramp_switch", RAMP_SWITCH, &[]).0;
+    let e = solver::simulate_sensitivities(dae, vec![p], &opts).unwrap_err();
+    let text = e.error.to_string();
+    assert!(text.contains("`r.r`") && text.contains("changes the model's structure"), "{text}");
 }
 
 #[test]
