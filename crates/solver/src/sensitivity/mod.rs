@@ -155,9 +155,12 @@ pub(crate) struct Models {
     /// point `key`: the staggered corrector evaluates the residual several times at one point.
     pub(crate) parts: Parts,
     pub(crate) fp: Vec<f64>,
-    key: Option<(f64, Vec<f64>, Vec<f64>, Vec<i32>)>,
+    key: Option<Point>,
     r4: [Vec<f64>; 4],
 }
+
+/// A point `(t, y, ẏ)` with the modes it was evaluated in.
+type Point = (f64, Vec<f64>, Vec<f64>, Vec<i32>);
 
 /// The Jacobian's two parts in the pattern's order.
 pub(crate) struct Parts {
@@ -238,7 +241,7 @@ impl Models {
     /// `F_y`, `F_ẏ` and `F_p` at `(t, y, ẏ)` in `dae`'s current modes (cached for the last
     /// point and modes).
     pub(crate) fn at(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64]) {
-        let same = |(kt, ky, kyp, km): &(f64, Vec<f64>, Vec<f64>, Vec<i32>)| {
+        let same = |(kt, ky, kyp, km): &Point| {
             *kt == t && ky == y && kyp == yp && km.as_slice() == dae.modes()
         };
         if self.key.as_ref().is_some_and(same) {
@@ -343,8 +346,9 @@ impl SensProjection {
             }
             for (j, &d) in self.differential.iter().enumerate() {
                 if d {
-                    for e in col_ptr[j]..col_ptr[j + 1] {
-                        self.rhs[row_idx[e]] -= parts.fy[e] * sk[j];
+                    let entries = col_ptr[j]..col_ptr[j + 1];
+                    for (&r, &f) in row_idx[entries.clone()].iter().zip(&parts.fy[entries]) {
+                        self.rhs[r] -= f * sk[j];
                     }
                 }
             }
@@ -455,7 +459,7 @@ pub fn simulate_sensitivities(
     match result {
         Ok(stats) => {
             summary.stats = stats;
-            let s = state.map(|s| *s).unwrap_or_else(|| hooks::SensRun::empty());
+            let s = state.map_or_else(hooks::SensRun::empty, |s| *s);
             Ok(Sensitivities { times: s.times, outputs, values: s.values, sens: s.sens, summary })
         }
         Err((error, stats)) => {
