@@ -6,7 +6,8 @@
 //! ```
 //!
 //! Prints the fastest wall time of each over the repeats (default 5; the fastest is the steadiest
-//! estimate on a shared machine), the steps, and the sensitivity residual's evaluations.
+//! estimate on a shared machine), the steps, and how far the sensitivity run's values are from
+//! the plain run's rows.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -30,10 +31,12 @@ fn main() {
     let params = [("cylinder.bulk_modulus", 6.5e8), ("kp.k", 7400.0)];
     let (mut plain, mut sens) = (Duration::MAX, Duration::MAX);
     let (mut plain_steps, mut sens_steps) = (0, 0);
+    let mut differ = 0.0f64;
     for _ in 0..repeats {
         let dae = compile(&nl, &[]);
         let t0 = Instant::now();
-        let s = solver::simulate(dae, &opts, &mut Memory::default()).expect("plain run");
+        let mut mem = Memory::default();
+        let s = solver::simulate(dae, &opts, &mut mem).expect("plain run");
         plain = plain.min(t0.elapsed());
         plain_steps = s.stats.steps;
         let dae = compile(&nl, &[]);
@@ -49,6 +52,15 @@ fn main() {
         let r = solver::simulate_sensitivities(dae, ps, &opts).expect("sensitivity run");
         sens = sens.min(t0.elapsed());
         sens_steps = r.summary.stats.steps;
+        // The values against the plain run's rows, relative to each output's range.
+        let nout = r.outputs.len();
+        for o in 0..nout {
+            let col: Vec<f64> = mem.rows.iter().map(|row| row[o]).collect();
+            let range = col.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+            for (i, v) in col.iter().enumerate() {
+                differ = differ.max((r.values[i * nout + o] - v).abs() / range);
+            }
+        }
     }
     println!("plain run:       {:8.1} ms, {plain_steps} steps", plain.as_secs_f64() * 1e3);
     println!(
@@ -56,4 +68,5 @@ fn main() {
         sens.as_secs_f64() * 1e3,
         sens.as_secs_f64() / plain.as_secs_f64()
     );
+    println!("values against the plain run's rows: largest difference {differ:e} of an output's range");
 }

@@ -81,6 +81,8 @@ pub(crate) struct UserData {
     pub(crate) sparse: Option<SparseIndex>,
     /// The forward sensitivity residual closure ([`crate::Ida::sens_init`]).
     pub(crate) sens: Option<Erased>,
+    /// The sensitivities' corrector closure ([`crate::Ida::set_sens_linear_corrector`]).
+    pub(crate) sens_corrector: Option<Erased>,
     /// First fatal error or panic since the slot was last cleared.
     pub(crate) failure: Option<Failure>,
     /// Last message IDA sent to the error handler since the slot was cleared.
@@ -104,7 +106,7 @@ fn panic_message(payload: &(dyn Any + Send)) -> String {
 /// # Safety
 /// `ud` must point to the live `UserData` of the running solver, and no other
 /// reference to its `failure` field may be alive.
-unsafe fn guarded(
+pub(crate) unsafe fn guarded(
     ud: *mut UserData,
     callback: &'static str,
     t: f64,

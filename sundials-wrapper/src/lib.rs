@@ -19,7 +19,7 @@
 //! # Ownership
 //! [`Ida`] owns every C object it creates, each through its own RAII owner,
 //! and frees them in this order (the field order of [`Ida`]): IDA memory
-//! (`IDAFree`), then the linear solver, then its matrix, then the vectors,
+//! (`IDAFree`), then the sensitivities' own corrector if one was set, then the linear solver, then its matrix, then the vectors,
 //! then the boxed user data (closures and the problem `P` of an
 //! [`Ida<P>`](Ida)), then the `SUNContext` last.
 //!
@@ -62,6 +62,7 @@ mod callbacks;
 mod error;
 mod handles;
 mod sens;
+mod sens_corrector;
 mod timing;
 
 use std::ffi::{c_char, c_int, c_long, CStr};
@@ -74,7 +75,8 @@ use callbacks::{Erased, Failure, SparseIndex, UserData, UserDataOwner};
 use handles::{Context, IdaMem, LinearSolver, LinearSystem, Matrix, NVector};
 
 pub use error::{CallbackError, Error};
-pub use sens::{SensArgs, SensOut};
+pub use sens::{SensArgs, SensOut, SensStats};
+pub use sens_corrector::SensCorrection;
 pub use timing::{linear_solver_time, LinearSolverTime};
 
 // Loads suitesparse_sys so that its `-lklu -lamd -lcolamd -lbtf
@@ -406,6 +408,9 @@ enum StopTime {
 /// vectors, then the closures and the problem, then the context last.
 pub struct Ida<P = ()> {
     mem: IdaMem,
+    /// The sensitivities' own corrector, if set ([`Ida::set_sens_linear_corrector`]); IDAS does
+    /// not own it, so it is freed after the IDA memory.
+    sens_corrector: Option<sens_corrector::LinearCorrector>,
     linear: Option<LinearSystem>,
     yy: NVector,
     yp: NVector,
@@ -585,6 +590,7 @@ impl<P: 'static> Ida<P> {
             jac: None,
             sparse: None,
             sens: None,
+            sens_corrector: None,
             failure: None,
             last_message: String::with_capacity(256),
             has_message: false,
@@ -592,6 +598,7 @@ impl<P: 'static> Ida<P> {
         let mem = IdaMem::new(&ctx)?;
         let ida = Ida {
             mem,
+            sens_corrector: None,
             linear: None,
             yy,
             yp,

@@ -31,6 +31,19 @@ pub(crate) struct SensVectors {
     pub(crate) stale: bool,
 }
 
+/// The sensitivities' counters ([`Ida::sens_stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SensStats {
+    /// Calls of the sensitivity residual.
+    pub residual_evals: i64,
+    /// Iterations of the sensitivities' corrector.
+    pub nonlinear_iters: i64,
+    /// Its convergence failures (each one retries the step).
+    pub nonlinear_conv_fails: i64,
+    /// Linear solver setups it asked for.
+    pub linear_setups: i64,
+}
+
 /// What the sensitivity residual closure reads: the point and every parameter's `s_k`, `ṡ_k`.
 pub struct SensArgs<'a> {
     /// Time.
@@ -249,6 +262,29 @@ impl<P: 'static> Ida<P> {
         self.check("IDAGetSensNumResEvals", flag)?;
         #[allow(clippy::useless_conversion)] // `c_long` is 32-bit on some targets
         Ok(i64::from(v))
+    }
+
+    /// The sensitivities' counters since the last (re-)initialisation: residual evaluations,
+    /// nonlinear iterations and convergence failures of their corrector, and the linear solver
+    /// setups it asked for (`IDAGetSensNumResEvals`, `IDAGetSensNonlinSolvStats`,
+    /// `IDAGetSensNumLinSolvSetups`).
+    pub fn sens_stats(&self) -> Result<SensStats, Error> {
+        let residual_evals = self.sens_residual_evals()?;
+        let (mut iters, mut fails, mut setups): (std::ffi::c_long, std::ffi::c_long, std::ffi::c_long) =
+            (0, 0, 0);
+        // SAFETY: `mem` is live; out-pointers valid.
+        let flag = unsafe { sys::IDAGetSensNonlinSolvStats(self.mem.raw(), &mut iters, &mut fails) };
+        self.check("IDAGetSensNonlinSolvStats", flag)?;
+        // SAFETY: as above.
+        let flag = unsafe { sys::IDAGetSensNumLinSolvSetups(self.mem.raw(), &mut setups) };
+        self.check("IDAGetSensNumLinSolvSetups", flag)?;
+        #[allow(clippy::useless_conversion)] // `c_long` is 32-bit on some targets
+        Ok(SensStats {
+            residual_evals,
+            nonlinear_iters: i64::from(iters),
+            nonlinear_conv_fails: i64::from(fails),
+            linear_setups: i64::from(setups),
+        })
     }
 
     /// After `IDAReInit`: the sensitivities are switched off until [`Ida::sens_reinit`].

@@ -60,3 +60,53 @@ fn solve_refuses_stale_sensitivities_after_reinit() {
     let exact = 0.6 * (-(step.t - 0.5)).exp();
     assert!((s[0] - exact).abs() < 1e-6, "s = {}, exact {exact}", s[0]);
 }
+
+/// The same problem with the exact linear corrector: the correction of the sensitivity equations'
+/// residual r at the predicted values is −r/(a + cj) (F_y + cj·F_ẏ = a + cj); the states' steps
+/// are then those of a run without sensitivities, to the bit.
+#[test]
+fn the_linear_corrector_matches_the_closed_form_and_keeps_the_states_steps() {
+    let (a, y0) = (2.0, 3.0);
+    let make = || {
+        let mut ida = Ida::new(0.0, &[y0], &[-a * y0], move |_t, y, yp, r| {
+            r[0] = yp[0] + a * y[0];
+            Ok(())
+        })
+        .unwrap();
+        ida.set_tolerances(1e-8, Atol::Scalar(1e-10)).unwrap();
+        ida.set_dense_solver(None).unwrap();
+        ida
+    };
+    let mut plain = make();
+    let mut ida = make();
+    ida.sens_init(&[0.0], &[-y0], move |_: &mut (), args, out| {
+        out.get_mut(0)[0] = a * args.s(0)[0] + args.sp(0)[0] + args.y[0];
+        Ok(())
+    })
+    .unwrap();
+    ida.sens_tolerances(1e-8, &[1e-10]).unwrap();
+    ida.set_sens_err_con(false).unwrap();
+    ida.set_sens_linear_corrector(move |_: &mut (), c, out| {
+        out.get_mut(0)[0] = -c.residual(0)[0] / (a + c.cj);
+        Ok(())
+    })
+    .unwrap();
+    let mut worst = 0.0f64;
+    for &t in &[0.1, 0.5, 1.0, 2.0] {
+        let step = ida.solve(t, Task::Normal).unwrap();
+        let plain_step = plain.solve(t, Task::Normal).unwrap();
+        assert_eq!(
+            (step.t, ida.y()[0]),
+            (plain_step.t, plain.y()[0]),
+            "the states left the plain run's steps"
+        );
+        let mut s = [0.0];
+        ida.sens_dky(step.t, 0, &mut s).unwrap();
+        let exact = -step.t * y0 * (-a * step.t).exp();
+        worst = worst.max((s[0] - exact).abs() / exact.abs());
+    }
+    assert_eq!(ida.stats().unwrap().steps, plain.stats().unwrap().steps);
+    let st = ida.sens_stats().unwrap();
+    assert_eq!(st.nonlinear_conv_fails, 0);
+    assert!(worst < 1e-5, "largest relative error of ∂y/∂a: {worst:e}");
+}

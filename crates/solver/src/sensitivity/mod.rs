@@ -241,9 +241,8 @@ impl Models {
     /// `F_y`, `F_ẏ` and `F_p` at `(t, y, ẏ)` in `dae`'s current modes (cached for the last
     /// point and modes).
     pub(crate) fn at(&mut self, dae: &mut Dae, t: f64, y: &[f64], yp: &[f64]) {
-        let same = |(kt, ky, kyp, km): &Point| {
-            *kt == t && ky == y && kyp == yp && km.as_slice() == dae.modes()
-        };
+        let same =
+            |(kt, ky, kyp, km): &Point| *kt == t && ky == y && kyp == yp && km.as_slice() == dae.modes();
         if self.key.as_ref().is_some_and(same) {
             return;
         }
