@@ -283,19 +283,11 @@ fn against_differences(
     let tol = (rtol, 1e-2 * rtol);
     let values: Vec<(&str, f64)> = params.iter().map(|&(p, v, _)| (p, v)).collect();
     let s = sensitivities(file, &text, &[], &values, &times, tol);
+    // The sensitivities are corrected exactly, outside IDA's iteration and error test: the
+    // states take the plain run's steps, and the values are its rows to the bit.
     let (plain_rows, plain_summary) = plain_run(file, &text, &[], &times, tol);
-    let rows = plain_rows.rows.concat();
-    let nout = s.outputs.len();
-    let mut worst = 0.0f64;
-    for o in 0..nout {
-        let a: Vec<f64> = (0..times.len()).map(|i| s.values[i * nout + o]).collect();
-        let b: Vec<f64> = (0..times.len()).map(|i| rows[i * nout + o]).collect();
-        worst = worst.max(rel_error(&a, &b));
-    }
-    eprintln!(
-        "{file} at rtol {rtol:e}: values against the plain run's rows: largest difference {worst:e} of an output's range; steps {} vs {}",
-        s.summary.stats.steps, plain_summary.stats.steps
-    );
+    assert_eq!(s.summary.stats.steps, plain_summary.stats.steps, "{file}: steps differ from the plain run's");
+    assert!(s.values == plain_rows.rows.concat(), "{file}: the values are not the plain run's rows");
     let fd_tol = (1e-12, 1e-14);
     let mut report = Vec::new();
     for (k, &(p, v, rel)) in params.iter().enumerate() {
@@ -331,9 +323,11 @@ const EHA_PARAMS: [(&str, f64, f64); 2] = [("cylinder.bulk_modulus", 6.5e8, 1e-4
 
 #[test]
 fn eha_sensitivities_agree_with_differences_of_whole_simulations() {
-    // Seen: at rtol 1e-10 2.3e-4 (bulk modulus), 1.2e-7 (x, gain), 1.2e-4 (P1, gain); at rtol
-    // 1e-12 1.5e-6, 1.2e-8, 1.3e-5: the sensitivities' own integration error, which shrinks
-    // with the tolerance (they take the states' steps, outside the error test).
+    // Seen: at rtol 1e-10 1.6e-4 (x and P1, bulk modulus), 8.5e-9 (x, gain), 8.6e-5 (P1, gain);
+    // at rtol 1e-12 2.1e-6, 1.5e-9, 1.3e-5: the sensitivities' own integration error, which
+    // shrinks with the tolerance (they take the states' steps, outside the error test). The
+    // bulk modulus sets the frequency of a lightly damped oscillation, whose phase error grows
+    // over the run.
     for (rtol, bound) in [(1e-10, 5e-4), (1e-12, 5e-5)] {
         let report = against_differences("models/eha.ron", &EHA_PARAMS, &["x", "P1"], 2.0, rtol);
         for (what, err) in report {
@@ -345,6 +339,7 @@ fn eha_sensitivities_agree_with_differences_of_whole_simulations() {
 #[test]
 fn eha_duty_cycle_sensitivities_agree_with_differences_through_the_valve_events() {
     // 247 events (check valves opening and closing, the controller saturating, time events).
+    // Seen: 3.5e-7, 3.2e-7 (x, P1 to the bulk modulus), 2.5e-7, 6.0e-6 (to the gain).
     let report = against_differences("models/eha_duty.ron", &EHA_PARAMS, &["x", "P1"], 2.5, 1e-10);
     for (what, err) in report {
         assert!(err < 5e-4, "models/eha_duty.ron: {what} differs by {err:e} of its range");

@@ -51,6 +51,8 @@ struct Content {
     sys_fn: sys::SUNNonlinSolSysFn,
     /// The residual at the predicted sensitivities (a wrapper cloned from IDAS's on first use).
     res: sys::N_Vector,
+    /// Iterations and convergence failures of the last solve (IDAS adds them to its counters
+    /// after each solve).
     iters: c_long,
     fails: c_long,
 }
@@ -192,6 +194,8 @@ where
     // problem are borrowed as in the other trampolines (IDAS runs inside a `&mut Ida` call).
     unsafe {
         let c = &mut *(*nls).content.cast::<Content>();
+        c.iters = 0;
+        c.fails = 0;
         let Some(sys_fn) = c.sys_fn else { return sys::SUN_NLS_MEM_NULL };
         if c.res.is_null() {
             c.res = sys::N_VClone(ycor);

@@ -284,9 +284,6 @@ impl Run<'_> {
             self.summary.activity = a.into_activity(self.ida.problem().dae.components());
         }
         let last = self.ida.stats().map_err(|e| self.fail(e))?;
-        if self.sens.is_some() && std::env::var("KH_SENS_STATS").is_ok() {
-            eprintln!("{:?} {:?}", self.ida.sens_stats(), last);
-        }
         self.summary.profile = self.take_profile();
         Ok(add_stats(self.acc, last))
     }

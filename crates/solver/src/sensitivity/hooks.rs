@@ -4,7 +4,7 @@
 
 use kirchhoff_compiler::{Dae, System};
 
-use super::{d4, sens_residual, Parameter, SensProjection};
+use super::{d4, sens_correct, sens_residual, Parameter, SensProjection};
 use crate::error::Fail;
 use crate::ida::Problem;
 use crate::output::RowBuffers;
@@ -152,6 +152,7 @@ impl Run<'_> {
         self.ida.sens_init(&s, &sp, sens_residual).map_err(ida_err)?;
         self.ida.sens_tolerances(rtol, &atol_s).map_err(ida_err)?;
         self.ida.set_sens_err_con(super::ERROR_CONTROL).map_err(ida_err)?;
+        self.ida.set_sens_linear_corrector(sens_correct).map_err(ida_err)?;
         // IDACalcIC ran IDAS's one-time setup before the sensitivities existed: IDAReInit at the
         // same consistent point makes the first step set them up too (the counters so far kept).
         let st0 = self.ida.stats().map_err(ida_err)?;

@@ -29,19 +29,34 @@
 //! F_y s_k + F_ẏ ṡ_k + F_p,k = 0
 //! ```
 //!
-//! solved by IDAS alongside the states (`IDASensInit` with this residual, the staggered
-//! corrector: after the states' Newton iteration has converged, the sensitivities are corrected
-//! with the same iteration matrix). `F_y s + F_ẏ ṡ` comes from the exact Jacobian's two parts
+//! solved by IDAS alongside the states (`IDASensInit` with this residual, `IDA_STAGGERED`: once
+//! the states of a step have converged and passed the error test, the sensitivities are
+//! corrected). `F_y s + F_ẏ ṡ` comes from the exact Jacobian's two parts
 //! ([`System::jacobian_parts`]); `F_p,k` from the difference above.
 //!
+//! **The corrector.** The discretised sensitivity equations are linear: the correction of the
+//! predicted `s_k` is `−(F_y + cj·F_ẏ)⁻¹·r_k` exactly, with `r_k` their residual at the
+//! prediction ([`sens_correct`], a sparse LU of the exact matrix, through
+//! `sundials_wrapper::Ida::set_sens_linear_corrector`). IDAS's own Newton iteration would use
+//! the states' iteration matrix, factored at an older `cj`; on the EHA it failed to converge 5
+//! times in 2 s, and each failure retried the step with a new matrix, so that the states took
+//! other steps than [`crate::simulate`]'s (3e-7 of an output's range apart at rtol 1e-10, 2e-4
+//! at the model's own rtol 1e-6). With the exact corrector IDA's linear solver is never touched
+//! by the sensitivities.
+//!
 //! **Error control.** The sensitivities are left out of IDAS's local error test
-//! (`IDASetSensErrCon(false)`): the steps are then the states' alone, the same as those of
-//! [`crate::simulate`], so the values are the plain run's and the derivatives are those of the
-//! numbers a plain run gives (a fit's Jacobian is consistent with its residuals). Their accuracy
-//! then rests on the states' steps; measured on the RC and EHA tests, see the tests'
-//! comments. The sensitivity tolerances are still set (`IDASensSStolerances`, the run's rtol and
-//! `atol/|p_k|`, so that the scaled sensitivity `p_k·s_k` gets the states' absolute tolerance):
-//! they weigh the sensitivities' Newton convergence test.
+//! (`IDASetSensErrCon(false)`): the steps are then the states' alone, and with the exact
+//! corrector they are [`crate::simulate`]'s to the bit (same steps on the RC, the EHA and its
+//! duty cycle; the values are the plain run's rows), so the derivatives are those of the
+//! numbers a plain run gives and a fit's Jacobian belongs to its residuals. Measured: with the
+//! sensitivities in the error test the RC's sensitivities were 10× closer to the closed form
+//! (2.5e-10 against 2.8e-9 at rtol 1e-10) but its values left the plain run's by 3.7e-9, and the
+//! EHA took exactly the same steps either way (its sensitivities' errors stay within
+//! `atol/|p_k|`). The sensitivities' accuracy rests on the states' steps: see the tests'
+//! comments for the numbers. The sensitivity tolerances are set anyway
+//! (`IDASensSStolerances`: the run's rtol and `atol/|p_k|`, so that the scaled sensitivity
+//! `p_k·s_k` gets the states' absolute tolerance). With `error_control: "states"`
+//! (`IDASetSuppressAlg`) IDAS leaves the algebraic sensitivities out of its tests too.
 //!
 //! # Consistent sensitivities
 //! The states' sensitivities `s_d` are integrated; the algebraic ones `s_a` and the derivatives
@@ -93,7 +108,7 @@ use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::MatMut;
 use kirchhoff_compiler::{Dae, System};
-use sundials_wrapper::{CallbackError, CallbackResult, SensArgs, SensOut};
+use sundials_wrapper::{CallbackError, CallbackResult, SensArgs, SensCorrection, SensOut};
 
 use crate::ida::Problem;
 use crate::run::{new_summary, Run};
@@ -157,6 +172,16 @@ pub(crate) struct Models {
     pub(crate) fp: Vec<f64>,
     key: Option<Point>,
     r4: [Vec<f64>; 4],
+    /// The sensitivities' corrector: `(F_y + cj·F_ẏ)`'s sparse LU.
+    corrector: Corrector,
+}
+
+/// The exact corrector of the staggered sensitivities (see [`sens_correct`]).
+struct Corrector {
+    pattern: SymbolicSparseColMat<usize>,
+    symbolic: Option<SymbolicLu<usize>>,
+    m: Vec<f64>,
+    rhs: Vec<f64>,
 }
 
 /// A point `(t, y, ẏ)` with the modes it was evaluated in.
@@ -235,6 +260,18 @@ impl Models {
             fp: vec![0.0; np * n],
             key: None,
             r4: std::array::from_fn(|_| vec![0.0; n]),
+            corrector: Corrector {
+                pattern: SymbolicSparseColMat::new_checked(
+                    n,
+                    n,
+                    dae.pattern.col_ptr.clone(),
+                    None,
+                    dae.pattern.row_idx.clone(),
+                ),
+                symbolic: None,
+                m: vec![0.0; dae.pattern.row_idx.len()],
+                rhs: vec![0.0; n],
+            },
         }
     }
 
@@ -280,6 +317,49 @@ pub(crate) fn sens_residual(p: &mut Problem, a: &SensArgs, out: &mut SensOut) ->
         if !o.iter().all(|v| v.is_finite()) {
             return Err(CallbackError::Recoverable);
         }
+    }
+    Ok(())
+}
+
+/// IDAS's corrector of the staggered sensitivities: the sensitivity equations are linear, so the
+/// correction of the predicted `s_k` is `−(F_y + cj·F_ẏ)⁻¹·r_k` exactly, with `r_k` their
+/// residual there ([`sens_residual`] has just evaluated it, and `F_y`, `F_ẏ` with it, at the
+/// step's point). IDAS's own Newton iteration would share the states' iteration matrix and,
+/// when it converged too slowly, fail and retry the step: the states' steps would then no
+/// longer be those of [`crate::simulate`].
+pub(crate) fn sens_correct(p: &mut Problem, c: &SensCorrection, out: &mut SensOut) -> CallbackResult {
+    let Some(m) = p.sens.as_deref_mut() else {
+        return Err(CallbackError::Fatal("no perturbed models for the sensitivities".into()));
+    };
+    if m.key.as_ref().is_none_or(|k| k.0 != c.t) {
+        return Err(CallbackError::Fatal(format!(
+            "the sensitivity corrector at t = {} found no Jacobian evaluated there",
+            c.t
+        )));
+    }
+    let co = &mut m.corrector;
+    for ((v, fy), fyp) in co.m.iter_mut().zip(&m.parts.fy).zip(&m.parts.fyp) {
+        *v = fy + c.cj * fyp;
+    }
+    if co.symbolic.is_none() {
+        co.symbolic = SymbolicLu::try_new(co.pattern.as_ref()).ok();
+    }
+    let Some(symbolic) = co.symbolic.clone() else {
+        return Err(CallbackError::Fatal("the symbolic LU of the sensitivities' matrix failed".into()));
+    };
+    let mat = SparseColMatRef::new(co.pattern.as_ref(), &co.m);
+    // A singular iteration matrix: IDAS retries the step with another one.
+    let Ok(lu) = Lu::try_new_with_symbolic(symbolic, mat) else { return Err(CallbackError::Recoverable) };
+    let n = co.rhs.len();
+    for k in 0..c.ns() {
+        for (x, r) in co.rhs.iter_mut().zip(c.residual(k)) {
+            *x = -r;
+        }
+        lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut co.rhs, n, 1));
+        if !co.rhs.iter().all(|v| v.is_finite()) {
+            return Err(CallbackError::Recoverable);
+        }
+        out.get_mut(k).copy_from_slice(&co.rhs);
     }
     Ok(())
 }
