@@ -345,3 +345,20 @@ fn eha_duty_cycle_sensitivities_agree_with_differences_through_the_valve_events(
         assert!(err < 5e-4, "models/eha_duty.ron: {what} differs by {err:e} of its range");
     }
 }
+
+#[test]
+fn a_time_event_whose_time_is_the_parameter_makes_the_states_sensitivity_jump() {
+    // The source steps 0 → V at t_s = 0.5 s: v = V·(1 − e^{−(t − t_s)/RC}) after it, 0 before, so
+    // ∂v/∂t_s = −(V/RC)·e^{−(t − t_s)/RC} after t_s (the time event's time differs between the
+    // perturbed models: dτ/dp = 1) and 0 before.
+    let (ts, v, tau) = (0.5, 10.0, 1.0);
+    let base = [("source.step_time", ts)];
+    let times = [0.25, 0.5, 0.5001, 0.75, 1.5, 3.0];
+    let s = sensitivities("rc", RC, &base, &[("source.step_time", ts)], &times, (1e-10, 1e-12));
+    let exact = |t: f64| if t <= ts { 0.0 } else { -v / tau * (-(t - ts) / tau).exp() };
+    let got: Vec<f64> = (0..times.len()).map(|i| s.get(i, 0, 0)).collect();
+    let want: Vec<f64> = times.iter().map(|&t| exact(t)).collect();
+    let err = rel_error(&got, &want);
+    eprintln!("dv/dt_s: relative error {err:e}; {got:?}");
+    assert!(err < 1e-6, "dv/dt_s: relative error {err:e}: {got:?} vs {want:?}");
+}

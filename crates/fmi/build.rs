@@ -12,8 +12,9 @@
 
 use std::path::{Path, PathBuf};
 
-/// The archives the FMU links: SUNDIALS' IDAS (IDA with forward sensitivities) with its vectors, matrices and solvers, and KLU with
-/// the orderings it calls.
+/// The archives the FMU links: SUNDIALS' IDAS (IDA with forward sensitivities; the two export
+/// the same `IDA*` functions, and the workspace links IDAS) with its vectors, matrices and
+/// solvers, and KLU with the orderings it calls.
 const ARCHIVES: &[&str] = &[
     "sundials_idas",
     "sundials_nvecserial",

@@ -55,8 +55,9 @@
 //! `atol/|p_k|`). The sensitivities' accuracy rests on the states' steps: see the tests'
 //! comments for the numbers. The sensitivity tolerances are set anyway
 //! (`IDASensSStolerances`: the run's rtol and `atol/|p_k|`, so that the scaled sensitivity
-//! `p_k·s_k` gets the states' absolute tolerance). With `error_control: "states"`
-//! (`IDASetSuppressAlg`) IDAS leaves the algebraic sensitivities out of its tests too.
+//! `p_k·s_k` gets the states' absolute tolerance); with neither an error test nor a Newton
+//! iteration on the sensitivities, `error_control: "states"` (`IDASetSuppressAlg`) has nothing
+//! left to exclude from them.
 //!
 //! # Consistent sensitivities
 //! The states' sensitivities `s_d` are integrated; the algebraic ones `s_a` and the derivatives
