@@ -104,10 +104,6 @@
 
 use std::time::Instant;
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::MatMut;
 use kirchhoff_compiler::{Dae, System};
 use sundials_wrapper::{CallbackError, CallbackResult, SensArgs, SensCorrection, SensOut};
 
@@ -116,6 +112,9 @@ use crate::run::{new_summary, Run};
 use crate::{Failure, Options, Sink, SolveError, Summary};
 
 pub(crate) mod hooks;
+mod lu;
+
+use lu::Factor;
 
 /// Whether the sensitivities take part in IDAS's local error test (module documentation).
 const ERROR_CONTROL: bool = false;
@@ -179,8 +178,7 @@ pub(crate) struct Models {
 
 /// The exact corrector of the staggered sensitivities (see [`sens_correct`]).
 struct Corrector {
-    pattern: SymbolicSparseColMat<usize>,
-    symbolic: Option<SymbolicLu<usize>>,
+    lu: Factor,
     m: Vec<f64>,
     rhs: Vec<f64>,
 }
@@ -262,14 +260,7 @@ impl Models {
             key: None,
             r4: std::array::from_fn(|_| vec![0.0; n]),
             corrector: Corrector {
-                pattern: SymbolicSparseColMat::new_checked(
-                    n,
-                    n,
-                    dae.pattern.col_ptr.clone(),
-                    None,
-                    dae.pattern.row_idx.clone(),
-                ),
-                symbolic: None,
+                lu: Factor::new(dae),
                 m: vec![0.0; dae.pattern.row_idx.len()],
                 rhs: vec![0.0; n],
             },
@@ -342,21 +333,15 @@ pub(crate) fn sens_correct(p: &mut Problem, c: &SensCorrection, out: &mut SensOu
     for ((v, fy), fyp) in co.m.iter_mut().zip(&m.parts.fy).zip(&m.parts.fyp) {
         *v = fy + c.cj * fyp;
     }
-    if co.symbolic.is_none() {
-        co.symbolic = SymbolicLu::try_new(co.pattern.as_ref()).ok();
-    }
-    let Some(symbolic) = co.symbolic.clone() else {
-        return Err(CallbackError::Fatal("the symbolic LU of the sensitivities' matrix failed".into()));
-    };
-    let mat = SparseColMatRef::new(co.pattern.as_ref(), &co.m);
     // A singular iteration matrix: IDAS retries the step with another one.
-    let Ok(lu) = Lu::try_new_with_symbolic(symbolic, mat) else { return Err(CallbackError::Recoverable) };
-    let n = co.rhs.len();
+    if co.lu.factor(&co.m).is_err() {
+        return Err(CallbackError::Recoverable);
+    }
     for k in 0..c.ns() {
         for (x, r) in co.rhs.iter_mut().zip(c.residual(k)) {
             *x = -r;
         }
-        lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut co.rhs, n, 1));
+        co.lu.solve(&mut co.rhs);
         if !co.rhs.iter().all(|v| v.is_finite()) {
             return Err(CallbackError::Recoverable);
         }
@@ -368,28 +353,18 @@ pub(crate) fn sens_correct(p: &mut Problem, c: &SensCorrection, out: &mut SensOu
 /// The consistency solve of the sensitivities (module documentation): `(ṡ_d, s_a)` from `s_d`.
 pub(crate) struct SensProjection {
     differential: Vec<bool>,
-    pattern: SymbolicSparseColMat<usize>,
-    symbolic: Option<SymbolicLu<usize>>,
+    lu: Factor,
     m: Vec<f64>,
     rhs: Vec<f64>,
 }
 
 impl SensProjection {
     pub(crate) fn new(dae: &Dae) -> Self {
-        let n = dae.n;
-        let pattern = SymbolicSparseColMat::new_checked(
-            n,
-            n,
-            dae.pattern.col_ptr.clone(),
-            None,
-            dae.pattern.row_idx.clone(),
-        );
         SensProjection {
             differential: dae.differential.clone(),
-            pattern,
-            symbolic: None,
+            lu: Factor::new(dae),
             m: vec![0.0; dae.pattern.row_idx.len()],
-            rhs: vec![0.0; n],
+            rhs: vec![0.0; dae.n],
         }
     }
 
@@ -404,26 +379,23 @@ impl SensProjection {
         sp: &mut [f64],
     ) -> Result<(), String> {
         let n = self.differential.len();
-        let col_ptr = self.pattern.col_ptr();
-        for (j, &d) in self.differential.iter().enumerate() {
-            for k in col_ptr[j]..col_ptr[j + 1] {
-                self.m[k] = if d { parts.fyp[k] } else { parts.fy[k] };
+        {
+            let (col_ptr, _) = self.lu.pattern();
+            for (j, &d) in self.differential.iter().enumerate() {
+                for k in col_ptr[j]..col_ptr[j + 1] {
+                    self.m[k] = if d { parts.fyp[k] } else { parts.fy[k] };
+                }
             }
         }
-        if self.symbolic.is_none() {
-            self.symbolic = SymbolicLu::try_new(self.pattern.as_ref()).ok();
-        }
-        let symbolic = self.symbolic.clone().ok_or("the symbolic LU of the sensitivities' matrix failed")?;
-        let mat = SparseColMatRef::new(self.pattern.as_ref(), &self.m);
-        let lu = Lu::try_new_with_symbolic(symbolic, mat).map_err(|_| {
-            "the sensitivities' consistency matrix [F_ẏ(:, states) F_y(:, algebraic)] is singular"
+        self.lu.factor(&self.m).map_err(|()| {
+            "the sensitivities' consistency matrix [F_ẏ(:, states) F_y(:, algebraic)] is singular".to_string()
         })?;
-        let row_idx = self.pattern.row_idx();
         for k in 0..fp.len() / n.max(1) {
             let (sk, spk) = (&mut s[k * n..(k + 1) * n], &mut sp[k * n..(k + 1) * n]);
             for (r, f) in self.rhs.iter_mut().zip(&fp[k * n..(k + 1) * n]) {
                 *r = -f;
             }
+            let (col_ptr, row_idx) = self.lu.pattern();
             for (j, &d) in self.differential.iter().enumerate() {
                 if d {
                     let entries = col_ptr[j]..col_ptr[j + 1];
@@ -432,7 +404,7 @@ impl SensProjection {
                     }
                 }
             }
-            lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut self.rhs, n, 1));
+            self.lu.solve(&mut self.rhs);
             for (j, &d) in self.differential.iter().enumerate() {
                 if d {
                     spk[j] = self.rhs[j];
