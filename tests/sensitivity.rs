@@ -362,3 +362,19 @@ fn a_time_event_whose_time_is_the_parameter_makes_the_states_sensitivity_jump() 
     eprintln!("dv/dt_s: relative error {err:e}; {got:?}");
     assert!(err < 1e-6, "dv/dt_s: relative error {err:e}: {got:?} vs {want:?}");
 }
+
+#[test]
+fn an_interrupted_or_ungridded_sensitivity_run_is_an_error() {
+    let (dae, nl) = compile_with("rc", RC, &[]);
+    let mut opts = Options::new(nl.simulation.clone());
+    let p = parameter("rc", RC, &[], "r.r", 1e3, 1e-4);
+    let e = solver::simulate_sensitivities(dae, vec![p], &opts).unwrap_err();
+    assert!(e.error.to_string().contains("needs the sample times"), "{}", e.error);
+    // A run whose interrupt flag is already up ends at its first step, as `simulate` does.
+    let (dae, _) = compile_with("rc", RC, &[]);
+    opts.sample_times = Some(Arc::from(&TIMES[..]));
+    opts.interrupt = Some(Arc::new(std::sync::atomic::AtomicBool::new(true)));
+    let p = parameter("rc", RC, &[], "r.r", 1e3, 1e-4);
+    let e = solver::simulate_sensitivities(dae, vec![p], &opts).unwrap_err();
+    assert!(matches!(e.error, solver::SolveError::Interrupted { .. }), "{}", e.error);
+}
