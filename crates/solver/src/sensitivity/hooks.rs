@@ -99,7 +99,6 @@ fn sens_error(t: f64, message: impl Into<String>) -> Fail {
 
 /// Makes `s`, `sp` consistent at `(t, y, ẏ)` in the problem's current modes: the states'
 /// sensitivities stay, the algebraic ones and the states' derivatives are solved.
-#[allow(clippy::too_many_arguments)]
 fn consistent(
     p: &mut Problem,
     proj: &mut SensProjection,
