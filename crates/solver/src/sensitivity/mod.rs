@@ -149,6 +149,9 @@ pub struct Sensitivities {
 
 impl Sensitivities {
     /// The derivative of output `o` at sample `i` with respect to parameter `k`.
+    ///
+    /// # Panics
+    /// When an index is out of range, as slice indexing does.
     pub fn get(&self, i: usize, o: usize, k: usize) -> f64 {
         let (nout, np) = (self.outputs.len(), self.sens.len() / self.values.len().max(1));
         self.sens[(i * nout + o) * np + k]
