@@ -45,6 +45,10 @@ unsafe fn wrapped<'a>(v: sys::N_Vector) -> &'a [sys::N_Vector] {
     }
 }
 
+/// The corrector's failure flag: any negative value fails the step (`IDA_NLS_FAIL`); SUNDIALS 7
+/// no longer has the `SUN_NLS_MEM_*` flags of 6.
+const FAIL: c_int = -1;
+
 /// The corrector's state, the content of its `SUNNonlinearSolver`.
 struct Content {
     ud: *mut UserData,
@@ -196,11 +200,11 @@ where
         let c = &mut *(*nls).content.cast::<Content>();
         c.iters = 0;
         c.fails = 0;
-        let Some(sys_fn) = c.sys_fn else { return sys::SUN_NLS_MEM_NULL };
+        let Some(sys_fn) = c.sys_fn else { return FAIL };
         if c.res.is_null() {
             c.res = sys::N_VClone(ycor);
             if c.res.is_null() {
-                return sys::SUN_NLS_MEM_FAIL;
+                return FAIL;
             }
         }
         sys::N_VConst(0.0, ycor);
@@ -211,11 +215,11 @@ where
         }
         let (mut cj, mut t) = (0.0, 0.0);
         if sys::IDAGetCurrentCj(mem, &mut cj) != 0 || sys::IDAGetCurrentTime(mem, &mut t) != 0 {
-            return sys::SUN_NLS_MEM_NULL;
+            return FAIL;
         }
         let ud = c.ud;
         let n = (*ud).n;
-        let Some(erased) = (*ud).sens_corrector.as_ref() else { return sys::SUN_NLS_MEM_NULL };
+        let Some(erased) = (*ud).sens_corrector.as_ref() else { return FAIL };
         let f = &mut *erased.ptr.cast::<L>();
         let p = &mut *(*ud).problem.ptr.cast::<P>();
         let args = SensCorrection { t, cj, res: wrapped(c.res), n };
@@ -229,7 +233,7 @@ where
             }
             _ => {
                 c.fails += 1;
-                -1
+                FAIL
             }
         }
     }
