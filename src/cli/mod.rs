@@ -18,6 +18,7 @@ mod check;
 mod compare;
 mod components;
 mod export_fmu;
+mod fit;
 mod linearize;
 mod overrides;
 mod profile;
@@ -28,6 +29,7 @@ mod sweep;
 
 pub use compare::CompareArgs;
 pub use export_fmu::ExportFmuArgs;
+pub use fit::{FitArgs, Gradient};
 pub use linearize::LinearizeArgs;
 use overrides::RunOverrides;
 use simulate::SimulateArgs;
@@ -126,6 +128,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Merge the folders of a study's shards into one study folder.
     SweepMerge(SweepMergeArgs),
+    /// Fit a model's parameters to a results file: least squares with exact gradients from the
+    /// run's forward sensitivities; standard errors, correlations and the fitted model file.
+    Fit(FitArgs),
     /// Compile a model without solving and print its structure.
     Check {
         /// Model file (RON).
@@ -203,6 +208,7 @@ pub fn main(cli: Cli) -> ExitCode {
         Command::ExportFmu(args) => export_fmu::export_fmu(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::SweepMerge(args) => sweep::merge(&args),
+        Command::Fit(args) => fit::fit(&args),
         Command::Check { model } => check::check(&model),
         Command::Components { name } => components::components(name.as_deref()),
         Command::Generate { kind, n, output } => generate(kind, n, output.as_deref()),

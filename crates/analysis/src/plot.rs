@@ -506,3 +506,68 @@ mod tests {
         assert_eq!(z, -1.0..1.0);
     }
 }
+
+/// One signal of a fit: the data, the model with its initial and with its fitted parameters, all
+/// at the same times.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FitPanel {
+    /// The signal's name.
+    pub name: String,
+    /// Its unit, or empty.
+    pub unit: String,
+    /// The data.
+    pub data: Vec<f64>,
+    /// The model before the fit.
+    pub initial: Vec<f64>,
+    /// The model after it.
+    pub fitted: Vec<f64>,
+}
+
+fn draw_fit<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    t: &[f64],
+    panels: &[FitPanel],
+    title: &str,
+) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| e.to_string();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = root.titled(title, ("sans-serif", 24)).map_err(|e| err(&e))?;
+    let (cols, rows) = grid(panels.len());
+    for (cell, p) in root.split_evenly((rows, cols)).iter().zip(panels) {
+        let (_, h) = cell.dim_in_pixel();
+        let (top, bottom) = cell.split_vertically((h * 62 / 100) as i32);
+        chart(
+            &top,
+            t,
+            Some(&p.name),
+            &label(&p.name, &p.unit),
+            false,
+            &[
+                (&p.data, COLOR_A, "data"),
+                (&p.initial, COLOR_DIFF, "initial"),
+                (&p.fitted, COLOR_B, "fitted"),
+            ],
+        )?;
+        let d: Vec<f64> = p.fitted.iter().zip(&p.data).map(|(f, d)| f - d).collect();
+        chart(
+            &bottom,
+            t,
+            None,
+            &label(&format!("Δ{}", p.name), &p.unit),
+            true,
+            &[(&d, COLOR_DIFF, "fitted − data")],
+        )?;
+    }
+    root.present().map_err(|e| err(&e))
+}
+
+/// Plots each fitted signal: the data, the initial and the fitted model overlaid, and the fitted
+/// model's difference from the data underneath, to a PNG or SVG file.
+pub fn plot_fit(path: &Path, t: &[f64], panels: &[FitPanel], title: &str) -> Result<(), Error> {
+    if panels.is_empty() {
+        return Err(Error::Plot { path: path.display().to_string(), message: "no fitted signals".into() });
+    }
+    let (cols, rows) = grid(panels.len());
+    let size = (cols as u32 * 820, rows as u32 * 470 + 40);
+    with_backend(path, size, |a| draw_fit(a, t, panels, title), |a| draw_fit(a, t, panels, title))
+}

@@ -355,6 +355,18 @@ impl Netlist {
         Ok(())
     }
 
+    /// The value (SI) of scalar parameter `path` (`component.parameter`), checked as
+    /// [`Netlist::set_parameter_si`] checks a path: an unknown component or parameter, or a list
+    /// parameter, is an error that says so.
+    pub fn parameter_si(&self, path: &str) -> Result<f64, Diagnostic> {
+        let what = format!("`{path}`");
+        let (k, param, spec) = self.scalar_parameter(path, &what)?;
+        if spec.kind != kirchhoff_model::Kind::Scalar {
+            return Err(bad_override(format!("{what}: `{param}` is a list of values, not one number")));
+        }
+        Ok(self.components[k].params.get(param))
+    }
+
     /// The component index, the parameter's name and its spec for `path`, or the error `what`
     /// (the assignment as the user wrote it) explains.
     fn scalar_parameter<'p>(

@@ -37,6 +37,9 @@ pub struct Options {
     /// Profile the run: where its time went, which unknowns limited its steps, what its events
     /// cost ([`crate::Summary::profile`]). Off by default; it costs nothing when off.
     pub profile: bool,
+    /// Rows at exactly these times (ascending, within the run) instead of the output step's grid:
+    /// a fit's data times. `None`: the output step decides.
+    pub sample_times: Option<std::sync::Arc<[f64]>>,
 }
 
 impl Options {
@@ -50,6 +53,7 @@ impl Options {
             interrupt: None,
             activity: false,
             profile: false,
+            sample_times: None,
         }
     }
 

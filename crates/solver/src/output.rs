@@ -66,9 +66,13 @@ impl Run<'_> {
         row.yp.resize(dae.n, 0.0);
         // The projection starts from the interpolated derivatives.
         let need_yp = dae.outputs_need_derivatives() || self.projection.is_some();
-        match self.opts.settings.output_step {
-            None => self.emit_at(t, first, at_solution, &mut row)?,
-            Some(h) => self.emit_samples(h, t, at_solution, need_yp, &mut row)?,
+        if let Some(times) = self.opts.sample_times.clone() {
+            self.emit_listed(&times, t, at_solution, need_yp, &mut row)?;
+        } else {
+            match self.opts.settings.output_step {
+                None => self.emit_at(t, first, at_solution, &mut row)?,
+                Some(h) => self.emit_samples(h, t, at_solution, need_yp, &mut row)?,
+            }
         }
         self.out_buf = row;
         self.summary.t_end = t;
@@ -161,6 +165,36 @@ impl Run<'_> {
         Ok(())
     }
 
+    /// The rows at the listed sample times up to `t` ([`crate::Options::sample_times`]).
+    fn emit_listed(
+        &mut self,
+        times: &[f64],
+        t: f64,
+        at_solution: bool,
+        need_yp: bool,
+        row: &mut RowBuffers,
+    ) -> Result<(), Fail> {
+        while let Some(&tk) = times.get(self.out_k as usize) {
+            if tk > t + 1e-12 * t.abs().max(1.0) {
+                break;
+            }
+            if at_solution && (tk - t).abs() <= 1e-14 * t.abs().max(1.0) {
+                row.y.copy_from_slice(self.ida.y());
+                row.yp.copy_from_slice(self.ida.yp());
+            } else {
+                let bad = |e| (SolveError::Ida { t: tk, source: e, hint: None }, None);
+                self.ida.dky(tk, 0, &mut row.y).map_err(bad)?;
+                if need_yp {
+                    self.ida.dky(tk, 1, &mut row.yp).map_err(bad)?;
+                }
+            }
+            self.outputs_at(tk, row);
+            self.write_row(tk, row)?;
+            self.out_k += 1;
+        }
+        Ok(())
+    }
+
     /// The outputs at `(t, row.y, row.yp)`, after the projection where there is one.
     pub(crate) fn outputs_at(&mut self, t: f64, row: &mut RowBuffers) {
         let dae = &mut self.ida.problem_mut().dae;
@@ -185,7 +219,12 @@ impl Run<'_> {
     /// run (or is longer than it).
     pub(crate) fn last_row(&mut self) -> Result<(), Fail> {
         let stop = self.opts.settings.stop;
-        if self.opts.settings.output_step.is_none() || self.t < stop || self.summary.t_last_row >= stop {
+        let listed = self.opts.sample_times.is_some();
+        if listed
+            || self.opts.settings.output_step.is_none()
+            || self.t < stop
+            || self.summary.t_last_row >= stop
+        {
             return Ok(());
         }
         let mut row = std::mem::take(&mut self.out_buf);

@@ -31,7 +31,7 @@ mod merge;
 mod record;
 mod run;
 mod shard;
-mod spec;
+pub(super) mod spec;
 mod study;
 mod table;
 

@@ -64,7 +64,11 @@ pub(super) fn parse_vary(arg: &str, nl: &Netlist) -> Result<Vary, String> {
 
 /// The spec of scalar parameter `path`, or the netlist's own diagnostic for an unknown component
 /// or parameter (with its "did you mean").
-fn scalar_param(path: &str, nl: &Netlist, what: &str) -> Result<&'static crate::model::ParamSpec, String> {
+pub(in crate::cli) fn scalar_param(
+    path: &str,
+    nl: &Netlist,
+    what: &str,
+) -> Result<&'static crate::model::ParamSpec, String> {
     let found = path.rsplit_once('.').and_then(|(c, p)| {
         let decl = nl.component(c)?;
         decl.ty.params.iter().find(|s| s.name == p)
@@ -85,7 +89,7 @@ fn scalar_param(path: &str, nl: &Netlist, what: &str) -> Result<&'static crate::
 
 /// Splits `"5e8,6.5e8 Pa"` into the spec and its unit. The unit starts at the first space outside
 /// parentheses (so `normal(1, 2) Pa` works too).
-fn split_unit(text: &str) -> (&str, Option<&str>) {
+pub(in crate::cli) fn split_unit(text: &str) -> (&str, Option<&str>) {
     let mut depth = 0i32;
     for (k, c) in text.char_indices() {
         match c {
@@ -106,7 +110,11 @@ fn split_unit(text: &str) -> (&str, Option<&str>) {
 }
 
 /// The factor from the unit to SI, checked against the parameter's dimension.
-fn unit_factor(unit: &str, param: &crate::model::ParamSpec, what: &str) -> Result<f64, String> {
+pub(in crate::cli) fn unit_factor(
+    unit: &str,
+    param: &crate::model::ParamSpec,
+    what: &str,
+) -> Result<f64, String> {
     let u = Unit::parse(unit).map_err(|e| format!("{what}: unit `{unit}`: {e}"))?;
     if param.unit != "any" {
         let want = Unit::parse(param.unit).map_err(|e| format!("{what}: `{}`'s unit: {e}", param.name))?;
@@ -120,7 +128,7 @@ fn unit_factor(unit: &str, param: &crate::model::ParamSpec, what: &str) -> Resul
     Ok(u.factor)
 }
 
-fn number(s: &str) -> Result<f64, String> {
+pub(in crate::cli) fn number(s: &str) -> Result<f64, String> {
     let s = s.trim();
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
