@@ -2,6 +2,7 @@
 
 use kirchhoff::solver::{Event, Memory, Options, Summary};
 
+mod common;
 #[path = "../benches/eha_hand.rs"]
 mod eha_hand;
 
@@ -285,4 +286,28 @@ fn klu_finds_the_dense_run_s_events_and_results_on_the_duty_cycle() {
         assert!(d <= own, "{name}: KLU and dense differ by {d:e}, their own errors sum to {own:e}");
         assert!(tight <= 0.05 * own, "{name}: the tight runs differ by {tight:e}, own errors {own:e}");
     }
+}
+
+/// Regression: the duty cycle with these values (met by a fit) at rtol 1e-10 stopped at its
+/// 30 mm command step (t = 0.1 s): IDACalcIC's line search failed with and without its line
+/// search ("step too small"), the motor's armature balance left at 195 V. The restart now solves
+/// the same consistency problem by Newton's method with the exact Jacobian when both fail, and
+/// the run agrees with the same model at rtol 1e-9 (where IDACalcIC succeeds) to within that
+/// run's own error.
+#[test]
+fn regression_a_command_step_at_tight_tolerance_restarts() {
+    let text = std::fs::read_to_string(common::repo_path("models/eha_duty.ron")).unwrap();
+    let model = |rtol: &str| {
+        text.replace("bulk_modulus: \"6.5e8 Pa\"", "bulk_modulus: 603784364.9704815")
+            .replace("Gain(k: \"7400 V/m\")", "Gain(k: 6499.6771250058455)")
+            .replace("rtol: 1e-7, atol: 1e-8", rtol)
+    };
+    let tight = common::run("eha_duty_tight", &model("rtol: 1e-10, atol: 1e-12"));
+    let loose = common::run("eha_duty_loose", &model("rtol: 1e-9, atol: 1e-11"));
+    let (a, b) = (common::column(&tight, "x"), common::column(&loose, "x"));
+    assert_eq!(a.len(), b.len());
+    let worst = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+    // The rtol-1e-9 run's own error in x is about 1e-9 m (README: the duty cycles agree to
+    // 3.0e-10 m at 1e-9 against 1e-11).
+    assert!(worst < 1e-8, "x differs by {worst:e} m");
 }

@@ -153,18 +153,33 @@ impl Run<'_> {
     pub(crate) fn consistent_init(&mut self, tout1: f64, t: f64) -> Result<(), Fail> {
         // IDACalcIC's line search can stall on round-off when the tolerances are tight and a jump
         // (a load step) is large; a plain Newton iteration from the same guess then converges.
+        let (y0, yp0) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
         let first = self.ida.calc_ic(IcMode::YaYdp, tout1);
         let result = match first {
             Ok(()) => Ok(()),
             Err(e) => {
-                let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
                 let retried = self
                     .ida
                     .set_line_search_off_ic(true)
-                    .and_then(|()| self.ida.reinit(t, &y, &yp))
+                    .and_then(|()| self.ida.reinit(t, &y0, &yp0))
                     .and_then(|()| self.ida.calc_ic(IcMode::YaYdp, tout1));
                 let _ = self.ida.set_line_search_off_ic(false);
-                retried.map_err(|_| e)
+                // Both can fail at tight tolerances after a large jump (a 30 mm command step
+                // into a motor at rtol 1e-10: the line search backtracks on round-off). The
+                // same problem, solved by Newton's method with the exact Jacobian from the same
+                // guess, to rounding — the projection the rows use — then goes on from there.
+                retried.or_else(|_| {
+                    let (mut y, mut yp) = (y0.clone(), yp0.clone());
+                    let dae = &mut self.ida.problem_mut().dae;
+                    let mut projection = crate::project::Projection::new(dae);
+                    let consistent = (0..4).any(|_| projection.apply(dae, t, &mut y, &mut yp));
+                    if consistent {
+                        self.ida.reinit(t, &y, &yp).map_err(|_| e)
+                    } else {
+                        let _ = self.ida.reinit(t, &y0, &yp0);
+                        Err(e)
+                    }
+                })
             }
         };
         result.map_err(|e| {

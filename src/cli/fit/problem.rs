@@ -150,26 +150,35 @@ impl<'a> Model<'a> {
         let residuals = self.target.residuals(&values, self.nout);
         let mut e = Evaluation { p: p.to_vec(), values, residuals, jacobian: None };
         if jacobian {
-            e.jacobian = Some(self.fd_jacobian(p)?);
+            e.jacobian = Some(self.fd_jacobian(p, &e.values)?);
         }
         Ok(e)
     }
 
     /// The Jacobian by central differences of whole runs: step `|p|·rtol^(1/3)` (the step that
-    /// balances the difference's truncation error against the runs' own error at their tolerance).
-    pub(super) fn fd_jacobian(&self, p: &[f64]) -> Result<DMatrix<f64>, Failed> {
+    /// balances the difference's truncation error against the runs' own error at their
+    /// tolerance). Where one side's run fails (a value the model refuses, a run that does not
+    /// start), the one-sided difference with the other side and `base` (the values at `p`).
+    pub(super) fn fd_jacobian(&self, p: &[f64], base: &[f64]) -> Result<DMatrix<f64>, Failed> {
         let np = p.len();
         let rel = self.netlist.simulation.rtol.cbrt();
         let mut d = vec![0.0; self.target.times.len() * self.nout * np];
         for k in 0..np {
             let h = rel * if p[k] != 0.0 { p[k].abs() } else { self.frees[k].sensitivity_step(0.0) * 1e3 };
-            let mut up = p.to_vec();
-            let mut down = p.to_vec();
-            up[k] += h;
-            down[k] -= h;
-            let (vu, vd) = (self.values(&up)?, self.values(&down)?);
-            for (j, (a, b)) in vu.iter().zip(&vd).enumerate() {
-                d[j * np + k] = (a - b) / (2.0 * h);
+            let at = |delta: f64| {
+                let mut q = p.to_vec();
+                q[k] += delta;
+                self.values(&q)
+            };
+            let (up, down) = (at(h), at(-h));
+            let (a, b, span) = match (&up, &down) {
+                (Ok(u), Ok(v)) => (u.as_slice(), v.as_slice(), 2.0 * h),
+                (Ok(u), Err(Failed::Model(_))) => (u.as_slice(), base, h),
+                (Err(Failed::Model(_)), Ok(v)) => (base, v.as_slice(), h),
+                (Err(e), _) | (_, Err(e)) => return Err(e.clone()),
+            };
+            for (j, (x, y)) in a.iter().zip(b).enumerate() {
+                d[j * np + k] = (x - y) / span;
             }
         }
         Ok(self.jacobian_from(&d))
@@ -283,7 +292,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
         let e = self.current.as_ref().ok()?;
         let jp = match &e.jacobian {
             Some(j) => j.clone(),
-            None => match self.model.fd_jacobian(&e.p) {
+            None => match self.model.fd_jacobian(&e.p, &e.values) {
                 Ok(j) => j,
                 Err(Failed::Interrupted) => {
                     self.interrupt_seen();
