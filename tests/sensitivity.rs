@@ -317,8 +317,8 @@ fn against_differences(
 mod common;
 
 /// The EHA's parameters: the bulk modulus (difference step 1e-4 of it) and the position
-/// gain (1e-3: at 1e-4 the duty cycle's run at kp = 7400.74 fails in IDACalcIC at the command
-/// step at rtol 1e-12, with IDA as with IDAS).
+/// gain (1e-3: at 1e-4 the differences of P1 drown in the runs' noise, 1.2e-3 of the range
+/// against 1.2e-4).
 const EHA_PARAMS: [(&str, f64, f64); 2] = [("cylinder.bulk_modulus", 6.5e8, 1e-4), ("kp.k", 7400.0, 1e-3)];
 
 #[test]
