@@ -189,7 +189,7 @@ impl Target {
     }
 
     /// The ends of the growing horizon's windows before the whole one: from the onset (the first
-    /// time a fitted signal has moved by a hundredth of its range from its first value), a 128th
+    /// time a fitted signal has moved by a thousandth of its range from its first value), a 256th
     /// of what follows, doubled until the whole window; each with at least `min_points` points.
     pub(super) fn horizon(&self, min_points: usize) -> Vec<f64> {
         let last = self.times[self.times.len() - 1];
@@ -201,12 +201,12 @@ impl Target {
             let lo = finite.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
             let hi = finite.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
             if let Some(&(i, _)) =
-                finite.iter().find(|(_, v)| (v - first).abs() >= 0.01 * (hi - lo) && hi > lo)
+                finite.iter().find(|(_, v)| (v - first).abs() >= 1e-3 * (hi - lo) && hi > lo)
             {
                 onset = onset.min(self.times[i]);
             }
         }
-        let step = (last - onset) / 128.0;
+        let step = (last - onset) / 256.0;
         let mut ends = Vec::new();
         let mut w = step;
         while step > 0.0 && onset + w < last - 1e-12 * last.abs().max(1.0) {
