@@ -125,6 +125,9 @@ fn rc_resistance_from_the_closed_form() {
     assert_eq!(j["identifiable"], false, "{j}");
     let warn = String::from_utf8_lossy(&out.stderr);
     assert!(warn.contains("not identifiable"), "{warn}");
+    // Along the flat direction R rises as C falls: their estimates are correlated −1.
+    let rho = j["correlation"][0][1].as_f64().unwrap();
+    assert!(rho < -0.999, "correlation {rho}");
     // What is determined is the product: RC = 1.5 s.
     let rc = param(&j, "r.r") * param(&j, "c.c");
     assert!(rel(rc, r * c) < 1e-6, "RC = {rc}");
@@ -291,7 +294,14 @@ fn bad_input_is_refused() {
     let out = kirchhoff(&["fit", "models/eha.ron", "--data", s(&nocol), "--free", "kp.k"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no column"));
+    // A data file that cannot be read is an I/O error (4), one that is not a table a data
+    // error (1), as `compare`'s results files.
     let out = kirchhoff(&["fit", "models/eha.ron", "--data", "/nonexistent.csv", "--free", "kp.k"]);
-    assert_ne!(out.status.code(), Some(0));
+    assert_eq!(out.status.code(), Some(4));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent.csv"));
+    let garbled = dir.join("garbled.csv");
+    std::fs::write(&garbled, "t,x [furlongs]\n0,0\n").unwrap();
+    let out = kirchhoff(&["fit", "models/eha.ron", "--data", s(&garbled), "--free", "kp.k"]);
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("furlongs"));
 }

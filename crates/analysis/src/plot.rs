@@ -548,6 +548,7 @@ fn draw_fit<DB: DrawingBackend>(
                 (&p.fitted, COLOR_B, "fitted"),
             ],
         )?;
+        let d0: Vec<f64> = p.initial.iter().zip(&p.data).map(|(f, d)| f - d).collect();
         let d: Vec<f64> = p.fitted.iter().zip(&p.data).map(|(f, d)| f - d).collect();
         chart(
             &bottom,
@@ -555,14 +556,14 @@ fn draw_fit<DB: DrawingBackend>(
             None,
             &label(&format!("Δ{}", p.name), &p.unit),
             true,
-            &[(&d, COLOR_DIFF, "fitted − data")],
+            &[(&d0, COLOR_DIFF, "initial − data"), (&d, COLOR_B, "fitted − data")],
         )?;
     }
     root.present().map_err(|e| err(&e))
 }
 
-/// Plots each fitted signal: the data, the initial and the fitted model overlaid, and the fitted
-/// model's difference from the data underneath, to a PNG or SVG file.
+/// Plots each fitted signal: the data, the initial and the fitted model overlaid, and both
+/// models' differences from the data underneath, to a PNG or SVG file.
 pub fn plot_fit(path: &Path, t: &[f64], panels: &[FitPanel], title: &str) -> Result<(), Error> {
     if panels.is_empty() {
         return Err(Error::Plot { path: path.display().to_string(), message: "no fitted signals".into() });

@@ -53,17 +53,28 @@ pub(super) struct Request<'a> {
     pub(super) to: Option<f64>,
 }
 
+/// Whose fault an error is: the command line's, the data file's content, or its reading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Fault {
+    Usage,
+    Data,
+    Io,
+}
+
 /// Reads the data and matches it with the model's outputs (`names`, `units`) over the run
-/// `[start, stop]`. `Err` is (is it the data file's fault rather than the command line's, message).
+/// `[start, stop]`. `Err` is whose fault it is and the message.
 pub(super) fn target(
     req: &Request,
     names: &[String],
     units: &[String],
     start: f64,
     stop: f64,
-) -> Result<Target, (bool, String)> {
-    let usage = |m: String| (false, m);
-    let data = Results::read_csv(req.data).map_err(|e| (true, e.to_string()))?;
+) -> Result<Target, (Fault, String)> {
+    let usage = |m: String| (Fault::Usage, m);
+    let data = Results::read_csv(req.data).map_err(|e| match e {
+        crate::analysis::Error::Io { .. } => (Fault::Io, e.to_string()),
+        e => (Fault::Data, e.to_string()),
+    })?;
     let file = req.data.display().to_string();
     let from = req.from.unwrap_or(start);
     let to = req.to.unwrap_or(f64::INFINITY);
@@ -116,16 +127,19 @@ pub(super) fn target(
             usage(format!("`{name}` is not an output of the model (its outputs: {})", names.join(", ")))
         })?;
         let sig = data.get(name).ok_or_else(|| {
-            (true, format!("`{file}` has no column `{name}` (it has {})", data.names().join(", ")))
+            (Fault::Data, format!("`{file}` has no column `{name}` (it has {})", data.names().join(", ")))
         })?;
         let unit = known(&units[output]);
         if !unit.is_empty() && !sig.unit.is_empty() && sig.unit != unit {
-            return Err((true, format!("`{file}`'s `{name}` is in {} and the model's in {unit}", sig.unit)));
+            return Err((
+                Fault::Data,
+                format!("`{file}`'s `{name}` is in {} and the model's in {unit}", sig.unit),
+            ));
         }
         let values: Vec<f64> = rows.iter().map(|&k| sig.values[k]).collect();
         let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
         if finite.is_empty() {
-            return Err((true, format!("`{file}`'s `{name}` has no values in the window")));
+            return Err((Fault::Data, format!("`{file}`'s `{name}` has no values in the window")));
         }
         let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -155,11 +155,15 @@ pub fn fit(a: &FitArgs) -> ExitCode {
     };
     let target = match data::target(&req, &names, &units, nl.simulation.start, nl.simulation.stop) {
         Ok(t) => t,
-        Err((true, m)) => {
+        Err((data::Fault::Data, m)) => {
             eprintln!("error: {m}");
             return ExitCode::from(EXIT_MODEL);
         }
-        Err((false, m)) => return usage_error(m),
+        Err((data::Fault::Io, m)) => {
+            eprintln!("error: {m}");
+            return ExitCode::from(EXIT_IO);
+        }
+        Err((data::Fault::Usage, m)) => return usage_error(m),
     };
     let paths: Vec<String> = frees.iter().map(|f| f.path.clone()).collect();
     // What would stop the writing after the fit stops it now.

@@ -49,6 +49,17 @@ pub(super) fn statistics(j: &DMatrix<f64>, cost: f64, frees: &[Free]) -> Statist
     let smax = singular.first().copied().unwrap_or(0.0);
     // (ĴᵀĴ)⁻¹ = V Σ⁻² Vᵀ over the singular values that are not negligible.
     let mut inv = DMatrix::<f64>::zeros(n, n);
+    // The correlations from every direction, a flat one included (its singular value floored at
+    // 1e-16 of the largest): along a flat direction the estimates move together, and that is
+    // what their correlation says (RC's R and C: −1).
+    let mut inv_all = DMatrix::<f64>::zeros(n, n);
+    for (&k, &s) in order.iter().zip(&singular) {
+        let v = vt.row(k).transpose();
+        let s = s.max(1e-16 * smax);
+        if s > 0.0 {
+            inv_all += (&v * v.transpose()) / (s * s);
+        }
+    }
     // Parameters in a flat direction: their standard error is unbounded.
     let mut flat = vec![false; n];
     for (&k, &s) in order.iter().zip(&singular) {
@@ -84,16 +95,16 @@ pub(super) fn statistics(j: &DMatrix<f64>, cost: f64, frees: &[Free]) -> Statist
             std_errors[a] = (s2 * inv[(a, a)]).sqrt() / norms[a];
         }
         for b in 0..n {
-            let d = (inv[(a, a)] * inv[(b, b)]).sqrt();
-            if d > 0.0 {
-                correlation[a][b] = inv[(a, b)] / d;
+            let d = (inv_all[(a, a)] * inv_all[(b, b)]).sqrt();
+            if d > 0.0 && norms[a] > 0.0 && norms[b] > 0.0 {
+                correlation[a][b] = inv_all[(a, b)] / d;
             }
         }
     }
     for a in 0..n {
         for b in a + 1..n {
             let r = correlation[a][b];
-            if r.abs() > 0.999 {
+            if r.abs() > 0.999 && !(flat[a] && flat[b]) {
                 unidentifiable.push(format!(
                     "`{}` and `{}` are correlated {r:+.4}: the data determines a combination of them, not each",
                     frees[a].path, frees[b].path

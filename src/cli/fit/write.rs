@@ -181,13 +181,13 @@ fn literal(old: &str, v: f64) -> Result<String, String> {
     }
 }
 
-/// A number as short as round-tripping allows, at most 12 significant digits; plain between 1e-4
+/// A number as short as round-tripping allows, at most 12 significant digits; plain between 1e-3
 /// and 1e12, with an exponent otherwise.
 fn number(v: f64) -> String {
     let short = format!("{v}");
     let digits = short.trim_start_matches(['-', '0', '.']).chars().filter(char::is_ascii_digit).count();
     let a = v.abs();
-    let plain = a == 0.0 || (1e-4..1e12).contains(&a);
+    let plain = a == 0.0 || (1e-3..1e12).contains(&a);
     if digits <= 12 && plain {
         return short;
     }
@@ -239,6 +239,7 @@ mod tests {
         assert_eq!(number(1.0 / 3.0), "0.333333333333");
         assert_eq!(number(6500.000000210001), "6500.00000021");
         assert_eq!(number(1.0 / 3.0 * 1e-9), "3.33333333333e-10");
+        assert_eq!(number(7.99999779308e-4), "7.99999779308e-4");
         assert_eq!(number(2e-13), "2e-13");
     }
 }
