@@ -302,6 +302,9 @@ fn regression_a_command_step_at_tight_tolerance_restarts() {
             .replace("Gain(k: \"7400 V/m\")", "Gain(k: 6499.6771250058455)")
             .replace("rtol: 1e-7, atol: 1e-8", rtol)
     };
+    // The three replacements took (a model file edited later would otherwise test nothing).
+    let m = model("RTOL");
+    assert!(m.contains("603784364.9704815") && m.contains("6499.6771250058455") && m.contains("RTOL"));
     let tight = common::run("eha_duty_tight", &model("rtol: 1e-10, atol: 1e-12"));
     let loose = common::run("eha_duty_loose", &model("rtol: 1e-9, atol: 1e-11"));
     let (a, b) = (common::column(&tight, "x"), common::column(&loose, "x"));

@@ -273,6 +273,8 @@ fn bad_input_is_refused() {
         (vec!["--free", "nobody.k"], 2, "no component `nobody`"),
         (vec!["--free", "kp.k=9000..8000"], 2, "not below"),
         (vec!["--free", "kp.k=8000..9000"], 2, "outside the bounds"),
+        (vec!["--free", "kp.k=7400..9000"], 2, "on a bound"),
+        (vec!["--free", "kp.k", "--to", "NaN"], 2, "empty time window"),
         (vec!["--free", "cylinder.bulk_modulus=1..2 m"], 2, "not a unit of"),
         (vec!["--free", "kp.k", "--free", "kp.k"], 2, "twice"),
         (vec!["--free", "kp.k", "--signals", "zz"], 2, "not an output"),
@@ -304,4 +306,48 @@ fn bad_input_is_refused() {
     let out = kirchhoff(&["fit", "models/eha.ron", "--data", s(&garbled), "--free", "kp.k"]);
     assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("furlongs"));
+}
+
+/// Parameters whose units are twenty orders apart (a bulk modulus in Pa, a leakage in
+/// m³/(s·Pa)) are judged on their relative effect: all three are identifiable, and the two that
+/// were changed come back (to 1e-4 at the model's own rtol 1e-6; the leakage stays at the
+/// file's 1e-13 to 1 %).
+#[test]
+fn identifiability_does_not_depend_on_units() {
+    let dir = scratch("units");
+    let data = dir.join("data.csv");
+    ok(&[
+        "simulate",
+        "models/eha.ron",
+        "--set",
+        "cylinder.bulk_modulus=8e8",
+        "--set",
+        "kp.k=6500",
+        "-q",
+        "-o",
+        s(&data),
+    ]);
+    let rep = dir.join("fit.json");
+    ok(&[
+        "fit",
+        "models/eha.ron",
+        "--data",
+        s(&data),
+        "--free",
+        "cylinder.bulk_modulus",
+        "--free",
+        "cylinder.k_leak",
+        "--free",
+        "kp.k",
+        "--signals",
+        "x,P1",
+        "-q",
+        "--report",
+        s(&rep),
+    ]);
+    let j = report(&rep);
+    assert_eq!(j["identifiable"], true, "{}", j["unidentifiable"]);
+    assert!(rel(param(&j, "cylinder.bulk_modulus"), 8e8) < 1e-4);
+    assert!(rel(param(&j, "kp.k"), 6500.0) < 1e-4);
+    assert!(rel(param(&j, "cylinder.k_leak"), 1e-13) < 1e-2);
 }

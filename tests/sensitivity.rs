@@ -342,7 +342,7 @@ fn eha_duty_cycle_sensitivities_agree_with_differences_through_the_valve_events(
     // Seen: 3.5e-7, 3.2e-7 (x, P1 to the bulk modulus), 2.5e-7, 6.0e-6 (to the gain).
     let report = against_differences("models/eha_duty.ron", &EHA_PARAMS, &["x", "P1"], 2.5, 1e-10);
     for (what, err) in report {
-        assert!(err < 5e-4, "models/eha_duty.ron: {what} differs by {err:e} of its range");
+        assert!(err < 5e-5, "models/eha_duty.ron: {what} differs by {err:e} of its range");
     }
 }
 

@@ -225,6 +225,12 @@ fn print_summary(
             list.join(", ")
         );
     }
+    if s.restarts_by_newton > 0 {
+        println!(
+            "  {} re-initialisations where IDACalcIC failed were made consistent by Newton's method with the exact Jacobian",
+            s.restarts_by_newton
+        );
+    }
     if s.restarts_without_ic > 0 {
         println!(
             "  {} restarts kept IDA's values without IDACalcIC (the switch left the equations as well satisfied as before)",

@@ -176,6 +176,7 @@ impl Run<'_> {
                     let mut projection = crate::project::Projection::new(dae);
                     let consistent = (0..4).any(|_| projection.apply(dae, t, &mut y, &mut yp));
                     if consistent {
+                        self.summary.restarts_by_newton += 1;
                         self.ida.reinit(t, &y, &yp).map_err(|_| e)
                     } else {
                         let _ = self.ida.reinit(t, &y0, &yp0);

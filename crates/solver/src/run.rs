@@ -134,6 +134,7 @@ pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
         interior_events: 0,
         flickers_ignored: 0,
         restarts_without_ic: 0,
+        restarts_by_newton: 0,
         steps_scanned: 0,
         warnings: Vec::new(),
         activity: Vec::new(),

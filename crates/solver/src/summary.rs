@@ -45,6 +45,9 @@ pub struct Summary {
     /// Restarts (passes of a re-initialisation) that kept IDA's values without `IDACalcIC`: the
     /// switch left the equations as well satisfied as IDA's own solution was.
     pub restarts_without_ic: usize,
+    /// Re-initialisations whose `IDACalcIC` failed with and without its line search, made
+    /// consistent by Newton's method with the exact Jacobian instead.
+    pub restarts_by_newton: usize,
     /// Steps whose cubic screen sent them to the full interior scan.
     pub steps_scanned: usize,
     /// Warnings (a negative pressure that the run allows), in order.

@@ -5,8 +5,8 @@
 //! A residual is `w·(model − data)` for each chosen signal at each data time in the window. The
 //! model is sampled at exactly the data's times (no interpolation of either side). A time that
 //! appears twice in the data (a row before and one after an event, as `simulate` writes them
-//! without an output step) is left out: the model's value there depends on the side. Missing
-//! values (empty or NaN fields) are left out too. The default weight of a signal is one over its
+//! without an output step) is left out: the model's value there depends on the side. The
+//! default weight of a signal is one over its
 //! range in the data within the window, so that metres and pascals weigh alike; `--weight
 //! NAME=W` replaces it.
 
@@ -78,7 +78,7 @@ pub(super) fn target(
     let file = req.data.display().to_string();
     let from = req.from.unwrap_or(start);
     let to = req.to.unwrap_or(f64::INFINITY);
-    if !from.is_finite() || from > to {
+    if from.is_nan() || to.is_nan() || !from.is_finite() || from > to {
         return Err(usage(format!("--from {from} --to {to}: an empty time window")));
     }
     // The data's rows in the window; a repeated time is left out with its twin.
@@ -96,7 +96,12 @@ pub(super) fn target(
         }
     }
     if rows.is_empty() {
-        return Err(usage(format!("`{file}` has no rows between t = {from} s and t = {to} s")));
+        let why = if repeated > 0 {
+            format!(" (its {repeated} rows there are at repeated times, which are left out)")
+        } else {
+            String::new()
+        };
+        return Err(usage(format!("`{file}` has no rows between t = {from} s and t = {to} s{why}")));
     }
     let times: Vec<f64> = rows.iter().map(|&k| data.t[k]).collect();
     let (first, last) = (times[0], times[times.len() - 1]);
@@ -130,7 +135,7 @@ pub(super) fn target(
             (Fault::Data, format!("`{file}` has no column `{name}` (it has {})", data.names().join(", ")))
         })?;
         let unit = known(&units[output]);
-        if !unit.is_empty() && !sig.unit.is_empty() && sig.unit != unit {
+        if !unit.is_empty() && !sig.unit.is_empty() && !same_unit(&sig.unit, &unit) {
             return Err((
                 Fault::Data,
                 format!("`{file}`'s `{name}` is in {} and the model's in {unit}", sig.unit),
@@ -179,6 +184,15 @@ pub(super) fn target(
         }
     }
     Ok(Target { times, signals, points, repeated })
+}
+
+/// Whether two unit texts are the same unit (`N/m^2` and `Pa`), or the same text.
+fn same_unit(a: &str, b: &str) -> bool {
+    use crate::model::units::Unit;
+    match (Unit::parse(a), Unit::parse(b)) {
+        (Ok(x), Ok(y)) => x.dim == y.dim && (x.factor - y.factor).abs() <= 1e-12 * y.factor.abs(),
+        _ => a == b,
+    }
 }
 
 /// A solver unit as a results file would give it: `1` (a signal) is unknown.

@@ -12,7 +12,7 @@ pub(super) fn values_and_sensitivities(m: &Model, p: &[f64]) -> Result<(Vec<f64>
     let dae = m.compiled(p)?;
     let mut params = Vec::with_capacity(p.len());
     for (k, f) in m.frees.iter().enumerate() {
-        let h = f.sensitivity_step(p[k]);
+        let mut h = f.sensitivity_step(p[k]);
         let at = |delta: f64| {
             let mut q = p.to_vec();
             q[k] += delta;
@@ -24,7 +24,23 @@ pub(super) fn values_and_sensitivities(m: &Model, p: &[f64]) -> Result<(Vec<f64>
                 other => other,
             })
         };
-        let perturbed = [at(-2.0 * h)?, at(-h)?, at(h)?, at(2.0 * h)?];
+        // Near a limit of the parameter's check (a value that must stay positive) the stencil
+        // shrinks, a hundredfold at a time, until all four values are allowed.
+        let mut tries = 0;
+        let perturbed = loop {
+            match (at(-2.0 * h), at(-h), at(h), at(2.0 * h)) {
+                (Ok(a), Ok(b), Ok(c), Ok(d)) => break [a, b, c, d],
+                (Err(Failed::Interrupted), ..) => return Err(Failed::Interrupted),
+                (a, b, c, d) if tries >= 3 => {
+                    let why = [a.err(), b.err(), c.err(), d.err()].into_iter().flatten().next();
+                    return Err(why.unwrap_or(Failed::Model("perturbed model".into())));
+                }
+                _ => {
+                    h *= 1e-2;
+                    tries += 1;
+                }
+            }
+        };
         params.push(solver::Parameter { name: f.path.clone(), value: p[k], step: h, perturbed });
     }
     let opts = m.options();

@@ -62,6 +62,16 @@ impl Free {
             .is_some_and(|(lo, hi)| (p - lo).abs() <= 1e-6 * (hi - lo) || (hi - p).abs() <= 1e-6 * (hi - lo))
     }
 
+    /// The magnitude that makes a derivative with respect to this parameter unit-free: the
+    /// value, or the initial value's scale where the value is zero.
+    pub(super) fn magnitude(&self, p: f64) -> f64 {
+        if p != 0.0 {
+            p.abs()
+        } else {
+            self.scale
+        }
+    }
+
     /// The step of the residual's difference quotient in this parameter (exact gradients), a
     /// thousandth of its magnitude: the residual is smooth in a parameter within a mode, and a
     /// fourth-order difference with this step is accurate to about 1e-12 of it.
@@ -110,6 +120,13 @@ pub(super) fn parse_free(arg: &str, nl: &Netlist) -> Result<Free, String> {
             if !(lo..=hi).contains(&initial) {
                 return Err(format!(
                     "{what}: the model's value {initial} {} is outside the bounds [{lo}, {hi}]",
+                    spec.unit
+                ));
+            }
+            // On a bound the sine map's slope is zero: the optimiser could not move it.
+            if initial == lo || initial == hi {
+                return Err(format!(
+                    "{what}: the model's value {initial} {} is on a bound; give bounds that hold it strictly                      (or start from another value with --set)",
                     spec.unit
                 ));
             }

@@ -169,7 +169,8 @@ pub fn fit(a: &FitArgs) -> ExitCode {
     // What would stop the writing after the fit stops it now.
     if a.output.is_some() {
         let initial: Vec<f64> = frees.iter().map(|f| f.initial).collect();
-        if let Err(m) = write::fitted_text(&nl, &paths, &initial) {
+        let (wpaths, wvalues) = written(&nl, &paths, &initial, &a.set);
+        if let Err(m) = write::fitted_text(&nl, &wpaths, &wvalues) {
             return usage_error(format!("-o: {m}"));
         }
     }
@@ -268,7 +269,9 @@ pub fn fit(a: &FitArgs) -> ExitCode {
             termination: format!("{:?}", rep.termination),
         });
         trials.extend(done.trials);
-        if done.interrupted {
+        // An interrupt inside a finite-difference Jacobian ends the optimiser as a failed
+        // Jacobian: the flag says what happened.
+        if done.interrupted || interrupt.load(std::sync::atomic::Ordering::Relaxed) {
             interrupted = true;
             break;
         }
@@ -281,19 +284,25 @@ pub fn fit(a: &FitArgs) -> ExitCode {
         (None, None)
     } else {
         let (done, rep) = lm.minimize(problem::Problem::new(&model, !a.quiet, theta.clone()));
-        interrupted = done.interrupted;
+        interrupted = done.interrupted || interrupt.load(std::sync::atomic::Ordering::Relaxed);
         trials.extend(done.trials);
         (done.best, Some(rep))
     };
     simulations += model.simulations.get();
     iterations += model.jacobians.get();
-    let best = match best {
-        Some(b) => b,
-        // Interrupted: the best of the last stage, or the start.
-        None => stages
-            .last()
-            .and_then(|s| model.evaluate(&s.parameters, false).ok())
-            .unwrap_or_else(|| initial.clone()),
+    // Interrupted in a stage: the stage's best values, whose cost over all the data is not known
+    // (no run is started after an interrupt).
+    let partial = best.is_none().then(|| stages.last().map_or_else(|| p0.clone(), |s| s.parameters.clone()));
+    let best = match (best, &partial) {
+        (Some(b), _) => b,
+        (None, Some(p)) if *p == p0 => initial.clone(),
+        (None, Some(p)) => problem::Evaluation {
+            p: p.clone(),
+            values: Vec::new(),
+            residuals: vec![f64::NAN],
+            jacobian: None,
+        },
+        (None, None) => initial.clone(),
     };
     // The statistics need the Jacobian at the result (a finite-difference fit may end on a point
     // whose Jacobian was not needed).
@@ -308,7 +317,7 @@ pub fn fit(a: &FitArgs) -> ExitCode {
         None => None,
     };
     let stats = match &jac {
-        Some(j) => report::statistics(j, best.cost(), &frees),
+        Some(j) => report::statistics(j, best.cost(), &frees, &best.p),
         None => report::Statistics {
             std_errors: vec![f64::NAN; frees.len()],
             correlation: vec![vec![f64::NAN; frees.len()]; frees.len()],
@@ -334,9 +343,10 @@ pub fn fit(a: &FitArgs) -> ExitCode {
         }
         Some(TerminationReason::ResidualsZero) => "converged (residuals zero)".into(),
         Some(TerminationReason::Orthogonal) => "converged (gradient zero)".into(),
-        Some(TerminationReason::LostPatience) => {
-            format!("not converged: {} runs per parameter used (--patience)", a.patience)
-        }
+        Some(TerminationReason::LostPatience) => format!(
+            "not converged: the optimiser's budget of {} evaluations per parameter in the last stage ran out (--patience)",
+            a.patience
+        ),
         Some(r) => format!("not converged: {r:?}"),
     };
     let outcome = report::Outcome {
@@ -377,7 +387,8 @@ pub fn fit(a: &FitArgs) -> ExitCode {
         }
     }
     if let Some(path) = &a.output {
-        match write::fitted_text(&nl, &paths, &best.p) {
+        let (wpaths, wvalues) = written(&nl, &paths, &best.p, &a.set);
+        match write::fitted_text(&nl, &wpaths, &wvalues) {
             Ok(text) => {
                 if let Err(e) = std::fs::write(path, text) {
                     eprintln!("error: cannot write `{}`: {e}", path.display());
@@ -390,7 +401,12 @@ pub fn fit(a: &FitArgs) -> ExitCode {
             }
         }
     }
-    if let Some(path) = &a.plot {
+    if let (Some(path), true) = (&a.plot, best.values.is_empty()) {
+        eprintln!(
+            "the plot `{}` is not drawn: the fit was interrupted before its values were run on all the data",
+            path.display()
+        );
+    } else if let Some(path) = &a.plot {
         let nout = names.len();
         let panels: Vec<_> = target
             .signals
@@ -421,4 +437,27 @@ pub fn fit(a: &FitArgs) -> ExitCode {
         return ExitCode::from(EXIT_SOLVER);
     }
     code
+}
+
+/// What `-o` writes: the free parameters' values, and the `--set` values the fit ran with, so
+/// that the file reproduces the fit (the run settings of the command line are the report's).
+fn written(
+    nl: &crate::netlist::Netlist,
+    paths: &[String],
+    values: &[f64],
+    set: &[String],
+) -> (Vec<String>, Vec<f64>) {
+    let (mut wpaths, mut wvalues) = (paths.to_vec(), values.to_vec());
+    for s in set {
+        if let Some((path, _)) = s.split_once('=') {
+            let path = path.trim().to_string();
+            if !wpaths.contains(&path) {
+                if let Ok(v) = nl.parameter_si(&path) {
+                    wpaths.push(path);
+                    wvalues.push(v);
+                }
+            }
+        }
+    }
+    (wpaths, wvalues)
 }

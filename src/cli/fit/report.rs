@@ -26,15 +26,22 @@ pub(super) struct Statistics {
     pub(super) unidentifiable: Vec<String>,
 }
 
-/// The statistics for the Jacobian `j` (rows: residuals) with cost `cost`.
-pub(super) fn statistics(j: &DMatrix<f64>, cost: f64, frees: &[Free]) -> Statistics {
+/// The statistics for the Jacobian `j` (rows: residuals) at the values `p` with cost `cost`.
+pub(super) fn statistics(j: &DMatrix<f64>, cost: f64, frees: &[Free], p: &[f64]) -> Statistics {
     let (m, n) = j.shape();
     let norms: Vec<f64> = (0..n).map(|k| j.column(k).norm()).collect();
-    let biggest = norms.iter().copied().fold(0.0, f64::max);
+    // Whether a parameter has an effect is judged on its relative sensitivity |p|·‖∂r/∂p‖, which
+    // does not depend on its unit (a bulk modulus in Pa beside a leakage in m³/(s·Pa) differ by
+    // 1e20 in ‖∂r/∂p‖ alone).
+    let relative: Vec<f64> = (0..n).map(|k| norms[k] * frees[k].magnitude(p[k])).collect();
+    let biggest = relative.iter().copied().fold(0.0, f64::max);
     let mut unidentifiable = Vec::new();
+    if m < n {
+        unidentifiable.push(format!("{m} residuals cannot determine {n} parameters"));
+    }
     let mut scaled = j.clone();
     for k in 0..n {
-        if norms[k] <= 1e-12 * biggest || norms[k] == 0.0 {
+        if relative[k] <= 1e-12 * biggest || norms[k] == 0.0 {
             unidentifiable.push(format!("`{}`: the fitted signals do not depend on it", frees[k].path));
             scaled.column_mut(k).fill(0.0);
         } else {
@@ -61,7 +68,7 @@ pub(super) fn statistics(j: &DMatrix<f64>, cost: f64, frees: &[Free]) -> Statist
         }
     }
     // Parameters in a flat direction: their standard error is unbounded.
-    let mut flat = vec![false; n];
+    let mut flat = vec![m < n; n];
     for (&k, &s) in order.iter().zip(&singular) {
         if s > 1e-6 * smax && s > 0.0 {
             let v = vt.row(k).transpose();

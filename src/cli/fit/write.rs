@@ -24,8 +24,9 @@ pub(super) fn fitted_text(nl: &Netlist, paths: &[String], values: &[f64]) -> Res
         let named = original.get(at.clone()).is_some_and(|s| s.trim_matches('"') == comp);
         if !named {
             return Err(format!(
-                "`{comp}` is declared in a sub-model's file, not in `{}`: -o writes only the model's own file; \
-                 set the value there (it is in the report)",
+                "`{comp}` is a component of a sub-model, declared in another file than `{}`: -o writes only \
+                 this file; fit without -o and set the fitted value (it is in the report) through the \
+                 `Submodel` parameter that forwards it, or in the sub-model's file",
                 nl.source.name
             ));
         }

@@ -16,8 +16,8 @@
 //! ```
 //!
 //! of such evaluations at the same `(t, y, ẏ)`. Within one mode the residual is a smooth
-//! (mostly polynomial or rational) function of the parameters, so with `h` about 1e-4 of the
-//! value the truncation error, O(h⁴), and the rounding error, O(ε/h), are both about 1e-12 of
+//! (mostly polynomial or rational) function of the parameters, so with `h` 1e-4 to 1e-3 of the
+//! value (`kirchhoff fit` takes 1e-3) the truncation error, O(h⁴), and the rounding error, O(ε/h), are both about 1e-12 of
 //! the derivative. This is the only difference quotient: the derivatives with respect to the
 //! unknowns are exact (dual numbers), and the sensitivities themselves are integrated, not
 //! differenced (IDAS's own default for `F_p` would be a second-order difference).
@@ -125,7 +125,7 @@ pub struct Parameter {
     pub name: String,
     /// Its value in the main model [SI].
     pub value: f64,
-    /// The difference step `h` [SI], about 1e-4 of the value.
+    /// The difference step `h` [SI], 1e-4 to 1e-3 of the value (`kirchhoff fit` takes 1e-3).
     pub step: f64,
     /// The model compiled at `value − 2h`, `value − h`, `value + h`, `value + 2h`.
     pub perturbed: [Dae; 4],
