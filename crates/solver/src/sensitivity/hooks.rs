@@ -365,7 +365,15 @@ impl Run<'_> {
         } else {
             self.ida.sens_dky(tk, 0, &mut s).map_err(|e| self.fail(e))?;
         }
-        {
+        // Without algebraic unknowns left to IDAS and outputs that read no derivative (the
+        // EHA), the interpolated states' sensitivities are consistent as they are and ṡ is
+        // not needed: the consistency solve (two Jacobian passes, the residual's difference in
+        // every parameter, an LU) is skipped, as the rows' projection is.
+        let needs = {
+            let dae = &self.ida.problem().dae;
+            dae.differential.iter().any(|d| !d) || dae.outputs_need_derivatives()
+        };
+        if needs {
             let proj = st.projection.as_mut().ok_or_else(|| sens_error(tk, "no projection"))?;
             consistent(self.ida.problem_mut(), proj, tk, &row.y, &row.yp, &mut s, &mut sp)?;
         }
