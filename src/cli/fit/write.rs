@@ -13,6 +13,9 @@ use crate::netlist::Netlist;
 /// The model's text with `values[k]` (SI) written for `paths[k]` (`component.parameter`).
 pub(super) fn fitted_text(nl: &Netlist, paths: &[String], values: &[f64]) -> Result<String, String> {
     let mut text = nl.source.text.to_string();
+    // How far the edits so far moved the text after them (each edit is after its component's
+    // name, so a name's place moves by the edits before it).
+    let mut edits: Vec<(usize, isize)> = Vec::new();
     for (path, &v) in paths.iter().zip(values) {
         let (comp, param) =
             path.rsplit_once('.').ok_or_else(|| format!("`{path}` is not component.parameter"))?;
@@ -30,10 +33,19 @@ pub(super) fn fitted_text(nl: &Netlist, paths: &[String], values: &[f64]) -> Res
                 nl.source.name
             ));
         }
-        // Earlier edits moved the text after them: find the name again from its old place.
-        let start =
-            locate(&text, comp, at.start).ok_or_else(|| format!("cannot find `{comp}` in the text"))?;
+        // Earlier edits moved the text after them: the name's old place, shifted by the edits
+        // before it, is where the name is now.
+        let shift: isize = edits.iter().filter(|(at_old, _)| *at_old < at.start).map(|e| e.1).sum();
+        let here = at.start.saturating_add_signed(shift);
+        let quoted = format!("\"{comp}\"");
+        let start = if text.get(here..).is_some_and(|t| t.starts_with(&quoted)) {
+            here + quoted.len()
+        } else {
+            locate(&text, comp, here).ok_or_else(|| format!("cannot find `{comp}` in the text"))?
+        };
+        let before = text.len() as isize;
         text = set_value(&text, start, param, v).map_err(|m| format!("`{path}`: {m}"))?;
+        edits.push((at.start, text.len() as isize - before));
     }
     Ok(text)
 }

@@ -278,6 +278,14 @@ impl Run<'_> {
 
     /// `dτ/dp_k` of the event before a restart: by the surface that triggered it, else by the
     /// first time event of the instant, else 0 (module documentation).
+    ///
+    /// Two rare cases are approximations, known and left: a restart where a time event and a
+    /// surface switch at the same step end takes the surface's `dτ/dp` and not the time event's
+    /// (they coincide only by accident, and then the two rules give the same time); and a
+    /// restart that re-examines the sides of surfaces after a switch (`verify_switches`) applies
+    /// the crossing rule at a point where the surface is not exactly zero. The interpolated
+    /// `s`, `ṡ` in the numerator are IDAS's, not made consistent first (their algebraic part),
+    /// and `ÿ` is 0 when IDAS's order is 1.
     fn event_time_sensitivity(&mut self, b: &Before, fired: &[usize]) -> Result<Vec<f64>, Fail> {
         let t = b.t;
         let p = self.ida.problem_mut();
