@@ -103,6 +103,30 @@ fn rc_resistance_from_the_closed_form() {
     let nl = kirchhoff::load(&fitted).unwrap();
     assert!(rel(nl.parameter_si("r.r").unwrap(), got) < 1e-11);
 
+    // The same data under another tool's column name, matched with --map.
+    let renamed = dir.join("renamed.csv");
+    let text = std::fs::read_to_string(&data).unwrap().replacen("v [mV]", "Vc [mV]", 1);
+    std::fs::write(&renamed, text).unwrap();
+    let rep_map = dir.join("map.json");
+    ok(&[
+        "fit",
+        "models/rc.ron",
+        "--data",
+        s(&renamed),
+        "--free",
+        "r.r=100..1e4 Ohm",
+        "--map",
+        "v=Vc",
+        "--rtol",
+        "1e-10",
+        "--atol",
+        "1e-12",
+        "-q",
+        "--report",
+        s(&rep_map),
+    ]);
+    assert!(rel(param(&report(&rep_map), "r.r"), r) < 1e-6);
+
     // R and C: only RC is determined.
     let rep2 = dir.join("fit2.json");
     let out = ok(&[
@@ -280,6 +304,9 @@ fn bad_input_is_refused() {
         (vec!["--free", "kp.k", "--signals", "zz"], 2, "not an output"),
         (vec!["--free", "kp.k", "--weight", "x=-1"], 2, "positive"),
         (vec!["--free", "kp.k", "--from", "1.5", "--to", "1.2"], 2, "empty time window"),
+        (vec!["--free", "kp.k", "--map", "nope=x"], 2, "not an output"),
+        (vec!["--free", "kp.k", "--map", "x"], 2, "expected OUTPUT=COLUMN"),
+        (vec!["--free", "kp.k", "--map", "x=nope"], 1, "no column `nope`"),
     ];
     for (extra, code, msg) in cases {
         let mut args = vec!["fit", "models/eha.ron", "--data", s(&data)];

@@ -48,6 +48,8 @@ pub(super) struct Target {
 pub(super) struct Request<'a> {
     pub(super) data: &'a Path,
     pub(super) signals: Option<&'a [String]>,
+    /// `OUTPUT=COLUMN`: a model output matched with a data column of another name.
+    pub(super) map: &'a [String],
     pub(super) weights: &'a [String],
     pub(super) from: Option<f64>,
     pub(super) to: Option<f64>,
@@ -111,9 +113,35 @@ pub(super) fn target(
              give --from/--to, or --stop"
         )));
     }
+    // Each output's data column: its own name, or the one `--map` gives.
+    let mut column: Vec<(String, String)> = Vec::new();
+    for m in req.map {
+        let (o, c) = m
+            .split_once('=')
+            .map(|(o, c)| (o.trim().to_string(), c.trim().to_string()))
+            .filter(|(o, c)| !o.is_empty() && !c.is_empty())
+            .ok_or_else(|| usage(format!("`--map {m}`: expected OUTPUT=COLUMN (e.g. `x=position`)")))?;
+        if !names.contains(&o) {
+            return Err(usage(format!(
+                "`--map {m}`: `{o}` is not an output of the model (its outputs: {})",
+                names.join(", ")
+            )));
+        }
+        if data.get(&c).is_none() {
+            return Err((
+                Fault::Data,
+                format!("`--map {m}`: `{file}` has no column `{c}` (it has {})", data.names().join(", ")),
+            ));
+        }
+        if column.iter().any(|(x, _)| *x == o) {
+            return Err(usage(format!("--map maps `{o}` twice")));
+        }
+        column.push((o, c));
+    }
+    let column_of = |o: &str| column.iter().find(|(x, _)| x == o).map_or(o.to_string(), |(_, c)| c.clone());
     let chosen: Vec<String> = match req.signals {
         Some(s) => s.to_vec(),
-        None => names.iter().filter(|n| data.get(n).is_some()).cloned().collect(),
+        None => names.iter().filter(|n| data.get(&column_of(n)).is_some()).cloned().collect(),
     };
     if chosen.is_empty() {
         return Err(usage(format!(
@@ -131,8 +159,15 @@ pub(super) fn target(
         let output = names.iter().position(|n| n == name).ok_or_else(|| {
             usage(format!("`{name}` is not an output of the model (its outputs: {})", names.join(", ")))
         })?;
-        let sig = data.get(name).ok_or_else(|| {
-            (Fault::Data, format!("`{file}` has no column `{name}` (it has {})", data.names().join(", ")))
+        let col = column_of(name);
+        let sig = data.get(&col).ok_or_else(|| {
+            (
+                Fault::Data,
+                format!(
+                    "`{file}` has no column `{col}` (it has {}); --map {name}=COLUMN names another",
+                    data.names().join(", ")
+                ),
+            )
         })?;
         let unit = known(&units[output]);
         if !unit.is_empty() && !sig.unit.is_empty() && !same_unit(&sig.unit, &unit) {

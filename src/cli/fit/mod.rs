@@ -61,6 +61,10 @@ pub struct FitArgs {
     /// The signals to match, comma-separated [default: every model output the data has].
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     pub signals: Option<Vec<String>>,
+    /// A model output matched with a data column of another name: `OUTPUT=COLUMN`
+    /// (`--map x=position`). Repeat for more.
+    #[arg(long = "map", value_name = "OUTPUT=COLUMN")]
+    pub map: Vec<String>,
     /// A signal's weight, `NAME=W`: its residuals are W·(model − data) [default: one over its
     /// range in the data].
     #[arg(long = "weight", value_name = "NAME=W")]
@@ -149,6 +153,7 @@ pub fn fit(a: &FitArgs) -> ExitCode {
     let req = data::Request {
         data: &a.data,
         signals: a.signals.as_deref(),
+        map: &a.map,
         weights: &a.weight,
         from: a.from,
         to: a.to,
