@@ -75,7 +75,8 @@ pub struct FitArgs {
     /// Match the data up to this time [s].
     #[arg(long, value_name = "T1")]
     pub to: Option<f64>,
-    /// Write the model file with the fitted values in it (comments and layout kept).
+    /// Write the model file with the fitted values (and the `--set` values) in it, in the file's
+    /// units, comments and layout kept.
     #[arg(short, long, value_name = "FITTED.ron")]
     pub output: Option<PathBuf>,
     /// Write the report as JSON.
@@ -91,7 +92,8 @@ pub struct FitArgs {
     /// How much of the data the fit matches at first: a growing horizon, or all of it.
     #[arg(long, value_enum, default_value = "grow")]
     pub horizon: Horizon,
-    /// At most this many runs per parameter (plus one) before the fit gives up.
+    /// The optimiser's budget per stage: at most N·(parameters + 1) evaluations before it gives
+    /// up (the runs of a finite-difference Jacobian are not counted).
     #[arg(long, default_value_t = 100, value_name = "N")]
     pub patience: usize,
     /// Set a parameter (not fitted): `component.parameter=value`.
