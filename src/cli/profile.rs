@@ -75,7 +75,16 @@ fn limiters(o: &mut String, s: &solver::Summary, p: &Profile) {
         );
     }
     let never: Vec<String> = p.limiters.iter().filter(|l| l.steps == 0).map(named).collect();
-    if !never.is_empty() {
+    // A large model's list would be thousands of names (the JSON has them all).
+    const SHOWN: usize = 12;
+    if never.len() > SHOWN {
+        let _ = writeln!(
+            o,
+            "    never: {}, and {} more (all in --profile-json)",
+            never[..SHOWN].join(", "),
+            never.len() - SHOWN
+        );
+    } else if !never.is_empty() {
         let _ = writeln!(o, "    never: {}", never.join(", "));
     }
 }
