@@ -157,48 +157,30 @@ fn rc_resistance_from_the_closed_form() {
     assert!(rel(rc, r * c) < 1e-6, "RC = {rc}");
 }
 
-/// The case: the EHA simulated with the bulk modulus 8e8 Pa and Kp 6500 V/m, both
-/// recovered to 1e-6 from the file's values (6.5e8 Pa, 7400 V/m), fitting x and P1. The data
-/// and the fit run at rtol 1e-10: the recovery cannot be better than the runs' own error.
+/// `model` simulated with the bulk modulus 8e8 Pa and Kp 6500 V/m at rtol 1e-10, then fitted
+/// for both from the file's values (6.5e8 Pa, 7400 V/m) on x and P1 at the same tolerance (the
+/// recovery cannot be better than the runs' own error): the report.
+fn fit_known_values(name: &str, model: &str) -> serde_json::Value {
+    let dir = scratch(name);
+    let data = dir.join("data.csv");
+    let tol = ["--rtol", "1e-10", "--atol", "1e-12"];
+    let mut sim = vec!["simulate", model, "--set", "cylinder.bulk_modulus=8e8", "--set", "kp.k=6500", "-q"];
+    sim.extend(tol);
+    sim.extend(["-o", s(&data)]);
+    ok(&sim);
+    let rep = dir.join("fit.json");
+    let mut fit = vec!["fit", model, "--data", s(&data), "--free", "cylinder.bulk_modulus", "--free", "kp.k"];
+    fit.extend(["--signals", "x,P1"]);
+    fit.extend(tol);
+    fit.extend(["--report", s(&rep)]);
+    ok(&fit);
+    report(&rep)
+}
+
+/// The case: the EHA's bulk modulus and gain both recovered to 1e-6.
 #[test]
 fn eha_bulk_modulus_and_gain_recovered() {
-    let dir = scratch("eha");
-    let data = dir.join("data.csv");
-    ok(&[
-        "simulate",
-        "models/eha.ron",
-        "--set",
-        "cylinder.bulk_modulus=8e8",
-        "--set",
-        "kp.k=6500",
-        "--rtol",
-        "1e-10",
-        "--atol",
-        "1e-12",
-        "-q",
-        "-o",
-        s(&data),
-    ]);
-    let rep = dir.join("fit.json");
-    ok(&[
-        "fit",
-        "models/eha.ron",
-        "--data",
-        s(&data),
-        "--free",
-        "cylinder.bulk_modulus",
-        "--free",
-        "kp.k",
-        "--signals",
-        "x,P1",
-        "--rtol",
-        "1e-10",
-        "--atol",
-        "1e-12",
-        "--report",
-        s(&rep),
-    ]);
-    let j = report(&rep);
+    let j = fit_known_values("eha", "models/eha.ron");
     let (b, k) = (param(&j, "cylinder.bulk_modulus"), param(&j, "kp.k"));
     assert!(rel(b, 8e8) < 1e-6, "bulk modulus {b}");
     assert!(rel(k, 6500.0) < 1e-6, "Kp {k}");
@@ -209,43 +191,7 @@ fn eha_bulk_modulus_and_gain_recovered() {
 /// through the valve events and recovers the same two values.
 #[test]
 fn duty_cycle_fit_through_valve_events() {
-    let dir = scratch("duty");
-    let data = dir.join("data.csv");
-    ok(&[
-        "simulate",
-        "models/eha_duty.ron",
-        "--set",
-        "cylinder.bulk_modulus=8e8",
-        "--set",
-        "kp.k=6500",
-        "--rtol",
-        "1e-10",
-        "--atol",
-        "1e-12",
-        "-q",
-        "-o",
-        s(&data),
-    ]);
-    let rep = dir.join("fit.json");
-    ok(&[
-        "fit",
-        "models/eha_duty.ron",
-        "--data",
-        s(&data),
-        "--free",
-        "cylinder.bulk_modulus",
-        "--free",
-        "kp.k",
-        "--signals",
-        "x,P1",
-        "--rtol",
-        "1e-10",
-        "--atol",
-        "1e-12",
-        "--report",
-        s(&rep),
-    ]);
-    let j = report(&rep);
+    let j = fit_known_values("duty", "models/eha_duty.ron");
     let (b, k) = (param(&j, "cylinder.bulk_modulus"), param(&j, "kp.k"));
     assert!(rel(b, 8e8) < 1e-6, "bulk modulus {b}");
     assert!(rel(k, 6500.0) < 1e-6, "Kp {k}");

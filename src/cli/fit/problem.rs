@@ -9,7 +9,7 @@
 //! parameter, the baseline that Amesim and Simulink Design Optimization use).
 
 use std::cell::Cell;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use clap::ValueEnum;
@@ -294,11 +294,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
             Some(j) => j.clone(),
             None => match self.model.fd_jacobian(&e.p, &e.values) {
                 Ok(j) => j,
-                Err(Failed::Interrupted) => {
-                    self.interrupt_seen();
-                    return None;
-                }
-                Err(Failed::Model(_)) => return None,
+                // An interrupt is already in the flag, which `fit` reads after the optimiser.
+                Err(_) => return None,
             },
         };
         let slopes: Vec<f64> =
@@ -310,12 +307,5 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_, '_> {
         // `jacobian` takes `&self`: the count is kept in a cell.
         self.model.jacobians.set(self.model.jacobians.get() + 1);
         Some(j)
-    }
-}
-
-impl Problem<'_, '_> {
-    /// Notes an interrupt seen inside a `&self` call (the flag is what the run reads).
-    fn interrupt_seen(&self) {
-        self.model.interrupt.store(true, Ordering::Relaxed);
     }
 }
