@@ -231,6 +231,12 @@ fn print_summary(
             s.restarts_by_newton
         );
     }
+    if s.restarts_local > 0 {
+        println!(
+            "  {} restarts made consistent without IDACalcIC, in the independent subsystems the switch touched alone",
+            s.restarts_local
+        );
+    }
     if s.restarts_without_ic > 0 {
         println!(
             "  {} restarts kept IDA's values without IDACalcIC (the switch left the equations as well satisfied as before)",

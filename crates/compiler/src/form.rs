@@ -91,6 +91,32 @@ pub(crate) trait Form: Send {
         r: &mut [f64],
         costs: &mut crate::profile::ResidualCosts,
     );
+    /// The independent subsystems, when this form can evaluate one of them alone (the reduced
+    /// form); the methods below are called only then.
+    fn subsystems(&self) -> Option<&crate::subsystems::Subsystems> {
+        None
+    }
+    /// [`Form::residual`]'s rows of subsystem `s` alone, into their entries of `r`.
+    fn residual_of(&mut self, _full: &mut Full, _s: usize, _t: f64, _y: &[f64], _yp: &[f64], _r: &mut [f64]) {
+    }
+    /// Subsystem `s`'s block of the Jacobian of a consistent initialisation: `∂F/∂ẏ` in the
+    /// column of an unknown whose `rate` is set, `∂F/∂y` in the others: `set(row, col, value)`
+    /// in IDA's indices, its nonzero entries only.
+    #[allow(clippy::too_many_arguments)]
+    fn consistency_block(
+        &mut self,
+        _full: &mut Full,
+        _s: usize,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        _rate: &[bool],
+        _set: &mut dyn FnMut(usize, usize, f64),
+    ) {
+    }
+    /// [`Form::surfaces`] of subsystem `s` alone, into their entries of `g`.
+    fn surfaces_of(&mut self, _full: &mut Full, _s: usize, _t: f64, _y: &[f64], _yp: &[f64], _g: &mut [f64]) {
+    }
     /// Rows evaluated as dot products in one residual.
     fn affine_rows(&self) -> usize {
         0

@@ -23,6 +23,7 @@ mod reduce;
 mod reduced;
 mod signals;
 pub mod structure;
+pub mod subsystems;
 mod system;
 mod union_find;
 mod units;
@@ -32,6 +33,7 @@ pub use dae::{Dae, Origin, SlotRef, StructureStats};
 pub use full::Full;
 pub use outputs::{component_power, power_slots, variable_paths};
 pub use profile::{ResidualCosts, REPEAT};
+pub use subsystems::Subsystems;
 pub use system::System;
 
 /// A diagnostic of the compiler, in the netlist's file.

@@ -13,7 +13,9 @@ use kirchhoff_model::{Dual, DualV, Eval, Model, Scalar};
 use crate::dae::{CompiledComponent, NodeSum, SlotRef};
 use crate::form::{Form, Need};
 use crate::full::Full;
+use crate::reduce::Stretch;
 use crate::structure::Rows;
+use crate::subsystems::Subsystems;
 
 /// `f64` and [`Dual`] through one entry point.
 pub(crate) trait Num: Scalar + Default {
@@ -235,6 +237,12 @@ pub(crate) struct Reduced {
     pub(crate) all: Chain,
     pub(crate) surfaces: Chain,
     pub(crate) outputs: Chain,
+    /// The independent subsystems, and each one's stretch of the residual's and the surfaces'
+    /// chains and its surface components (see [`crate::subsystems`]).
+    pub(crate) subs: Subsystems,
+    pub(crate) all_stretches: Vec<Stretch>,
+    pub(crate) surface_stretches: Vec<Stretch>,
+    pub(crate) surface_comps_of: Vec<Vec<u32>>,
     /// Whether the outputs' chain reads derivatives.
     pub(crate) outputs_read_yp: bool,
     /// Rows dropped by merging states, each with the row of the state it follows (the two rows
@@ -360,27 +368,101 @@ impl Form for Reduced {
     /// others keep whatever the last evaluation left).
     fn surfaces(&mut self, full: &mut Full, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
         self.expand_f64(full, t, y, yp, Need::Surfaces);
+        surface_components(&self.surface_comps, full, &self.gathers, t, &mut self.wf, g);
+    }
+
+    fn subsystems(&self) -> Option<&Subsystems> {
+        Some(&self.subs)
+    }
+
+    fn residual_of(&mut self, full: &mut Full, s: usize, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
         let w = &mut self.wf;
-        for &ci in &self.surface_comps {
-            let c = &full.comps[ci as usize];
-            let off = self.gathers.of[ci as usize].off as usize;
-            let ns = c.slots.len();
-            for &k in &c.surface_slots {
-                if let SlotRef::Var { idx, sign } = c.slots[k as usize] {
-                    w.xs[off + k as usize] = w.z[idx as usize] * sign;
-                    w.dxs[off + k as usize] = w.zp[idx as usize] * sign;
+        for &i in self.subs.unknowns(s) {
+            let k = self.keep[i as usize] as usize;
+            w.z[k] = y[i as usize];
+            w.zp[k] = yp[i as usize];
+        }
+        let p = Parts {
+            comps: &full.comps,
+            gathers: &self.gathers,
+            lins: &self.lins,
+            sums: &full.node_sums,
+            modes: &full.modes,
+        };
+        run_stretch(&self.all, self.all_stretches[s], &p, t, w);
+        for &ri in self.subs.rows(s) {
+            r[ri as usize] = w.rf[self.kept_rows[ri as usize] as usize];
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn consistency_block(
+        &mut self,
+        full: &mut Full,
+        s: usize,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        rate: &[bool],
+        set: &mut dyn FnMut(usize, usize, f64),
+    ) {
+        let w = &mut self.wd;
+        let cols = self.subs.unknowns(s);
+        for &i in cols {
+            let k = self.keep[i as usize] as usize;
+            w.z[k] = DualV::cst(y[i as usize]);
+            w.zp[k] = DualV::cst(yp[i as usize]);
+        }
+        let p = Parts {
+            comps: &full.comps,
+            gathers: &self.gathers,
+            lins: &self.lins,
+            sums: &full.node_sums,
+            modes: &full.modes,
+        };
+        // A state's column is ∂F/∂ẏ, an algebraic unknown's ∂F/∂y: one lane per column.
+        for chunk in cols.chunks(DualV::LANES) {
+            for (lane, &c) in chunk.iter().enumerate() {
+                let k = self.keep[c as usize] as usize;
+                if rate[c as usize] {
+                    w.zp[k].d[lane] = 1.0;
+                } else {
+                    w.z[k].d[lane] = 1.0;
                 }
             }
-            let e = Eval::new(
-                t,
-                &w.xs[off..off + ns],
-                &w.dxs[off..off + ns],
-                &c.port_slot,
-                c.var_base,
-                &full.modes[c.mode0..c.mode0 + c.nmodes],
-            );
-            c.model.surfaces_f64(&e, &mut g[c.surf0..c.surf0 + c.nsurf]);
+            run_stretch(&self.all, self.all_stretches[s], &p, t, w);
+            for &ri in self.subs.rows(s) {
+                let v = &w.rf[self.kept_rows[ri as usize] as usize];
+                for (lane, &c) in chunk.iter().enumerate() {
+                    if v.d[lane] != 0.0 {
+                        set(ri as usize, c as usize, v.d[lane]);
+                    }
+                }
+            }
+            for &c in chunk {
+                let k = self.keep[c as usize] as usize;
+                w.z[k].d = [0.0; DualV::LANES];
+                w.zp[k].d = [0.0; DualV::LANES];
+            }
         }
+    }
+
+    fn surfaces_of(&mut self, full: &mut Full, s: usize, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
+        let w = &mut self.wf;
+        for &i in self.subs.unknowns(s) {
+            let k = self.keep[i as usize] as usize;
+            w.z[k] = y[i as usize];
+            w.zp[k] = yp[i as usize];
+        }
+        let p = Parts {
+            comps: &full.comps,
+            gathers: &self.gathers,
+            lins: &self.lins,
+            sums: &full.node_sums,
+            modes: &full.modes,
+        };
+        run_stretch(&self.surfaces, self.surface_stretches[s], &p, t, w);
+        surface_components(&self.surface_comps_of[s], full, &self.gathers, t, w, g);
     }
 
     /// One pass of the outputs' chain per [`DualV::LANES`] columns for `∂/∂y`, one for `∂/∂ẏ`.
@@ -479,6 +561,38 @@ impl Form for Reduced {
     }
 }
 
+/// Each surface component of `comps` on the slots its surfaces read, from the expanded values in
+/// `w` (the other slots keep whatever the last evaluation left), into its entries of `g`.
+fn surface_components(
+    comps: &[u32],
+    full: &Full,
+    gathers: &Gathers,
+    t: f64,
+    w: &mut Work<f64>,
+    g: &mut [f64],
+) {
+    for &ci in comps {
+        let c = &full.comps[ci as usize];
+        let off = gathers.of[ci as usize].off as usize;
+        let ns = c.slots.len();
+        for &k in &c.surface_slots {
+            if let SlotRef::Var { idx, sign } = c.slots[k as usize] {
+                w.xs[off + k as usize] = w.z[idx as usize] * sign;
+                w.dxs[off + k as usize] = w.zp[idx as usize] * sign;
+            }
+        }
+        let e = Eval::new(
+            t,
+            &w.xs[off..off + ns],
+            &w.dxs[off..off + ns],
+            &c.port_slot,
+            c.var_base,
+            &full.modes[c.mode0..c.mode0 + c.nmodes],
+        );
+        c.model.surfaces_f64(&e, &mut g[c.surf0..c.surf0 + c.nsurf]);
+    }
+}
+
 /// The model's parts a chain's operations read, fixed while the chain runs.
 pub(crate) struct Parts<'a> {
     pub(crate) comps: &'a [CompiledComponent],
@@ -507,6 +621,18 @@ fn run<S: Num>(
     let parts = Parts { comps, gathers, lins, sums, modes };
     for op in &ch.ops {
         apply(*op, &parts, t, w);
+    }
+}
+
+/// Runs one subsystem's stretch `st` of a compiled chain (its unknowns' kept entries already
+/// filled): what [`run`] computes for that subsystem, and nothing else.
+#[inline]
+fn run_stretch<S: Num>(ch: &Chain, st: Stretch, p: &Parts, t: f64, w: &mut Work<S>) {
+    for &(u, v) in &ch.init[st.init.0 as usize..st.init.1 as usize] {
+        w.z[u as usize] = S::cst(v);
+    }
+    for op in &ch.ops[st.ops.0 as usize..st.ops.1 as usize] {
+        apply(*op, p, t, w);
     }
 }
 

@@ -29,6 +29,7 @@ use kirchhoff_model::Direction;
 
 use crate::dae::{Csc, Dae, SlotRef};
 use crate::form::Need;
+use crate::subsystems::Subsystems;
 
 /// The model API (see the module documentation).
 pub trait System {
@@ -104,6 +105,28 @@ pub trait System {
     fn outputs_jacobian(&mut self, t: f64, y: &[f64], yp: &[f64], put: impl FnMut(usize, usize, f64, f64));
     /// The full system's row (the compiler's row, see [`Dae::origins`]) of IDA's row `row`.
     fn full_row(&self, row: usize) -> usize;
+    /// The model's independent subsystems (a fleet's machines), when one of them can be
+    /// evaluated alone ([`crate::subsystems`]); `None` for the full form, where the methods
+    /// below do nothing.
+    fn subsystems(&self) -> Option<&Subsystems>;
+    /// The residual's rows of subsystem `s` alone, into their entries of `r` (the others are
+    /// left as they are): what [`System::residual`] gives there, at a cost in that subsystem's
+    /// size only.
+    fn residual_of(&mut self, s: usize, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]);
+    /// Subsystem `s`'s block of the Jacobian of a consistent initialisation (the unknowns
+    /// IDACalcIC solves for): `∂F/∂ẏ` in a state's column, `∂F/∂y` in an algebraic unknown's,
+    /// exactly, as `set(row, col, value)` in IDA's indices (nonzero entries only).
+    fn consistency_block(
+        &mut self,
+        s: usize,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        set: impl FnMut(usize, usize, f64),
+    );
+    /// The surfaces of subsystem `s` alone, into their entries of `g` (the others are left as
+    /// they are).
+    fn surface_values_of(&mut self, s: usize, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]);
 }
 
 impl System for Dae {
@@ -226,6 +249,29 @@ impl System for Dae {
 
     fn full_row(&self, row: usize) -> usize {
         self.form.full_row(row)
+    }
+
+    fn subsystems(&self) -> Option<&Subsystems> {
+        self.form.subsystems()
+    }
+
+    fn residual_of(&mut self, s: usize, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        self.form.residual_of(&mut self.full, s, t, y, yp, r);
+    }
+
+    fn consistency_block(
+        &mut self,
+        s: usize,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        mut set: impl FnMut(usize, usize, f64),
+    ) {
+        self.form.consistency_block(&mut self.full, s, t, y, yp, &self.differential, &mut set);
+    }
+
+    fn surface_values_of(&mut self, s: usize, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
+        self.form.surfaces_of(&mut self.full, s, t, y, yp, g);
     }
 
     fn outputs_jacobian(

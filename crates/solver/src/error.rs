@@ -134,14 +134,25 @@ pub(crate) type Fail = (SolveError, Option<Stats>);
 impl Run<'_> {
     /// IDA's error `e` at the current time, with the counters so far and a hint.
     pub(crate) fn fail(&self, e: sundials_wrapper::Error) -> Fail {
-        let stats = self.ida.stats().ok().map(|s| add_stats(self.acc, s));
+        let stats = self.stats_so_far();
         let t = stats.map_or(self.summary.t_end, |s| s.current_time);
         (SolveError::Ida { t, source: e, hint: self.hint() }, stats)
     }
 
     /// The counters so far, if IDA can give them (for an error of the run's own).
     pub(crate) fn stats_so_far(&self) -> Option<Stats> {
-        self.ida.stats().ok().map(|st| add_stats(self.acc, st))
+        self.ida.stats().ok().map(|st| add_stats(self.acc, self.unaccounted(st)))
+    }
+
+    /// IDA's counters `st` less what `acc` has already taken: all of them, unless IDA has not
+    /// run since a restart re-initialised it, whose linear solver then still shows the counts
+    /// before it (they are reset only when IDA next runs).
+    pub(crate) fn unaccounted(&self, st: Stats) -> Stats {
+        if self.ida_ran {
+            st
+        } else {
+            Stats { jacobian_evals: 0, residual_evals_for_fd_jacobian: 0, ..st }
+        }
     }
 
     /// The mode of surface `s`'s component does not settle at `t`.

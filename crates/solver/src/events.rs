@@ -170,6 +170,8 @@ impl Run<'_> {
                 (what, dae.components()[dae.time_events[self.next_te].comp].name.clone())
             };
             self.sens_time_event(self.next_te);
+            let comp = self.ida.problem().dae.time_events[self.next_te].comp;
+            self.touch_component(comp);
             self.log(Event { t, component, event: what.to_string(), direction: 0 })?;
             self.next_te += 1;
             changed = true;

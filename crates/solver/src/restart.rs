@@ -1,6 +1,7 @@
 //! Consistent values and modes: at the start of the run and after every switch.
 
-use kirchhoff_compiler::System;
+use faer::linalg::solvers::Solve;
+use kirchhoff_compiler::{Subsystems, System};
 use kirchhoff_model::Direction;
 use sundials_wrapper::IcMode;
 
@@ -57,7 +58,10 @@ impl Run<'_> {
         Ok(())
     }
 
-    /// The loop's surfaces and the scan's history start again at `t`, IDA's current point.
+    /// The loop's surfaces and the scan's history start again at `t`, IDA's current point: the
+    /// history of every surface when the whole model was re-initialised, of the surfaces of
+    /// the subsystems the switches touched when only those changed (the others' curves go on
+    /// smoothly through `t`, and their history with them).
     pub(crate) fn restarted_at(&mut self, t: f64) {
         self.last_restart = t;
         if self.activity.is_some() {
@@ -65,7 +69,29 @@ impl Run<'_> {
             let _ = self.account_activity(t, true, true);
         }
         self.g_prev = self.surfaces_at_solution(t);
-        self.scan.seed(t, &self.g_prev);
+        match self.touched.take().filter(|x| x.t == t).and_then(|x| self.fresh_surfaces(x)) {
+            Some(fresh) => self.scan.restart_partial(t, &self.g_prev, &fresh),
+            None => self.scan.seed(t, &self.g_prev),
+        }
+    }
+
+    /// The surfaces of the subsystems an instant's switches touched (its own record, and every
+    /// component whose modes changed), when the model has more than one.
+    fn fresh_surfaces(&self, x: Touched) -> Option<Vec<usize>> {
+        let dae = &self.ida.problem().dae;
+        let subs = dae.subsystems().filter(|s| s.count > 1)?;
+        let mut labels = x.labels;
+        let modes = dae.modes();
+        for (ci, c) in dae.components().iter().enumerate() {
+            let m = c.mode0..c.mode0 + c.nmodes;
+            if c.nmodes > 0 && modes[m.clone()] != x.modes[m] {
+                labels.push(subs.of_component[ci]);
+            }
+        }
+        labels.retain(|&l| l != Subsystems::NONE);
+        labels.sort_unstable();
+        labels.dedup();
+        Some(labels.iter().flat_map(|&l| subs.surfaces(l as usize)).map(|&s| s as usize).collect())
     }
 
     /// Notes the residual at the point `(t, y, ẏ)` where switches are about to be made, in the
@@ -74,6 +100,26 @@ impl Run<'_> {
         self.sens_note_modes(t);
         if self.r_before.as_ref().is_none_or(|(tb, _)| *tb != t) {
             self.r_before = Some((t, self.residual_at(t, y, yp)));
+            let dae = &self.ida.problem().dae;
+            self.touched =
+                dae.subsystems().map(|_| Touched { t, labels: Vec::new(), modes: dae.modes().to_vec() });
+        }
+    }
+
+    /// Component `comp` changed at this instant other than by its modes (a time event of its
+    /// own): its subsystem is touched.
+    pub(crate) fn touch_component(&mut self, comp: usize) {
+        let Some(subs) = self.ida.problem().dae.subsystems() else { return };
+        if let Some(x) = self.touched.as_mut() {
+            x.labels.push(subs.of_component[comp]);
+        }
+    }
+
+    /// The rows whose residual `r` differs from `r0`: their subsystems are touched.
+    fn touch_rows(&mut self, r0: &[f64], r: &[f64]) {
+        let Some(subs) = self.ida.problem().dae.subsystems() else { return };
+        if let Some(x) = self.touched.as_mut() {
+            x.labels.extend((0..r.len()).filter(|&i| r[i] != r0[i]).map(|i| subs.of_row[i]));
         }
     }
 
@@ -115,19 +161,45 @@ impl Run<'_> {
         // on its interpolant), then the consistent values'.
         let mut r_ref = self.r_before.take().filter(|(tb, _)| *tb == t).map(|(_, r)| r);
         for _ in 0..=nsurf.max(1) {
-            let st = self.ida.stats().map_err(|e| self.fail(e))?;
-            self.acc = add_stats(self.acc, st);
+            // Only when IDA has run (stepped, or IDACalcIC) since it was last re-initialised do
+            // its counters hold work not yet added: IDAReInit resets IDA's own counters, but the
+            // linear solver's only when IDA next runs.
+            if self.ida_ran {
+                let st = self.ida.stats().map_err(|e| self.fail(e))?;
+                self.acc = add_stats(self.acc, st);
+            }
+            self.ida_ran = false;
             self.ida.reinit(t, &y, &yp).map_err(|e| self.fail(e))?;
             let r_now = r_ref.as_ref().map(|_| self.residual_at(t, &y, &yp));
-            if r_ref.as_deref().zip(r_now.as_deref()).is_some_and(|(r0, r)| still_consistent(r0, r)) {
-                // A switch of a signal or a mode that left every equation as well satisfied as
-                // before: IDA goes on from its values, as from those of a step (no IDACalcIC).
-                self.summary.restarts_without_ic += 1;
-            } else {
-                self.consistent_init(t + h, t)?;
-                y.copy_from_slice(self.ida.y());
-                yp.copy_from_slice(self.ida.yp());
-                r_ref = Some(self.residual_at(t, &y, &yp));
+            let local = match (r_ref.as_deref(), r_now.as_deref()) {
+                (Some(r0), Some(r)) if still_consistent(r0, r) => {
+                    // A switch of a signal or a mode that left every equation as well satisfied
+                    // as before: IDA goes on from its values, as from those of a step (no
+                    // IDACalcIC).
+                    self.summary.restarts_without_ic += 1;
+                    self.touch_rows(r0, r);
+                    Some(None)
+                }
+                // The equations it left unsatisfied belong to a few small independent
+                // subsystems (one machine of a fleet): their values alone are made consistent.
+                (Some(r0), Some(r)) => self.consistent_locally(t, &mut y, &mut yp, r0, r).map(Some),
+                _ => None,
+            };
+            match local {
+                Some(None) => {}
+                Some(Some(r_new)) => {
+                    self.summary.restarts_local += 1;
+                    self.ida.reinit(t, &y, &yp).map_err(|e| self.fail(e))?;
+                    r_ref = Some(r_new);
+                }
+                None => {
+                    self.ida_ran = true;
+                    self.consistent_init(t + h, t)?;
+                    self.touched = None; // IDACalcIC may move every algebraic unknown
+                    y.copy_from_slice(self.ida.y());
+                    yp.copy_from_slice(self.ida.yp());
+                    r_ref = Some(self.residual_at(t, &y, &yp));
+                }
             }
             self.ida.problem_mut().dae.surface_values(t, &y, &yp, &mut g_after);
             let mut sides = Vec::new();
@@ -196,6 +268,143 @@ impl Run<'_> {
     }
 }
 
+/// What the switches of one instant touched: the independent subsystems
+/// ([`kirchhoff_compiler::Subsystems`]) whose equations, modes or values changed, besides those
+/// whose modes differ from `modes`, the modes before the switches.
+pub(crate) struct Touched {
+    pub(crate) t: f64,
+    pub(crate) labels: Vec<u32>,
+    pub(crate) modes: Vec<i32>,
+}
+
+/// Largest independent subsystem made consistent on its own after a switch (its block of the
+/// equations is solved dense); a larger one goes to IDACalcIC with the rest of the model.
+const LOCAL_BLOCK: usize = 64;
+
+/// Newton iterations at most for one subsystem's consistent values.
+const LOCAL_ITERATIONS: usize = 8;
+
+impl Run<'_> {
+    /// After a switch at `t` whose new residual `r` leaves some rows less satisfied than `r0`,
+    /// the residual before it: the consistent values of the independent subsystems those rows
+    /// belong to, each alone — what IDACalcIC computes (the states fixed, their derivatives and
+    /// the algebraic unknowns solved from `F = 0`), by Newton's method on the subsystem's block
+    /// of the equations with the exact Jacobian, at a cost in that subsystem's size. The other
+    /// subsystems keep IDA's values, which are as consistent as they were. Returns the new
+    /// residual (`r` with those rows replaced), or `None`, with `y`, `ẏ` as they came, when the
+    /// model has no independent subsystems, one is larger than [`LOCAL_BLOCK`], or the iteration
+    /// does not converge: then IDACalcIC does it for the whole model.
+    fn consistent_locally(
+        &mut self,
+        t: f64,
+        y: &mut [f64],
+        yp: &mut [f64],
+        r0: &[f64],
+        r: &[f64],
+    ) -> Option<Vec<f64>> {
+        let dae = &mut self.ida.problem_mut().dae;
+        let subs = dae.subsystems()?;
+        let mut labels: Vec<u32> =
+            (0..r.len()).filter(|&i| !consistent_row(r0[i], r[i])).map(|i| subs.of_row[i]).collect();
+        labels.sort_unstable();
+        labels.dedup();
+        let mut blocks = Vec::with_capacity(labels.len());
+        for &l in &labels {
+            let (cols, rows) = (subs.unknowns(l as usize), subs.rows(l as usize));
+            if cols.is_empty() || cols.len() != rows.len() || cols.len() > LOCAL_BLOCK {
+                return None;
+            }
+            let rate: Vec<bool> = cols.iter().map(|&c| dae.differential[c as usize]).collect();
+            blocks.push((l as usize, cols.to_vec(), rows.to_vec(), rate));
+        }
+        let (y0, yp0) = (y.to_vec(), yp.to_vec());
+        let mut r_new = r.to_vec();
+        for (l, cols, rows, rate) in &blocks {
+            let block = Block { s: *l, cols, rows, rate };
+            if !block.newton(dae, t, y, yp, r0, &mut r_new) {
+                y.copy_from_slice(&y0);
+                yp.copy_from_slice(&yp0);
+                return None;
+            }
+        }
+        if let Some(x) = self.touched.as_mut() {
+            x.labels.extend_from_slice(&labels);
+        }
+        Some(r_new)
+    }
+}
+
+/// One independent subsystem's unknowns, rows and which unknowns are states (their derivative
+/// is solved for), in IDA's indices, ascending.
+struct Block<'a> {
+    s: usize,
+    cols: &'a [u32],
+    rows: &'a [u32],
+    rate: &'a [bool],
+}
+
+impl Block<'_> {
+    /// Newton's method on the block from `(y, ẏ)` until its rows are as satisfied as before the
+    /// switch (`|r_i| ≤ 2·|r0_i|`) or the iteration reaches rounding (the residual stops
+    /// halving, at 1e-8 of where it started or less); `r` holds the block's residual at the end.
+    #[allow(clippy::too_many_arguments)]
+    fn newton(
+        &self,
+        dae: &mut kirchhoff_compiler::Dae,
+        t: f64,
+        y: &mut [f64],
+        yp: &mut [f64],
+        r0: &[f64],
+        r: &mut [f64],
+    ) -> bool {
+        let m = self.cols.len();
+        let norm = |r: &[f64]| self.rows.iter().map(|&i| r[i as usize].abs()).fold(0.0f64, f64::max);
+        let first = norm(r);
+        let mut prev = f64::INFINITY;
+        for it in 0..LOCAL_ITERATIONS {
+            dae.residual_of(self.s, t, y, yp, r);
+            let now = norm(r);
+            if !now.is_finite() {
+                return false;
+            }
+            if self.rows.iter().all(|&i| consistent_row(r0[i as usize], r[i as usize])) {
+                return true;
+            }
+            if it > 0 && now > 0.5 * prev {
+                return now <= 1e-8 * first;
+            }
+            prev = now;
+            let mut a = faer::Mat::<f64>::zeros(m, m);
+            let (rows, cols) = (self.rows, self.cols);
+            let mut outside = false;
+            dae.consistency_block(self.s, t, y, yp, |i, j, v| {
+                match (rows.binary_search(&(i as u32)), cols.binary_search(&(j as u32))) {
+                    (Ok(a_i), Ok(a_j)) => a[(a_i, a_j)] += v,
+                    _ => outside = true,
+                }
+            });
+            if outside {
+                return false;
+            }
+            let mut b = faer::Mat::<f64>::from_fn(m, 1, |k, _| r[rows[k] as usize]);
+            a.partial_piv_lu().solve_in_place(b.as_mut());
+            if !(0..m).all(|k| b[(k, 0)].is_finite()) {
+                return false;
+            }
+            for (k, &c) in cols.iter().enumerate() {
+                let v = if self.rate[k] { &mut yp[c as usize] } else { &mut y[c as usize] };
+                *v -= b[(k, 0)];
+            }
+        }
+        false
+    }
+}
+
+/// Whether a row whose residual was `a` is still consistent at `b` (see [`still_consistent`]).
+fn consistent_row(a: f64, b: f64) -> bool {
+    b == a || b.abs() <= 2.0 * a.abs()
+}
+
 /// Whether values whose residual was `r0` (IDA's own solution, which its Newton iteration
 /// accepted, or consistent values) are still consistent with residual `r` after a switch: every
 /// equation is satisfied at least half as well as before (`|r_i| ≤ 2·|r0_i|`), so the
@@ -203,5 +412,5 @@ impl Run<'_> {
 /// derivative (a command step into a motor's voltage) or a force that jumps (an end stop engaging
 /// at speed) fails, and IDACalcIC computes the new consistent values.
 fn still_consistent(r0: &[f64], r: &[f64]) -> bool {
-    r0.iter().zip(r).all(|(&a, &b)| b == a || b.abs() <= 2.0 * a.abs())
+    r0.iter().zip(r).all(|(&a, &b)| consistent_row(a, b))
 }

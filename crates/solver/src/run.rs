@@ -96,6 +96,12 @@ pub(crate) struct Run<'a> {
     pub(crate) r_before: Option<(f64, Vec<f64>)>,
     /// A sensitivity run's state ([`crate::sensitivity`]); `None` in `simulate`.
     pub(crate) sens: Option<Box<crate::sensitivity::hooks::SensRun>>,
+    /// What the switches of the instant being restarted touched, when the model has independent
+    /// subsystems and it is known; `None` means all of it.
+    pub(crate) touched: Option<crate::restart::Touched>,
+    /// IDA has run (a step, IDACalcIC) since its last re-initialisation in a restart: its
+    /// counters hold work not yet added to `acc`.
+    pub(crate) ida_ran: bool,
 }
 
 /// A surface crossing located inside the last step: its time, the surfaces that crossed by then
@@ -134,6 +140,7 @@ pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
         interior_events: 0,
         flickers_ignored: 0,
         restarts_without_ic: 0,
+        restarts_local: 0,
         restarts_by_newton: 0,
         steps_scanned: 0,
         warnings: Vec::new(),
@@ -189,6 +196,7 @@ impl<'a> Run<'a> {
             Err(e) => return Err((e, summary)),
         };
         Run::attach(&mut ida, &opts);
+        let ida_subsystem_surfaces = ida.problem().dae.subsystems().map(|s| s.of_surface.clone());
         let start = opts.settings.start;
         let activity =
             opts.activity.then(|| crate::activity::Accounts::new(ida.problem().dae.components().len()));
@@ -211,7 +219,7 @@ impl<'a> Run<'a> {
             next_te,
             t: start,
             t_last: start,
-            scan: Scan::new(n, nsurf),
+            scan: Scan::new(n, nsurf, ida_subsystem_surfaces),
             g_prev: vec![0.0; nsurf],
             g_end: vec![0.0; nsurf],
             g_from: vec![0.0; nsurf],
@@ -220,6 +228,8 @@ impl<'a> Run<'a> {
             verify: (start, Vec::new()),
             r_before: None,
             sens: None,
+            touched: None,
+            ida_ran: true,
         })
     }
 }
@@ -249,6 +259,7 @@ impl Run<'_> {
             self.r_before = None;
             let target = if stop_there { self.next_target().min(t_to) } else { self.next_target() };
             self.ida.set_stop_time(target).map_err(|e| self.fail(e))?;
+            self.ida_ran = true;
             let step =
                 self.timed(Part::Ida, |r| r.ida.solve(target, Task::OneStep)).map_err(|e| self.fail(e))?;
             self.check_step()?;
@@ -286,7 +297,7 @@ impl Run<'_> {
         }
         let last = self.ida.stats().map_err(|e| self.fail(e))?;
         self.summary.profile = self.take_profile();
-        Ok(add_stats(self.acc, last))
+        Ok(add_stats(self.acc, self.unaccounted(last)))
     }
 
     /// The next time the integration must stop at: a time event or the stop time.

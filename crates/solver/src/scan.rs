@@ -50,13 +50,28 @@ pub(crate) struct Scan {
     g: Vec<Vec<f64>>,
     ts: Vec<f64>,
     gtmp: Vec<f64>,
+    /// Nodes pushed into the history since the run began, and for each surface the count at
+    /// which its own history began (its last restart): the last `pushed − since[s]` nodes (at
+    /// most all of them) lie on its current curve.
+    pushed: u64,
+    since: Vec<u64>,
+    /// The largest of `since`: no surface's history is younger.
+    latest: u64,
+    /// The start rates were computed at a node the last restart removed: compute them again.
+    rate_stale: bool,
+    /// Each surface's independent subsystem, when the model has them.
+    of_surface: Option<Vec<u32>>,
+    /// While set, [`Scan::find`] and its evaluations cover only these subsystems and surfaces.
+    only: Option<(Vec<u32>, Vec<usize>)>,
+    /// Steps whose new surfaces alone (those of a subsystem a restart touched) were scanned.
+    pub(crate) scanned_partly: usize,
 }
 
 impl Scan {
     const SAMPLES: usize = 8;
     const HISTORY: usize = 4;
 
-    pub(crate) fn new(n: usize, nsurf: usize) -> Self {
+    pub(crate) fn new(n: usize, nsurf: usize, of_surface: Option<Vec<u32>>) -> Self {
         Scan {
             hist_t: Vec::with_capacity(Self::HISTORY),
             hist_g: Vec::with_capacity(Self::HISTORY),
@@ -69,6 +84,13 @@ impl Scan {
             g: vec![vec![0.0; nsurf]; Self::SAMPLES + 1],
             ts: vec![0.0; Self::SAMPLES + 1],
             gtmp: vec![0.0; nsurf],
+            pushed: 0,
+            since: vec![0; nsurf],
+            latest: 0,
+            rate_stale: false,
+            of_surface,
+            only: None,
+            scanned_partly: 0,
         }
     }
 
@@ -76,6 +98,8 @@ impl Scan {
     pub(crate) fn reset(&mut self) {
         self.hist_t.clear();
         self.hist_g.clear();
+        self.since.fill(self.pushed);
+        self.latest = self.pushed;
     }
 
     /// Starts the history at a restart point.
@@ -83,6 +107,49 @@ impl Scan {
         self.reset();
         self.hist_t.push(t);
         self.hist_g.push(g.to_vec());
+        self.pushed += 1;
+    }
+
+    /// A restart at `t` that changed only some independent subsystems, whose surfaces are `fresh`:
+    /// the history goes on through the restart point (`g` there) for the others, whose curves
+    /// are those of before, and starts at `t` for `fresh`. A restart inside the last step
+    /// discards the history beyond `t`. When every surface is fresh, [`Scan::seed`].
+    pub(crate) fn restart_partial(&mut self, t: f64, g: &[f64], fresh: &[usize]) {
+        if fresh.len() == self.gtmp.len() || self.of_surface.is_none() {
+            return self.seed(t, g);
+        }
+        while self.hist_t.last().is_some_and(|&tl| tl > t) {
+            self.hist_t.pop();
+            self.hist_g.pop();
+            self.rate_stale = true;
+        }
+        if self.hist_t.last() == Some(&t) {
+            self.hist_g.last_mut().expect("a node at t").copy_from_slice(g);
+        } else {
+            let mut node = if self.hist_g.len() == Self::HISTORY {
+                self.hist_t.remove(0);
+                self.hist_g.remove(0)
+            } else {
+                vec![0.0; g.len()]
+            };
+            node.copy_from_slice(g);
+            self.hist_t.push(t);
+            self.hist_g.push(node);
+            self.pushed += 1;
+            // The rates saved at the last node are not this node's.
+            self.rate_stale = true;
+        }
+        for &s in fresh {
+            self.since[s] = self.pushed - 1;
+        }
+        if !fresh.is_empty() {
+            self.latest = self.pushed - 1;
+        }
+    }
+
+    /// How many of the history's last nodes lie on surface `s`'s current curve.
+    fn usable(&self, s: usize) -> usize {
+        ((self.pushed - self.since[s]) as usize).min(self.hist_t.len())
     }
 
     /// The first crossing in `(t_lo, t_hi]` of the surfaces `crossing`, whose signs at the ends
@@ -152,40 +219,51 @@ impl Scan {
         g.copy_from_slice(g_end);
         self.hist_t.push(t_hi);
         self.hist_g.push(g);
+        self.pushed += 1;
         self.screened += 1;
         let k = self.hist_t.len();
+        // Surfaces whose curve began too recently for a polynomial (a restart of their
+        // subsystem in the last two steps) are scanned on their own, unless the whole step is.
+        let young: Vec<usize> = if k < 3 || self.pushed - self.latest >= 3 {
+            Vec::new()
+        } else {
+            (0..g_end.len()).filter(|&s| self.usable(s) < 3).collect()
+        };
         let suspicious = k < 3 || {
             let ts = &self.hist_t;
-            // The rate at node `j` of the polynomial through all `k` nodes (Lagrange form):
-            // ṗ(t_j) = Σ_i g_i·L_i'(t_j), with weights computed once for all surfaces.
-            let weights = |j: usize| {
-                let mut w = [0.0f64; Self::HISTORY];
-                for (i, wi) in w.iter_mut().enumerate().take(k) {
-                    *wi = if i == j {
-                        (0..k).filter(|&m| m != j).map(|m| 1.0 / (ts[j] - ts[m])).sum::<f64>()
-                    } else {
-                        let mut c = 1.0 / (ts[i] - ts[j]);
-                        for m in (0..k).filter(|&m| m != i && m != j) {
-                            c *= (ts[j] - ts[m]) / (ts[i] - ts[m]);
-                        }
-                        c
-                    };
-                }
-                w
-            };
             // The start's rate is the one computed when it was the end of the previous step
             // (from the nodes up to it); right after the history has grown to three, from those.
-            let w_end = weights(k - 1);
-            if k == 3 {
-                rates(&weights(k - 2), &self.hist_g, &mut self.rate);
+            let w_end = weights(ts, k - 1);
+            if k == 3 || self.rate_stale {
+                rates(&weights(ts, k - 2), &self.hist_g, &mut self.rate);
+                self.rate_stale = false;
             }
             rates(&w_end, &self.hist_g, &mut self.rate_end);
+            if k == Self::HISTORY && self.pushed - self.latest < Self::HISTORY as u64 {
+                // Surfaces whose curve has three of the nodes: the polynomial through those.
+                let (w3_start, w3_end) = (weights(&ts[1..], 1), weights(&ts[1..], 2));
+                let three: Vec<usize> = (0..g_end.len()).filter(|&s| self.usable(s) == 3).collect();
+                for s in three {
+                    let rate = |w: &[f64; Self::HISTORY]| {
+                        let mut acc = -0.0;
+                        for (wi, g) in w.iter().zip(&self.hist_g[1..]) {
+                            acc += wi * g[s];
+                        }
+                        acc
+                    };
+                    self.rate[s] = rate(&w3_start);
+                    self.rate_end[s] = rate(&w3_end);
+                }
+            }
             let (g0, g1) = (&self.hist_g[k - 2], &self.hist_g[k - 1]);
             let mut any = false;
             for (s, (&r0, &r1)) in self.rate.iter().zip(&self.rate_end).enumerate() {
                 let (a, b) = (g0[s], g1[s]);
                 if any || a == 0.0 || b == 0.0 || (a > 0.0) != (b > 0.0) {
                     continue; // IDA itself reports sign changes at the step ends.
+                }
+                if young.binary_search(&s).is_ok() {
+                    continue; // scanned below
                 }
                 let side = a.signum();
                 let (da, db) = (r0 * h * side, r1 * h * side);
@@ -224,11 +302,22 @@ impl Scan {
             std::mem::swap(&mut self.rate, &mut self.rate_end);
             any
         };
-        if !suspicious {
+        if suspicious {
+            self.scanned += 1;
+            return self.find(ida, t_lo, t_hi);
+        }
+        if young.is_empty() {
             return Ok(None);
         }
-        self.scanned += 1;
-        self.find(ida, t_lo, t_hi)
+        let Some(of) = self.of_surface.as_ref() else { return self.find(ida, t_lo, t_hi) };
+        let mut labels: Vec<u32> = young.iter().map(|&s| of[s]).collect();
+        labels.sort_unstable();
+        labels.dedup();
+        self.scanned_partly += 1;
+        self.only = Some((labels, young));
+        let found = self.find(ida, t_lo, t_hi);
+        self.only = None;
+        found
     }
 
     /// Surfaces at time `t` on the interpolant, into `self.gtmp` (state into `self.y`, `self.yp`).
@@ -237,7 +326,15 @@ impl Scan {
         // current C·v̇): interpolate both.
         ida.dky(t, 0, &mut self.y)?;
         ida.dky(t, 1, &mut self.yp)?;
-        ida.problem_mut().dae.surface_values(t, &self.y, &self.yp, &mut self.gtmp);
+        let dae = &mut ida.problem_mut().dae;
+        match &self.only {
+            Some((labels, _)) => {
+                for &l in labels {
+                    dae.surface_values_of(l as usize, t, &self.y, &self.yp, &mut self.gtmp);
+                }
+            }
+            None => dae.surface_values(t, &self.y, &self.yp, &mut self.gtmp),
+        }
         Ok(())
     }
 
@@ -296,8 +393,12 @@ impl Scan {
             self.g[k].copy_from_slice(&self.gtmp);
         }
         let nsurf = self.gtmp.len();
+        let among: Vec<usize> = match &self.only {
+            Some((_, surfaces)) => surfaces.clone(),
+            None => (0..nsurf).collect(),
+        };
         let mut best: Option<(f64, f64, usize)> = None; // (a, b, surface): sign change in [a, b]
-        for s in 0..nsurf {
+        for s in among {
             let g0 = self.g[0][s];
             let gm = self.g[m][s];
             if g0 == 0.0 || (g0 > 0.0) != (gm > 0.0) || gm == 0.0 {
@@ -381,6 +482,25 @@ impl Scan {
             None
         })
     }
+}
+
+/// The weights of the rate at node `j` of the polynomial through the nodes `ts` (Lagrange form):
+/// ṗ(t_j) = Σ_i g_i·L_i'(t_j), computed once for all surfaces.
+fn weights(ts: &[f64], j: usize) -> [f64; Scan::HISTORY] {
+    let k = ts.len();
+    let mut w = [0.0f64; Scan::HISTORY];
+    for (i, wi) in w.iter_mut().enumerate().take(k) {
+        *wi = if i == j {
+            (0..k).filter(|&m| m != j).map(|m| 1.0 / (ts[j] - ts[m])).sum::<f64>()
+        } else {
+            let mut c = 1.0 / (ts[i] - ts[j]);
+            for m in (0..k).filter(|&m| m != i && m != j) {
+                c *= (ts[j] - ts[m]) / (ts[i] - ts[m]);
+            }
+            c
+        };
+    }
+    w
 }
 
 /// Every surface's rate from the weights `w` of the history's nodes: `out[s] = Σ_i w_i·g_i[s]`,

@@ -24,7 +24,6 @@ use sundials_wrapper::Stats;
 use crate::error::Fail;
 use crate::output::RowBuffers;
 use crate::run::{new_summary, Run};
-use crate::summary::add_stats;
 use crate::{Event, Failure, Options, Sink, SolveError, Summary};
 
 /// Takes no rows: a session's outputs are read on request.
@@ -105,7 +104,7 @@ impl Session {
 
     /// IDA's counters so far, over every restart.
     pub fn stats(&self) -> Stats {
-        self.run.ida.stats().map(|s| add_stats(self.run.acc, s)).unwrap_or(self.run.acc)
+        self.run.stats_so_far().unwrap_or(self.run.acc)
     }
 
     /// What the run did so far.

@@ -45,6 +45,12 @@ pub struct Summary {
     /// Restarts (passes of a re-initialisation) that kept IDA's values without `IDACalcIC`: the
     /// switch left the equations as well satisfied as IDA's own solution was.
     pub restarts_without_ic: usize,
+    /// Restarts (passes of a re-initialisation) whose switch left some equations inconsistent
+    /// and that were made consistent without `IDACalcIC`: the new derivatives and algebraic
+    /// values of the independent subsystems those equations belong to alone, by Newton's method
+    /// on their block of the equations (a command step into one machine of a fleet), the rest
+    /// kept as IDA had them.
+    pub restarts_local: usize,
     /// Re-initialisations whose `IDACalcIC` failed with and without its line search, made
     /// consistent by Newton's method with the exact Jacobian instead.
     pub restarts_by_newton: usize,

@@ -25,7 +25,9 @@ use crate::dae::{Csc, Dae, NodeSum, SlotRef};
 use crate::full::Full;
 use crate::reduced::{gathers, Lin, LinTable, Reduced, Work};
 use crate::structure::Rows;
+use crate::subsystems::Subsystems;
 use probe::Probe;
+pub(crate) use schedule::Stretch;
 use schedule::{localize, regroup, schedule, subsystems};
 
 /// Most reduced unknowns a substituted unknown may depend on (keeps the reduced Jacobian sparse).
@@ -128,22 +130,63 @@ pub(crate) fn reduce(dae: &mut Dae, rows: &Rows<(u32, bool, bool)>) {
         .any(|st| !matches!(st.src, Src::Offset { .. }) && rows[st.row as usize].iter().any(|&(_, _, d)| d));
     let ncomps = full.comps.len();
     let (gathers, slot_init) = gathers(&full.comps, rows);
-    let sub = subsystems(rows, &full.comps, &steps, n);
+    let (sub, count) = compact(&subsystems(rows, &full.comps, &steps, n));
     let chain = |steps: &[Step], kept: Option<(&[u32], &[Src])>| {
         let mut ch = schedule(steps, &lins, rows, n, ncomps, kept);
-        localize(&mut ch, &sub, &full.comps, &full.node_sums, rows);
-        ch
+        let stretches = localize(&mut ch, &sub, count, &full.comps, &full.node_sums, rows);
+        (ch, stretches)
     };
+    let (all, all_stretches) = chain(&steps, Some((&kept_rows, &src)));
+    let (surfaces, surface_stretches) = chain(&surface_steps, None);
+    let (outputs, _) = chain(&output_steps, None);
+    let of_component: Vec<u32> = full
+        .comps
+        .iter()
+        .map(|c| {
+            c.slots
+                .iter()
+                .find_map(|s| match *s {
+                    SlotRef::Var { idx, .. } => Some(sub[idx as usize]),
+                    SlotRef::Const(_) => None,
+                })
+                .unwrap_or(Subsystems::NONE)
+        })
+        .collect();
+    let row_label = |j: u32| rows[j as usize].first().map_or(Subsystems::NONE, |t| sub[t.0 as usize]);
+    let mut of_surface = vec![Subsystems::NONE; dae.surfaces.len()];
+    for (ci, c) in full.comps.iter().enumerate() {
+        of_surface[c.surf0..c.surf0 + c.nsurf].fill(of_component[ci]);
+    }
+    let subs = Subsystems::new(
+        count,
+        keep.iter().map(|&k| sub[k as usize]).collect(),
+        kept_rows.iter().map(|&j| row_label(j)).collect(),
+        of_surface,
+        of_component,
+    );
+    let surface_comps: Vec<u32> = (0..ncomps as u32).filter(|&c| full.comps[c as usize].nsurf > 0).collect();
     let (max_slots, max_eq) = (full.max_slots, full.max_eq);
     let red = Reduced {
         nsub: steps.len(),
-        all: chain(&steps, Some((&kept_rows, &src))),
-        surfaces: chain(&surface_steps, None),
-        outputs: chain(&output_steps, None),
+        all,
+        surfaces,
+        outputs,
+        all_stretches,
+        surface_stretches,
+        surface_comps_of: {
+            let mut by = vec![Vec::new(); count];
+            for &c in &surface_comps {
+                if let Some(v) = by.get_mut(subs.of_component[c as usize] as usize) {
+                    v.push(c);
+                }
+            }
+            by
+        },
+        subs,
         outputs_read_yp,
         merged_rows,
         lins: LinTable::new(&lins),
-        surface_comps: (0..ncomps as u32).filter(|&c| full.comps[c as usize].nsurf > 0).collect(),
+        surface_comps,
         keep,
         red_of,
         kept_rows,
@@ -153,6 +196,24 @@ pub(crate) fn reduce(dae: &mut Dae, rows: &Rows<(u32, bool, bool)>) {
         gathers,
     };
     replace_description(dae, red, pattern);
+}
+
+/// The subsystems' labels made `0..count`, in the order of their first unknowns.
+fn compact(roots: &[u32]) -> (Vec<u32>, usize) {
+    let mut label = vec![u32::MAX; roots.len()];
+    let mut count = 0u32;
+    let out = roots
+        .iter()
+        .map(|&r| {
+            let l = &mut label[r as usize];
+            if *l == u32::MAX {
+                *l = count;
+                count += 1;
+            }
+            *l
+        })
+        .collect();
+    (out, count as usize)
 }
 
 /// Which component or node sum each row belongs to.

@@ -115,14 +115,19 @@ pub(super) fn subsystems(
 /// appear, keeping the order within each. Operations of different subsystems share no unknown
 /// and no row, so the results are the same to the last bit; what changes is that one pass
 /// through the chain works on one subsystem's memory at a time instead of sweeping the whole
-/// model several times (a fleet of 1000 EHAs).
+/// model several times (a fleet of 1000 EHAs). `sub` labels the unknowns `0..count`.
+///
+/// Returns each subsystem's stretch of the chain: its operations `ops[a..b]` and its initial
+/// values `init[c..d]` (sorted by subsystem here), `(a, b, c, d)` per label, so that one
+/// subsystem can be evaluated alone.
 pub(super) fn localize(
     ch: &mut Chain,
     sub: &[u32],
+    count: usize,
     comps: &[CompiledComponent],
     sums: &[NodeSum],
     rows: &Rows<(u32, bool, bool)>,
-) {
+) -> Vec<Stretch> {
     let unknown_of = |op: &Op| -> Option<u32> {
         match *op {
             Op::Eval(c) => comps[c as usize].slots.iter().find_map(|s| match *s {
@@ -138,20 +143,51 @@ pub(super) fn localize(
         }
     };
     let mut rank: rustc_hash::FxHashMap<u32, u32> = Default::default();
+    let mut label_of_rank: Vec<u32> = Vec::new();
     let mut last = 0u32;
     let mut keyed: Vec<(u32, Op)> = Vec::with_capacity(ch.ops.len());
     for op in ch.ops.drain(..) {
         // An operation that touches no unknown stays with the one before it.
         if let Some(u) = unknown_of(&op) {
             let next = rank.len() as u32;
-            last = *rank.entry(sub[u as usize]).or_insert(next);
+            last = *rank.entry(sub[u as usize]).or_insert_with(|| {
+                label_of_rank.push(sub[u as usize]);
+                next
+            });
         }
         keyed.push((last, op));
     }
     if rank.len() > 1 {
         keyed.sort_by_key(|&(k, _)| k); // stable
     }
+    let mut stretches = vec![Stretch::default(); count];
+    for (i, &(k, _)) in keyed.iter().enumerate() {
+        if let Some(&l) = label_of_rank.get(k as usize) {
+            let st = &mut stretches[l as usize];
+            if st.ops.1 == 0 {
+                st.ops.0 = i as u32;
+            }
+            st.ops.1 = i as u32 + 1;
+        }
+    }
     ch.ops = keyed.into_iter().map(|(_, op)| op).collect();
+    ch.init.sort_by_key(|&(u, _)| sub[u as usize]); // stable
+    for (i, &(u, _)) in ch.init.iter().enumerate() {
+        let st = &mut stretches[sub[u as usize] as usize];
+        if st.init.1 == 0 {
+            st.init.0 = i as u32;
+        }
+        st.init.1 = i as u32 + 1;
+    }
+    stretches
+}
+
+/// One subsystem's part of a chain: its operations and its initial values, as index ranges
+/// `[start, end)` (see [`localize`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Stretch {
+    pub(crate) ops: (u32, u32),
+    pub(crate) init: (u32, u32),
 }
 
 /// Reorders the substitution `steps` (a valid causal order) into another causal order that lets

@@ -158,6 +158,7 @@ impl Run<'_> {
         self.acc = crate::summary::add_stats(self.acc, st0);
         let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
         self.ida.reinit(t, &y, &yp).map_err(ida_err)?;
+        self.ida_ran = false;
         self.ida.sens_reinit(&s, &sp).map_err(ida_err)?;
         st.s_now = s;
         st.sp_now = sp;
