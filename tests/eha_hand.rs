@@ -122,3 +122,31 @@ fn fleet_netlist_and_hand_written_fleet_agree() {
         assert!(*hand.run.x.last().unwrap() > 5e-3);
     }
 }
+
+/// The fleet of `benches/fleet.rs` at its own tolerances (rtol 1e-6, atol 1e-8, KLU), command
+/// steps spread over 0.1–0.11 s, against the hand-written fleet, which re-initialises IDA at each
+/// command step with the consistent ẏ it computes in closed form (no IDACalcIC): Kirchhoff makes
+/// each command step consistent in its own machine alone, so it takes no more steps and
+/// evaluates no more Jacobians than the hand-written program (issue 17's "steps and Jacobian
+/// evaluations per restart no more than the C's"; IDACalcIC on the whole model cost two
+/// Jacobians more per restart), with the same trajectory to the tolerance.
+#[test]
+fn fleet_restarts_cost_no_more_than_the_hand_written_fleets() {
+    let (n, stop, rtol, atol) = (5, 0.3, 1e-6, 1e-8);
+    let hand = eha_hand::fleet::simulate_fleet(eha_hand::Eha::nominal(), n, true, stop, 1e-3, rtol, atol);
+    assert_eq!(hand.restarts, n);
+    let nl = kirchhoff::parse("fleet.ron", &fleet::eha_fleet_steps(n, stop, "klu", true)).unwrap();
+    let opts = kirchhoff::solver::Options::new(nl.simulation.clone());
+    let (m, s) = kirchhoff::run_netlist(&nl, &opts).unwrap();
+    assert_eq!(s.restarts_local, n, "each command step made consistent in its own machine");
+    eprintln!(
+        "fleet of {n}: Kirchhoff {} steps, {} Jacobians; hand-written {} steps, {} Jacobians",
+        s.stats.steps, s.stats.jacobian_evals, hand.run.steps, hand.run.jacobian_evals
+    );
+    assert!(s.stats.steps as i64 <= hand.run.steps, "steps");
+    assert!(s.stats.jacobian_evals as i64 <= hand.run.jacobian_evals, "Jacobian evaluations");
+    let x = m.column("x").unwrap();
+    let dx = x.iter().zip(&hand.run.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    // The single EHA at rtol 1e-6 is within 2.4e-8 m of its rtol-1e-10 reference (tests/eha.rs).
+    assert!(dx < 1e-7, "copy 0's max |Δx| = {dx:e} m");
+}

@@ -131,6 +131,7 @@ pub(crate) fn reduce(dae: &mut Dae, rows: &Rows<(u32, bool, bool)>) {
     let ncomps = full.comps.len();
     let (gathers, slot_init) = gathers(&full.comps, rows);
     let (sub, count) = compact(&subsystems(rows, &full.comps, &steps, n));
+
     let chain = |steps: &[Step], kept: Option<(&[u32], &[Src])>| {
         let mut ch = schedule(steps, &lins, rows, n, ncomps, kept);
         let stretches = localize(&mut ch, &sub, count, &full.comps, &full.node_sums, rows);
