@@ -143,8 +143,8 @@ fn fleet_restarts_cost_no_more_than_the_hand_written_fleets() {
         "fleet of {n}: Kirchhoff {} steps, {} Jacobians; hand-written {} steps, {} Jacobians",
         s.stats.steps, s.stats.jacobian_evals, hand.run.steps, hand.run.jacobian_evals
     );
-    assert!(s.stats.steps as i64 <= hand.run.steps, "steps");
-    assert!(s.stats.jacobian_evals as i64 <= hand.run.jacobian_evals, "Jacobian evaluations");
+    assert!(s.stats.steps <= hand.run.steps, "steps");
+    assert!(s.stats.jacobian_evals <= hand.run.jacobian_evals, "Jacobian evaluations");
     let x = m.column("x").unwrap();
     let dx = x.iter().zip(&hand.run.x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     // The single EHA at rtol 1e-6 is within 2.4e-8 m of its rtol-1e-10 reference (tests/eha.rs).
