@@ -78,13 +78,14 @@ fn main() {
             let solve = t1.elapsed().as_secs_f64();
             let st = &s.stats;
             println!(
-                "fleet N={n} {ls}: {unknowns} unknowns, compile {:.3} s, solve {:.3} s; {} steps, {} residual and {} Jacobian evaluations, {} steps scanned; {:.2} µs per step",
+                "fleet N={n} {ls}: {unknowns} unknowns, compile {:.3} s, solve {:.3} s; {} steps, {} residual and {} Jacobian evaluations, {} steps scanned ({} in part); {:.2} µs per step",
                 compiled,
                 solve,
                 st.steps,
                 st.residual_evals,
                 st.jacobian_evals,
                 s.steps_scanned,
+                s.steps_scanned_in_part,
                 solve / st.steps as f64 * 1e6
             );
         }

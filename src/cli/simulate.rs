@@ -217,8 +217,16 @@ fn print_summary(
         println!("  no events");
     } else {
         let list: Vec<String> = counts.iter().map(|(k, n)| format!("{k} ×{n}")).collect();
+        let in_part = if s.steps_scanned_in_part > 0 {
+            format!(
+                ", and {} more for the surfaces of the independent subsystems a restart had just touched",
+                s.steps_scanned_in_part
+            )
+        } else {
+            String::new()
+        };
         println!(
-            "  {} events ({} found inside a step by the interior scan, which examined {} of the steps): {}",
+            "  {} events ({} found inside a step by the interior scan, which examined {} of the steps{in_part}): {}",
             s.events.len(),
             s.interior_events,
             s.steps_scanned,

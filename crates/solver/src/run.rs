@@ -143,6 +143,7 @@ pub(crate) fn new_summary(n: usize, ls: LinearSolver, start: f64) -> Summary {
         restarts_local: 0,
         restarts_by_newton: 0,
         steps_scanned: 0,
+        steps_scanned_in_part: 0,
         warnings: Vec::new(),
         activity: Vec::new(),
         final_state: None,
@@ -292,6 +293,7 @@ impl Run<'_> {
             modes: p.dae.modes().to_vec(),
         });
         self.summary.steps_scanned = self.scan.scanned;
+        self.summary.steps_scanned_in_part = self.scan.scanned_partly;
         if let Some(a) = self.activity.take() {
             self.summary.activity = a.into_activity(self.ida.problem().dae.components());
         }

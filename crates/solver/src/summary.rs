@@ -56,6 +56,9 @@ pub struct Summary {
     pub restarts_by_newton: usize,
     /// Steps whose cubic screen sent them to the full interior scan.
     pub steps_scanned: usize,
+    /// Steps scanned for the surfaces of the independent subsystems a restart had just touched
+    /// only (their history starts again there; the others' goes on).
+    pub steps_scanned_in_part: usize,
     /// Warnings (a negative pressure that the run allows), in order.
     pub warnings: Vec<String>,
     /// Each component's activity when asked for ([`crate::Options::activity`]), in the
