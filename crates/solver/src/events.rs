@@ -161,7 +161,12 @@ impl Run<'_> {
         let mut changed = !end_fired.is_empty();
         if self.next_te < self.time_events.len() && self.time_events[self.next_te] <= t {
             let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
-            self.note_residual_before(t, &y, &yp);
+            let due = self.time_events[self.next_te..].iter().take_while(|&&te| te <= t).count();
+            let comps: Vec<usize> = {
+                let dae = &self.ida.problem().dae;
+                (self.next_te..self.next_te + due).map(|k| dae.time_events[k].comp).collect()
+            };
+            self.note_residual_before(t, &y, &yp, &comps);
         }
         while self.next_te < self.time_events.len() && self.time_events[self.next_te] <= t {
             let (what, component) = {

@@ -94,16 +94,44 @@ impl Run<'_> {
         Some(labels.iter().flat_map(|&l| subs.surfaces(l as usize)).map(|&s| s as usize).collect())
     }
 
-    /// Notes the residual at the point `(t, y, ẏ)` where switches are about to be made, in the
-    /// modes before them, unless it is noted for `t` already (an earlier switch of this instant).
-    pub(crate) fn note_residual_before(&mut self, t: f64, y: &[f64], yp: &[f64]) {
+    /// Notes the residual at the point `(t, y, ẏ)` where switches of the components `comps` are
+    /// about to be made, in the modes before them, unless it is noted for `t` already (an
+    /// earlier switch of this instant). In a model of several independent subsystems only the
+    /// rows of the subsystems those components belong to are computed (the others cannot
+    /// change), and the instant's record of what it touched grows by them.
+    pub(crate) fn note_residual_before(&mut self, t: f64, y: &[f64], yp: &[f64], comps: &[usize]) {
         self.sens_note_modes(t);
-        if self.r_before.as_ref().is_none_or(|(tb, _)| *tb != t) {
-            self.r_before = Some((t, self.residual_at(t, y, yp)));
-            let dae = &self.ida.problem().dae;
-            self.touched =
-                dae.subsystems().map(|_| Touched { t, labels: Vec::new(), modes: dae.modes().to_vec() });
+        let fresh = self.r_before.as_ref().is_none_or(|(tb, _)| *tb != t);
+        let dae = &mut self.ida.problem_mut().dae;
+        let Some(subs) = dae.subsystems().filter(|s| s.count > 1) else {
+            if fresh {
+                self.r_before = Some((t, self.residual_at(t, y, yp)));
+                self.touched = None;
+            }
+            return;
+        };
+        let mut labels: Vec<u32> =
+            comps.iter().map(|&c| subs.of_component[c]).filter(|&l| l != Subsystems::NONE).collect();
+        labels.sort_unstable();
+        labels.dedup();
+        if fresh {
+            self.r_before = Some((t, vec![0.0; dae.n]));
+            self.touched = Some(Touched { t, labels: Vec::new(), modes: dae.modes().to_vec() });
         }
+        // A record of this instant that covers every row already needs nothing more.
+        let (Some((_, r)), Some(x)) = (self.r_before.as_mut(), self.touched.as_mut()) else { return };
+        for l in labels {
+            if !x.labels.contains(&l) {
+                dae.residual_of(l as usize, t, y, yp, r);
+                x.labels.push(l);
+            }
+        }
+    }
+
+    /// The components of the surfaces `surfaces`.
+    pub(crate) fn components_of(&self, surfaces: impl IntoIterator<Item = usize>) -> Vec<usize> {
+        let dae = &self.ida.problem().dae;
+        surfaces.into_iter().map(|s| dae.surfaces[s].comp).collect()
     }
 
     /// Component `comp` changed at this instant other than by its modes (a time event of its
@@ -112,14 +140,6 @@ impl Run<'_> {
         let Some(subs) = self.ida.problem().dae.subsystems() else { return };
         if let Some(x) = self.touched.as_mut() {
             x.labels.push(subs.of_component[comp]);
-        }
-    }
-
-    /// The rows whose residual `r` differs from `r0`: their subsystems are touched.
-    fn touch_rows(&mut self, r0: &[f64], r: &[f64]) {
-        let Some(subs) = self.ida.problem().dae.subsystems() else { return };
-        if let Some(x) = self.touched.as_mut() {
-            x.labels.extend((0..r.len()).filter(|&i| r[i] != r0[i]).map(|i| subs.of_row[i]));
         }
     }
 
@@ -160,6 +180,11 @@ impl Run<'_> {
         // The residual the values had before this pass's switches: IDA's own (at a step's end or
         // on its interpolant), then the consistent values'.
         let mut r_ref = self.r_before.take().filter(|(tb, _)| *tb == t).map(|(_, r)| r);
+        // In a model of independent subsystems, the ones the instant's switches touched (their
+        // rows of `r_ref` are the ones computed): the others' equations, values and modes are
+        // as they were, so their residual and their surfaces' sides cannot have changed.
+        let mut within: Option<Vec<u32>> =
+            self.touched.as_ref().filter(|x| x.t == t && r_ref.is_some()).map(|x| x.labels.clone());
         for _ in 0..=nsurf.max(1) {
             // Only when IDA has run (stepped, or IDACalcIC) since it was last re-initialised do
             // its counters hold work not yet added: IDAReInit resets IDA's own counters, but the
@@ -170,14 +195,24 @@ impl Run<'_> {
             }
             self.ida_ran = false;
             self.ida.reinit(t, &y, &yp).map_err(|e| self.fail(e))?;
-            let r_now = r_ref.as_ref().map(|_| self.residual_at(t, &y, &yp));
+            let r_now = match (&r_ref, &within) {
+                (Some(r0), Some(labels)) => {
+                    let mut r = r0.clone();
+                    let dae = &mut self.ida.problem_mut().dae;
+                    for &l in labels {
+                        dae.residual_of(l as usize, t, &y, &yp, &mut r);
+                    }
+                    Some(r)
+                }
+                (Some(_), None) => Some(self.residual_at(t, &y, &yp)),
+                (None, _) => None,
+            };
             let local = match (r_ref.as_deref(), r_now.as_deref()) {
                 (Some(r0), Some(r)) if still_consistent(r0, r) => {
                     // A switch of a signal or a mode that left every equation as well satisfied
                     // as before: IDA goes on from its values, as from those of a step (no
                     // IDACalcIC).
                     self.summary.restarts_without_ic += 1;
-                    self.touch_rows(r0, r);
                     Some(None)
                 }
                 // The equations it left unsatisfied belong to a few small independent
@@ -195,15 +230,35 @@ impl Run<'_> {
                 None => {
                     self.ida_ran = true;
                     self.consistent_init(t + h, t)?;
-                    self.touched = None; // IDACalcIC may move every algebraic unknown
+                    // IDACalcIC may move every algebraic unknown: every part is touched.
+                    self.touched = None;
+                    within = None;
                     y.copy_from_slice(self.ida.y());
                     yp.copy_from_slice(self.ida.yp());
                     r_ref = Some(self.residual_at(t, &y, &yp));
                 }
             }
-            self.ida.problem_mut().dae.surface_values(t, &y, &yp, &mut g_after);
+            let offered: Vec<usize> = {
+                let dae = &mut self.ida.problem_mut().dae;
+                match (&within, dae.subsystems().cloned()) {
+                    (Some(labels), Some(subs)) => {
+                        let mut offered = Vec::new();
+                        for &l in labels {
+                            dae.surface_values_of(l as usize, t, &y, &yp, &mut g_after);
+                            offered.extend(subs.surfaces(l as usize).iter().map(|&s| s as usize));
+                        }
+                        offered.sort_unstable();
+                        offered
+                    }
+                    _ => {
+                        dae.surface_values(t, &y, &yp, &mut g_after);
+                        (0..nsurf).collect()
+                    }
+                }
+            };
             let mut sides = Vec::new();
-            for (s, &g) in g_after.iter().enumerate() {
+            for s in offered {
+                let g = g_after[s];
                 if skip.contains(&s) || !self.follows_sides(s) {
                     continue;
                 }

@@ -471,7 +471,8 @@ impl Run<'_> {
             Err((SolveError::NotFinite { .. }, _)) if at_limit => {}
             r => r?,
         }
-        self.note_residual_before(tc, &y, &yp);
+        let comps = self.components_of(fired.iter().map(|&(s, _)| s));
+        self.note_residual_before(tc, &y, &yp, &comps);
         let mut switched = Vec::new();
         for (s, dir) in fired {
             let mut recent = std::mem::take(&mut self.recent[s]);
@@ -515,7 +516,8 @@ impl Run<'_> {
         let mut again = Vec::new();
         let pending: Vec<usize> = pending.into_iter().filter(|&s| self.follows_sides(s)).collect();
         if !pending.is_empty() {
-            self.note_residual_before(step.t, &y, &yp);
+            let comps = self.components_of(pending.iter().copied());
+            self.note_residual_before(step.t, &y, &yp, &comps);
         }
         for s in pending {
             let dir = match self.g_prev[s] {
