@@ -193,3 +193,54 @@ fn a_subsystem_evaluated_alone_is_its_part_of_the_whole() {
         }
     }
 }
+
+/// Two independent loops, each an algebraic loop through a product (y = u − ½·y², left to IDA as
+/// an algebraic unknown: the product is not explicit in y) feeding an integrator through a cube
+/// (ẋ = y³), with steps of u at different times: each step is made consistent in its own loop
+/// alone — the algebraic y by Newton's method on the quadratic, the derivative of x with it —
+/// and the results are the closed forms y = √(1 + 2u) − 1, x = ∫ y³ dt.
+#[test]
+fn a_nonlinear_algebraic_loop_is_made_consistent_in_its_subsystem_alone() {
+    let text = r#"(
+        version: 1,
+        components: {
+            "ua": Step(after: 3, before: 1, time: "0.5 s"),
+            "sa": Sum(signs: [1, -0.5]), "pa": Product, "wa": Power(exponent: 3), "ia": Integrator(k: 1),
+            "ub": Step(after: 2, before: 1, time: "0.7 s"),
+            "sb": Sum(signs: [1, -0.5]), "pb": Product, "wb": Power(exponent: 3), "ib": Integrator(k: 1),
+        },
+        connections: [
+            ["ua.y", "sa.u1"], ["sa.y", "pa.u1", "pa.u2", "wa.u"], ["pa.y", "sa.u2"], ["wa.y", "ia.u"],
+            ["ub.y", "sb.u1"], ["sb.y", "pb.u1", "pb.u2", "wb.u"], ["pb.y", "sb.u2"], ["wb.y", "ib.u"],
+        ],
+        outputs: { "ya": "sa.y", "xa": "ia.y", "yb": "sb.y", "xb": "ib.y" },
+        simulation: (stop: 1, output_step: "10 ms", rtol: 1e-8, atol: 1e-10),
+    )"#;
+    let nl = kirchhoff::parse("loops.ron", text).unwrap_or_else(|d| panic!("{}", d.render()));
+    let dae = kirchhoff::compiler::compile(&nl).unwrap_or_else(|d| panic!("{}", d.render()));
+    assert_eq!((dae.stats.differential, dae.stats.algebraic), (2, 2), "y and x of each loop for IDA");
+    let (mem, s) = kirchhoff::run("loops.ron", text).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.restarts_local, 2, "each step made consistent in its own loop");
+    let y = |u: f64| (1.0 + 2.0 * u).sqrt() - 1.0;
+    let x = |t: f64, t_step: f64, u_after: f64| {
+        y(1.0).powi(3) * t.min(t_step) + y(u_after).powi(3) * (t - t_step).max(0.0)
+    };
+    let t = &mem.t;
+    for (name, exact) in [
+        ("ya", &(|t: f64| y(if t <= 0.5 { 1.0 } else { 3.0 })) as &dyn Fn(f64) -> f64),
+        ("yb", &|t: f64| y(if t <= 0.7 { 1.0 } else { 2.0 })),
+        ("xa", &|t: f64| x(t, 0.5, 3.0)),
+        ("xb", &|t: f64| x(t, 0.7, 2.0)),
+    ] {
+        let v = common::column(&mem, name);
+        // The row at a step time holds the values just before it; the rows after, the new loop's.
+        let err = t
+            .iter()
+            .zip(&v)
+            .filter(|(&t, _)| (t - 0.5).abs() > 1e-9 && (t - 0.7).abs() > 1e-9)
+            .map(|(&t, &v)| (v - exact(t)).abs());
+        let err = err.fold(0.0, f64::max);
+        eprintln!("{name}: max error {err:e}");
+        assert!(err < 1e-7, "{name}: max error {err:e}");
+    }
+}

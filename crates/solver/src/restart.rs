@@ -336,8 +336,9 @@ pub(crate) struct Touched {
 /// equations is solved dense); a larger one goes to IDACalcIC with the rest of the model.
 const LOCAL_BLOCK: usize = 64;
 
-/// Newton iterations at most for one subsystem's consistent values.
-const LOCAL_ITERATIONS: usize = 8;
+/// Newton iterations at most for one subsystem's consistent values (a linear block takes one and
+/// a second to confirm it; a nonlinear one, from the values before a jump, a few more).
+const LOCAL_ITERATIONS: usize = 12;
 
 impl Run<'_> {
     /// After a switch at `t` whose new residual `r` leaves some rows less satisfied than `r0`,
@@ -400,9 +401,11 @@ struct Block<'a> {
 
 impl Block<'_> {
     /// Newton's method on the block from `(y, ẏ)` until its rows are as satisfied as before the
-    /// switch (`|r_i| ≤ 2·|r0_i|`) or the iteration reaches rounding (the residual stops
-    /// halving, at 1e-8 of where it started or less); `r` holds the block's residual at the end.
-    #[allow(clippy::too_many_arguments)]
+    /// switch (`|r_i| ≤ 2·|r0_i|`) or the step reaches rounding (every unknown moved by at most
+    /// 1e-10 of itself, or of 1e-8 of the largest of its kind in the block when it is near zero);
+    /// `r` holds the block's residual at the end. A step that leaves the equations' domain (a
+    /// residual that is not finite), a singular block, or no convergence in
+    /// [`LOCAL_ITERATIONS`] steps fails.
     fn newton(
         &self,
         dae: &mut kirchhoff_compiler::Dae,
@@ -413,24 +416,17 @@ impl Block<'_> {
         r: &mut [f64],
     ) -> bool {
         let m = self.cols.len();
-        let norm = |r: &[f64]| self.rows.iter().map(|&i| r[i as usize].abs()).fold(0.0f64, f64::max);
-        let first = norm(r);
-        let mut prev = f64::INFINITY;
-        for it in 0..LOCAL_ITERATIONS {
+        let (rows, cols) = (self.rows, self.cols);
+        let mut converged = false;
+        for _ in 0..LOCAL_ITERATIONS {
             dae.residual_of(self.s, t, y, yp, r);
-            let now = norm(r);
-            if !now.is_finite() {
+            if !rows.iter().all(|&i| r[i as usize].is_finite()) {
                 return false;
             }
-            if self.rows.iter().all(|&i| consistent_row(r0[i as usize], r[i as usize])) {
+            if converged || rows.iter().all(|&i| consistent_row(r0[i as usize], r[i as usize])) {
                 return true;
             }
-            if it > 0 && now > 0.5 * prev {
-                return now <= 1e-8 * first;
-            }
-            prev = now;
             let mut a = faer::Mat::<f64>::zeros(m, m);
-            let (rows, cols) = (self.rows, self.cols);
             let mut outside = false;
             dae.consistency_block(self.s, t, y, yp, |i, j, v| {
                 match (rows.binary_search(&(i as u32)), cols.binary_search(&(j as u32))) {
@@ -446,10 +442,27 @@ impl Block<'_> {
             if !(0..m).all(|k| b[(k, 0)].is_finite()) {
                 return false;
             }
+            let value = |k: usize, y: &[f64], yp: &[f64]| {
+                let c = cols[k] as usize;
+                if self.rate[k] {
+                    yp[c]
+                } else {
+                    y[c]
+                }
+            };
+            let largest = |rate: bool, y: &[f64], yp: &[f64]| {
+                (0..m).filter(|&k| self.rate[k] == rate).map(|k| value(k, y, yp).abs()).fold(0.0f64, f64::max)
+            };
+            let scale = [largest(false, y, yp), largest(true, y, yp)];
+            let mut moved = 0.0f64;
             for (k, &c) in cols.iter().enumerate() {
                 let v = if self.rate[k] { &mut yp[c as usize] } else { &mut y[c as usize] };
+                let near = (1e-8 * scale[self.rate[k] as usize]).max(f64::MIN_POSITIVE);
+                moved = moved.max(b[(k, 0)].abs() / v.abs().max(near));
                 *v -= b[(k, 0)];
             }
+            // The residual at the last iterate is computed at the top of the next pass.
+            converged = moved <= 1e-10;
         }
         false
     }
