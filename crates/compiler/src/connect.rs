@@ -34,8 +34,10 @@ pub(crate) struct FlatSystem<'n> {
     pub(crate) n_node_eqs: usize,
     /// Component aliases (for the statistics).
     pub(crate) n_alias: usize,
-    /// The classes of raw slots.
-    pub(crate) cls: Classes,
+    /// For each raw slot held constant ([`SlotRef::Const`]), the raw slot whose constant it is
+    /// (a source's, a ground's); `u32::MAX` for the others. What the classes of raw slots are
+    /// still needed for after this stage, in a message: kept instead of them.
+    pub(crate) held_by: Vec<u32>,
     /// Each raw slot as an unknown with a sign, or a constant.
     pub(crate) slot_ref: Vec<SlotRef>,
     /// Name and unit of each unknown.
@@ -62,14 +64,15 @@ pub(crate) fn connect<'n>(netlist: &Netlist, mut inst: Instances<'n>) -> Result<
     let n_alias = component_aliases(netlist, &inst, &nodes, &mut cls)?;
     crate::signals::infer_signal_units(netlist, &mut inst, &nodes.nodes, &nodes.port_base, nodes.np)?;
     check_grounds(netlist, &inst, &nodes, &mut cls)?;
-    let (slot_ref, names, units) = unknowns(&inst, &mut cls);
+    let Unknowns { slot_ref, held_by, names, units } = unknowns(&inst, &mut cls);
+    drop(cls);
     Ok(FlatSystem {
         inst,
         nodes: nodes.nodes,
         node_sums_raw,
         n_node_eqs,
         n_alias,
-        cls,
+        held_by,
         slot_ref,
         names,
         units,
@@ -445,36 +448,54 @@ fn check_grounds(
     Ok(())
 }
 
-/// Classes → unknowns: every raw slot's [`SlotRef`], and the unknowns' names and units.
-fn unknowns(inst: &Instances, cls: &mut Classes) -> (Vec<SlotRef>, Vec<String>, Vec<&'static str>) {
+/// What [`unknowns`] gives (see [`FlatSystem`]).
+struct Unknowns {
+    slot_ref: Vec<SlotRef>,
+    held_by: Vec<u32>,
+    names: Vec<String>,
+    units: Vec<&'static str>,
+}
+
+/// Classes → unknowns: every raw slot's [`SlotRef`] (and the slot holding each constant one),
+/// and the unknowns' names and units.
+fn unknowns(inst: &Instances, cls: &mut Classes) -> Unknowns {
     let (decls, insts, nraw) = (&inst.decls, &inst.insts, inst.nraw);
     // Each unknown is the value of the first slot of its class (which slot is the union-find
     // root depends on the order of the unions, that is of the file): its name and its sign.
     let mut unknown_of_root: Vec<u32> = vec![u32::MAX; nraw];
     let mut first_sign: Vec<f64> = vec![1.0; nraw];
-    let mut names = Vec::new();
-    let mut units = Vec::new();
+    // The first slot of each unknown's class and its component, named once they are counted
+    // (so that the names and units take exactly the room they need).
+    let mut first: Vec<(u32, u32)> = Vec::new();
     let mut slot_ref = Vec::with_capacity(nraw);
+    let mut held_by = vec![u32::MAX; nraw];
     let mut ci = 0;
     for s in 0..nraw {
         while insts[ci].offset + insts[ci].nslots <= s {
             ci += 1;
         }
         let (r, sign) = cls.find(s);
-        let sr = if let Some((v, _)) = cls.constant[r] {
+        let sr = if let Some((v, w)) = cls.constant[r] {
+            held_by[s] = w as u32;
             SlotRef::Const(sign * v)
         } else {
             if unknown_of_root[r] == u32::MAX {
-                unknown_of_root[r] = names.len() as u32;
+                unknown_of_root[r] = first.len() as u32;
                 first_sign[r] = sign;
-                let k = s - insts[ci].offset;
-                names.push(slot_name(&decls[ci].name, &insts[ci], k));
-                units.push(slot_unit(&insts[ci], k));
+                first.push((ci as u32, (s - insts[ci].offset) as u32));
             }
             // value(s) = sign·value(root) and value(root) = first_sign·value(first slot).
             SlotRef::Var { idx: unknown_of_root[r], sign: sign * first_sign[r] }
         };
         slot_ref.push(sr);
     }
-    (slot_ref, names, units)
+    drop((unknown_of_root, first_sign));
+    let mut names = Vec::with_capacity(first.len());
+    let mut units = Vec::with_capacity(first.len());
+    for &(ci, k) in &first {
+        let (ci, k) = (ci as usize, k as usize);
+        names.push(slot_name(&decls[ci].name, &insts[ci], k));
+        units.push(slot_unit(&insts[ci], k));
+    }
+    Unknowns { slot_ref, held_by, names, units }
 }

@@ -88,7 +88,7 @@ pub struct CompiledComponent {
     /// The instance.
     pub model: Box<dyn Model>,
     /// Local slot → global.
-    pub slots: Vec<SlotRef>,
+    pub slots: Box<[SlotRef]>,
     /// First slot of each port.
     pub port_slot: Vec<u16>,
     /// Unit of each signal port by port index, inferred from the blocks' unit rules (`"1"` when
@@ -109,16 +109,19 @@ pub struct CompiledComponent {
     /// Number of surfaces.
     pub nsurf: usize,
     /// The unknowns the surfaces read (their values or derivatives), over all modes.
-    pub surface_reads: Vec<u32>,
+    pub surface_reads: Box<[u32]>,
     /// The local slots (of unknowns) the surfaces read.
-    pub surface_slots: Vec<u16>,
+    pub surface_slots: Box<[u16]>,
     /// Distinct unknowns this component's equations depend on.
-    pub touched: Vec<u32>,
-    /// For each touched unknown, the local slots that map to it and their signs.
-    pub seeds: Vec<Vec<(u16, f64)>>,
+    pub touched: Box<[u32]>,
+    /// The local slots that map to each touched unknown and their signs: `(ti, slot, sign)`,
+    /// grouped by the index `ti` into [`CompiledComponent::touched`] in increasing order, every
+    /// touched unknown with at least one entry (one allocation per component, not one per
+    /// touched unknown).
+    pub seeds: Box<[(u16, u16, f64)]>,
     /// For each touched unknown `ti` and equation `j`: position `ti * neq + j` holds the index in
     /// the sparse value array, or `u32::MAX` where structurally zero.
-    pub jac_pos: Vec<u32>,
+    pub jac_pos: Box<[u32]>,
 }
 
 impl CompiledComponent {

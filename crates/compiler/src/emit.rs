@@ -54,7 +54,7 @@ pub(crate) fn emit(
                 jp[t * c.neq + j] = pos_of(c.row0 + j, u as usize);
             }
         }
-        c.jac_pos = jp;
+        c.jac_pos = jp.into_boxed_slice();
     }
     for s in node_sums.iter_mut() {
         s.pos = s.terms.iter().map(|&(u, _)| pos_of(s.row, u as usize)).collect();

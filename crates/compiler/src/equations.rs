@@ -19,7 +19,7 @@ use crate::err;
 use crate::instantiate::{raw_slot_name, slot_unit, Inst, Instances};
 use crate::modes::decode_modes;
 use crate::structure::Rows;
-use crate::union_find::{same_value, Classes};
+use crate::union_find::same_value;
 
 /// The flat system written as equations, before their structure is checked.
 pub(crate) struct Equations<'n> {
@@ -68,20 +68,21 @@ struct Buffers {
 
 /// What the structural pattern of one component's equations and surfaces gives.
 struct CompPattern {
-    touched: Vec<u32>,
-    seeds: Vec<Vec<(u16, f64)>>,
-    surface_reads: Vec<u32>,
-    surface_slots: Vec<u16>,
+    touched: Box<[u32]>,
+    seeds: Box<[(u16, u16, f64)]>,
+    surface_reads: Box<[u32]>,
+    surface_slots: Box<[u16]>,
 }
 
 /// Writes the flat system's equations (see the module's contract).
 pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<Equations<'n>, Diagnostic> {
-    let FlatSystem { inst, nodes, node_sums_raw, n_node_eqs, n_alias, mut cls, slot_ref, names, units } =
+    let FlatSystem { inst, nodes, node_sums_raw, n_node_eqs, n_alias, held_by, slot_ref, names, units } =
         flat;
     let n = names.len();
-    let mut origins = Vec::new();
+    // A square system has as many rows as unknowns (a wrong one grows them as needed).
+    let mut origins = Vec::with_capacity(n);
     let mut comps = Vec::with_capacity(inst.insts.len());
-    let mut rows: Rows<(u32, bool, bool)> = Rows::new(); // (unknown, in y, in ẏ)
+    let mut rows: Rows<(u32, bool, bool)> = Rows::with_capacity(n); // (unknown, in y, in ẏ)
     let mut modes = Vec::new();
     let mut surfaces = Vec::new();
     let mut time_events = Vec::new();
@@ -89,8 +90,8 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
         Starts { y0: vec![0.0; n], fixed: vec![false; n], start_owner: vec![None; n], warnings: Vec::new() };
     let mut buf = Buffers::default();
     for (ci, i) in inst.insts.iter().enumerate() {
-        let slots = slot_ref[i.offset..i.offset + i.nslots].to_vec();
-        starts(netlist, &inst, &mut cls, &names, ci, &slots, &mut st)?;
+        let slots: Box<[SlotRef]> = slot_ref[i.offset..i.offset + i.nslots].into();
+        starts(netlist, &inst, &held_by, &names, ci, &slots, &mut st)?;
         let eqs = i.model.equations();
         let neq = eqs.len();
         let row0 = origins.len();
@@ -128,7 +129,7 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
             surface_slots: pat.surface_slots,
             touched: pat.touched,
             seeds: pat.seeds,
-            jac_pos: Vec::new(),
+            jac_pos: Box::default(),
         });
     }
     let node_sums = node_sums(&nodes, &node_sums_raw, &slot_ref, &mut origins, &mut rows);
@@ -166,7 +167,7 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
 fn starts(
     netlist: &Netlist,
     inst: &Instances,
-    cls: &mut Classes,
+    held_by: &[u32],
     names: &[String],
     ci: usize,
     slots: &[SlotRef],
@@ -181,9 +182,11 @@ fn starts(
             let written =
                 decls[ci].params.given_scalars().any(|g| same_value(g, value) || same_value(-g, value));
             if written && !same_value(c, value) {
-                let (r, _) = cls.find(i.offset + slot);
                 let named = |slot: usize| raw_slot_name(decls, &inst.insts, slot);
-                let by = cls.constant[r].map(|(_, w)| named(w)).unwrap_or_default();
+                let by = match held_by[i.offset + slot] {
+                    u32::MAX => String::new(),
+                    w => named(w as usize),
+                };
                 let (name, unit) = (named(i.offset + slot), slot_unit(i, slot));
                 let (value, c) = (short(value), short(c));
                 warnings.push(
@@ -272,26 +275,27 @@ fn pattern(
         }
     }
     let mut touched: Vec<u32> = Vec::new();
-    let mut seeds: Vec<Vec<(u16, f64)>> = Vec::new();
+    // (index into `touched`, slot, sign), in slot order, then grouped by the index (stable).
+    let mut seeds: Vec<(u16, u16, f64)> = Vec::new();
     for (k, s) in slots.iter().enumerate() {
         if let SlotRef::Var { idx, sign } = *s {
             let any = (0..neq).any(|j| (ymask[j] | ydmask[j]) >> k & 1 == 1);
             if !any {
                 continue;
             }
-            match touched.iter().position(|&u| u == idx) {
-                Some(t) => seeds[t].push((k as u16, sign)),
-                None => {
-                    touched.push(idx);
-                    seeds.push(vec![(k as u16, sign)]);
-                }
-            }
+            let t = touched.iter().position(|&u| u == idx).unwrap_or_else(|| {
+                touched.push(idx);
+                touched.len() - 1
+            });
+            seeds.push((t as u16, k as u16, sign));
         }
     }
+    seeds.sort_by_key(|&(t, _, _)| t);
     for j in 0..neq {
-        rows.push_row(touched.iter().enumerate().filter_map(|(t, &u)| {
-            let iny = seeds[t].iter().any(|&(k, _)| ymask[j] >> k & 1 == 1);
-            let inyd = seeds[t].iter().any(|&(k, _)| ydmask[j] >> k & 1 == 1);
+        rows.push_row(seeds.chunk_by(|a, b| a.0 == b.0).filter_map(|group| {
+            let u = touched[group[0].0 as usize];
+            let iny = group.iter().any(|&(_, k, _)| ymask[j] >> k & 1 == 1);
+            let inyd = group.iter().any(|&(_, k, _)| ydmask[j] >> k & 1 == 1);
             (iny || inyd).then_some((u, iny, inyd))
         }));
     }
@@ -321,7 +325,12 @@ fn pattern(
             }
         }
     }
-    CompPattern { touched, seeds, surface_reads, surface_slots }
+    CompPattern {
+        touched: touched.into_boxed_slice(),
+        seeds: seeds.into_boxed_slice(),
+        surface_reads: surface_reads.into_boxed_slice(),
+        surface_slots: surface_slots.into_boxed_slice(),
+    }
 }
 
 /// One row per node of three ports or more: the sum of its through unknowns.
@@ -332,7 +341,7 @@ fn node_sums(
     origins: &mut Vec<Origin>,
     rows: &mut Rows<(u32, bool, bool)>,
 ) -> Vec<NodeSum> {
-    let mut node_sums = Vec::new();
+    let mut node_sums = Vec::with_capacity(node_sums_raw.len());
     for (node, terms) in node_sums_raw {
         let row = origins.len();
         origins

@@ -81,8 +81,10 @@ impl Full {
                 dxd[k] = Dual::new(s.derivative(zp), 0.0);
             }
             let modes = &self.modes[c.mode0..c.mode0 + c.nmodes];
-            for (ti, (&u, seeds)) in c.touched.iter().zip(&c.seeds).enumerate() {
-                for &(k, sg) in seeds {
+            for seeds in c.seeds.chunk_by(|a, b| a.0 == b.0) {
+                let ti = seeds[0].0 as usize;
+                let u = c.touched[ti];
+                for &(_, k, sg) in seeds {
                     xd[k as usize].d = cy * sg;
                     dxd[k as usize].d = cyp * sg;
                 }
@@ -94,7 +96,7 @@ impl Full {
                         put(c.row0 + j, u as usize, pos, r.d);
                     }
                 }
-                for &(k, _) in seeds {
+                for &(_, k, _) in seeds {
                     xd[k as usize].d = 0.0;
                     dxd[k as usize].d = 0.0;
                 }

@@ -21,6 +21,12 @@ impl<T> Rows<T> {
     pub fn new() -> Self {
         Self::default()
     }
+    /// No rows, room for `rows` of them.
+    pub fn with_capacity(rows: usize) -> Self {
+        let mut ptr = Vec::with_capacity(rows + 1);
+        ptr.push(0);
+        Rows { ptr, data: Vec::new() }
+    }
     /// Appends a row.
     pub fn push_row(&mut self, row: impl IntoIterator<Item = T>) {
         self.data.extend(row);

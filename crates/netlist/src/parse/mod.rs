@@ -147,7 +147,7 @@ fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> (Netlist, Vec<
     let Outline { comp_keys, conn_strs, out_strs, .. } = outline;
     let span_at = |v: &[Span], i: usize| v.get(i).cloned().unwrap_or(0..0);
 
-    let mut components = Vec::new();
+    let mut components = Vec::with_capacity(raw.components.len());
     let mut subs = Vec::new();
     for (i, (name, parsed)) in raw.components.into_iter().enumerate() {
         let span = span_at(&comp_keys, i);
