@@ -64,6 +64,12 @@ struct Buffers {
     dx: Vec<Pattern>,
     r: Vec<Pattern>,
     modes: Vec<i32>,
+    /// The component's touched unknowns, seeds and surface reads while they are gathered (then
+    /// copied into boxed slices of their exact length).
+    touched: Vec<u32>,
+    seeds: Vec<(u16, u16, f64)>,
+    surface_reads: Vec<u32>,
+    surface_slots: Vec<u16>,
 }
 
 /// What the structural pattern of one component's equations and surfaces gives.
@@ -274,9 +280,11 @@ fn pattern(
             ydmask[j] |= r[j].yd;
         }
     }
-    let mut touched: Vec<u32> = Vec::new();
+    let touched = &mut buf.touched;
+    touched.clear();
     // (index into `touched`, slot, sign), in slot order, then grouped by the index (stable).
-    let mut seeds: Vec<(u16, u16, f64)> = Vec::new();
+    let seeds = &mut buf.seeds;
+    seeds.clear();
     for (k, s) in slots.iter().enumerate() {
         if let SlotRef::Var { idx, sign } = *s {
             let any = (0..neq).any(|j| (ymask[j] | ydmask[j]) >> k & 1 == 1);
@@ -301,8 +309,10 @@ fn pattern(
     }
     // The unknowns the surfaces read, over every mode combination (the substitution computes
     // only those before evaluating the surfaces).
-    let mut surface_reads: Vec<u32> = Vec::new();
-    let mut surface_slots: Vec<u16> = Vec::new();
+    let surface_reads = &mut buf.surface_reads;
+    surface_reads.clear();
+    let surface_slots = &mut buf.surface_slots;
+    surface_slots.clear();
     if nsurf > 0 {
         let mut g = vec![Pattern::default(); nsurf];
         let mut smask = 0u64;
@@ -326,10 +336,10 @@ fn pattern(
         }
     }
     CompPattern {
-        touched: touched.into_boxed_slice(),
-        seeds: seeds.into_boxed_slice(),
-        surface_reads: surface_reads.into_boxed_slice(),
-        surface_slots: surface_slots.into_boxed_slice(),
+        touched: touched[..].into(),
+        seeds: seeds[..].into(),
+        surface_reads: surface_reads[..].into(),
+        surface_slots: surface_slots[..].into(),
     }
 }
 

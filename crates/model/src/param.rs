@@ -217,6 +217,20 @@ impl Params {
             Value::List(l) => panic!("parameter `{name}` is a list of {} values", l.len()),
         }
     }
+    /// [`Params::get`] for a parameter expected at index `i` of the specs (looked for by name
+    /// when it is not there): one comparison instead of a search, for components built from
+    /// their specs in order.
+    pub fn get_at(&self, i: usize, name: &str) -> f64 {
+        let i = match self.specs.get(i) {
+            // The same literal is usually the same address: no string comparison then.
+            Some(s) if std::ptr::eq(s.name, name) || s.name == name => i,
+            _ => self.index(name),
+        };
+        match &self.values[i] {
+            Value::Scalar(v) => *v,
+            Value::List(l) => panic!("parameter `{name}` is a list of {} values", l.len()),
+        }
+    }
     /// List parameter `name` (SI).
     pub fn list(&self, name: &str) -> &[f64] {
         match &self.values[self.index(name)] {
@@ -317,7 +331,14 @@ macro_rules! parameters {
             ];
             /// The component from its resolved parameters.
             pub fn from_params(p: &$crate::Params) -> Self {
-                $name { $($field: p.get(stringify!($field)),)* }
+                // The fields are the specs in order: each is looked for at its own index first.
+                let mut k = 0;
+                let mut next = |name: &str| {
+                    let v = p.get_at(k, name);
+                    k += 1;
+                    v
+                };
+                $name { $($field: next(stringify!($field)),)* }
             }
         }
     };
