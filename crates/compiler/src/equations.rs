@@ -16,7 +16,7 @@ use kirchhoff_netlist::{ComponentDecl, Diagnostic, Netlist};
 use crate::connect::FlatSystem;
 use crate::dae::{CompiledComponent, NodeSum, Origin, SlotRef, SurfaceInfo, TimeEvent};
 use crate::err;
-use crate::instantiate::{raw_slot_name, slot_unit, Inst, Instances};
+use crate::instantiate::{layout_slot_name, layout_slot_unit, Inst, Instances, Layout};
 use crate::modes::decode_modes;
 use crate::structure::Rows;
 use crate::union_find::same_value;
@@ -52,7 +52,19 @@ struct Starts {
     y0: Vec<f64>,
     fixed: Vec<bool>,
     start_owner: Vec<Option<usize>>,
-    warnings: Vec<Diagnostic>,
+    /// The `kirchhoff::unused_start` warnings, worded once every component is compiled (the
+    /// instances' ports are dropped as the components are: a warning may name any slot).
+    unused: Vec<UnusedStart>,
+}
+
+/// An initial value of component `ci`'s local slot `slot` that the raw slot `held_by` holds at
+/// `c` instead.
+struct UnusedStart {
+    ci: usize,
+    slot: usize,
+    held_by: u32,
+    value: f64,
+    c: f64,
 }
 
 /// Per-component work buffers of the structural analysis.
@@ -82,7 +94,7 @@ struct CompPattern {
 
 /// Writes the flat system's equations (see the module's contract).
 pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<Equations<'n>, Diagnostic> {
-    let FlatSystem { inst, nodes, node_sums_raw, n_node_eqs, n_alias, held_by, slot_ref, names, units } =
+    let FlatSystem { mut inst, nodes, node_sums_raw, n_node_eqs, n_alias, held_by, slot_ref, names, units } =
         flat;
     let n = names.len();
     // A square system has as many rows as unknowns (a wrong one grows them as needed).
@@ -93,9 +105,10 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
     let mut surfaces = Vec::new();
     let mut time_events = Vec::new();
     let mut st =
-        Starts { y0: vec![0.0; n], fixed: vec![false; n], start_owner: vec![None; n], warnings: Vec::new() };
+        Starts { y0: vec![0.0; n], fixed: vec![false; n], start_owner: vec![None; n], unused: Vec::new() };
     let mut buf = Buffers::default();
-    for (ci, i) in inst.insts.iter().enumerate() {
+    for ci in 0..inst.insts.len() {
+        let i = &inst.insts[ci];
         let slots: Box<[SlotRef]> = slot_ref[i.offset..i.offset + i.nslots].into();
         starts(netlist, &inst, &held_by, &names, ci, &slots, &mut st)?;
         let eqs = i.model.equations();
@@ -137,6 +150,10 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
             seeds: pat.seeds,
             jac_pos: Box::default(),
         });
+        // What only named the instance's slots (the model names them again for a message).
+        let i = &mut inst.insts[ci];
+        i.ports = Vec::new();
+        i.var_names = Vec::new();
     }
     let node_sums = node_sums(&nodes, &node_sums_raw, &slot_ref, &mut origins, &mut rows);
     let Instances { decls, insts, by_name, nraw } = inst;
@@ -146,7 +163,8 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
         c.port_slot = i.port_slot;
         c.signal_units = i.signal_units;
     }
-    let Starts { y0, fixed, warnings, .. } = st;
+    let Starts { y0, fixed, unused, .. } = st;
+    let warnings = unused_start_warnings(netlist, &decls, &comps, unused);
     Ok(Equations {
         decls,
         by_name,
@@ -180,7 +198,7 @@ fn starts(
     st: &mut Starts,
 ) -> Result<(), Diagnostic> {
     let (decls, i) = (&inst.decls, &inst.insts[ci]);
-    let Starts { y0, fixed, start_owner, warnings } = st;
+    let Starts { y0, fixed, start_owner, unused } = st;
     for Start { slot, value, fixed: fx } in i.model.starts() {
         if let (SlotRef::Const(c), true) = (slots[slot], fx) {
             // An initial condition on a variable that a source (or ground) holds constant,
@@ -188,28 +206,7 @@ fn starts(
             let written =
                 decls[ci].params.given_scalars().any(|g| same_value(g, value) || same_value(-g, value));
             if written && !same_value(c, value) {
-                let named = |slot: usize| raw_slot_name(decls, &inst.insts, slot);
-                let by = match held_by[i.offset + slot] {
-                    u32::MAX => String::new(),
-                    w => named(w as usize),
-                };
-                let (name, unit) = (named(i.offset + slot), slot_unit(i, slot));
-                let (value, c) = (short(value), short(c));
-                warnings.push(
-                    err(
-                        "kirchhoff::unused_start",
-                        format!(
-                            "{} `{}`: `{name}` cannot start at {value} {unit}: `{by}` holds it at {c} {unit}",
-                            decls[ci].ty.name, decls[ci].name
-                        ),
-                        netlist,
-                    )
-                    .label(i.span.clone(), "this initial value is not used")
-                    .help(format!(
-                        "the run starts from {c} {unit}; give the component's initial value as {c} or leave it out"
-                    ))
-                    .as_warning(),
-                );
+                unused.push(UnusedStart { ci, slot, held_by: held_by[i.offset + slot], value, c });
             }
         }
         if let SlotRef::Var { idx, sign } = slots[slot] {
@@ -238,6 +235,74 @@ fn starts(
         }
     }
     Ok(())
+}
+
+/// The `kirchhoff::unused_start` warnings, in the order they were found. `comps` hold their
+/// models again; each component named is asked for its ports and variables.
+fn unused_start_warnings(
+    netlist: &Netlist,
+    decls: &[&ComponentDecl],
+    comps: &[CompiledComponent],
+    unused: Vec<UnusedStart>,
+) -> Vec<Diagnostic> {
+    if unused.is_empty() {
+        return Vec::new();
+    }
+    // The first raw slot of each component.
+    let offsets: Vec<usize> = comps
+        .iter()
+        .scan(0, |o, c| {
+            let at = *o;
+            *o += c.slots.len();
+            Some(at)
+        })
+        .collect();
+    let layout_of = |ci: usize| {
+        let c = &comps[ci];
+        let ports = c.model.ports();
+        let vars: Vec<_> = c.model.variables().iter().map(|v| (v.name, v.unit)).collect();
+        (ports, vars)
+    };
+    let name_unit = |ci: usize, k: usize| {
+        let c = &comps[ci];
+        let (ports, vars) = layout_of(ci);
+        let layout = Layout {
+            ports: &ports,
+            port_slot: &c.port_slot,
+            var_base: c.var_base,
+            var_names: &vars,
+            signal_units: &c.signal_units,
+        };
+        (layout_slot_name(&decls[ci].name, &layout, k), layout_slot_unit(&layout, k))
+    };
+    unused
+        .into_iter()
+        .map(|UnusedStart { ci, slot, held_by, value, c }| {
+            let by = match held_by {
+                u32::MAX => String::new(),
+                w => {
+                    let w = w as usize;
+                    let cj = offsets.partition_point(|&o| o <= w) - 1;
+                    name_unit(cj, w - offsets[cj]).0
+                }
+            };
+            let (name, unit) = name_unit(ci, slot);
+            let (value, c) = (short(value), short(c));
+            err(
+                "kirchhoff::unused_start",
+                format!(
+                    "{} `{}`: `{name}` cannot start at {value} {unit}: `{by}` holds it at {c} {unit}",
+                    decls[ci].ty.name, decls[ci].name
+                ),
+                netlist,
+            )
+            .label(decls[ci].span.clone(), "this initial value is not used")
+            .help(format!(
+                "the run starts from {c} {unit}; give the component's initial value as {c} or leave it out"
+            ))
+            .as_warning()
+        })
+        .collect()
 }
 
 /// The structural pattern of one component's equations, the union over every combination of

@@ -107,8 +107,37 @@ pub(crate) fn raw_slot_name(decls: &[&ComponentDecl], insts: &[Inst], slot: usiz
     slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
 }
 
+/// What a component's local slots are named after and take their units from: its ports and
+/// their first slots, its own variables. Borrowed from an [`Inst`], or from a compiled
+/// component's model asked again (for a message, once the instances are gone).
+pub(crate) struct Layout<'a> {
+    pub(crate) ports: &'a [Port],
+    pub(crate) port_slot: &'a [u16],
+    pub(crate) var_base: usize,
+    pub(crate) var_names: &'a [(&'static str, &'static str)],
+    pub(crate) signal_units: &'a [&'static str],
+}
+
+impl Inst {
+    /// The layout of the component's slots.
+    pub(crate) fn layout(&self) -> Layout<'_> {
+        Layout {
+            ports: &self.ports,
+            port_slot: &self.port_slot,
+            var_base: self.var_base,
+            var_names: &self.var_names,
+            signal_units: &self.signal_units,
+        }
+    }
+}
+
 /// The name of local slot `k` of component `cname`: `r1.p.v`, `r1.i`, `gain.y`.
 pub(crate) fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
+    layout_slot_name(cname, &inst.layout(), k)
+}
+
+/// [`slot_name`] of a [`Layout`].
+pub(crate) fn layout_slot_name(cname: &str, inst: &Layout, k: usize) -> String {
     if k >= inst.var_base {
         return dotted(&[cname, inst.var_names[k - inst.var_base].0]);
     }
@@ -125,6 +154,11 @@ pub(crate) fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
 
 /// The SI unit of local slot `k` of a component.
 pub(crate) fn slot_unit(inst: &Inst, k: usize) -> &'static str {
+    layout_slot_unit(&inst.layout(), k)
+}
+
+/// [`slot_unit`] of a [`Layout`].
+pub(crate) fn layout_slot_unit(inst: &Layout, k: usize) -> &'static str {
     if k >= inst.var_base {
         return inst.var_names[k - inst.var_base].1;
     }
