@@ -51,7 +51,7 @@ pub(crate) struct Equations<'n> {
 struct Starts {
     y0: Vec<f64>,
     fixed: Vec<bool>,
-    start_owner: Vec<Option<usize>>,
+    start_owner: Vec<Option<u32>>,
     /// The `kirchhoff::unused_start` warnings, worded once every component is compiled (the
     /// instances' ports are dropped as the components are: a warning may name any slot).
     unused: Vec<UnusedStart>,
@@ -214,7 +214,8 @@ fn starts(
             let v = sign * value;
             if fx {
                 if fixed[u] && (y0[u] - v).abs() > 1e-12 * v.abs().max(1.0) {
-                    let other = start_owner[u].map_or(String::new(), |o| format!(" and `{}`", decls[o].name));
+                    let other = start_owner[u]
+                        .map_or(String::new(), |o| format!(" and `{}`", decls[o as usize].name));
                     return Err(err(
                         "kirchhoff::conflicting_start",
                         format!(
@@ -228,7 +229,7 @@ fn starts(
                 }
                 fixed[u] = true;
                 y0[u] = v;
-                start_owner[u] = Some(ci);
+                start_owner[u] = Some(ci as u32);
             } else if !fixed[u] {
                 y0[u] = v;
             }
