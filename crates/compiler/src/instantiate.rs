@@ -50,8 +50,19 @@ pub(crate) fn instantiate(netlist: &Netlist) -> Result<Instances<'_>, Diagnostic
     // In the canonical order of component names: the unknowns, the equations and their signs
     // then do not depend on the order of the file (components, connections, ports within a
     // connection), and neither do the results, to the last bit.
-    let mut decls: Vec<&ComponentDecl> = netlist.components.iter().collect();
-    decls.sort_by(|a, b| a.name.cmp(&b.name));
+    // Sorted by the first eight bytes of the name as a number first (most names differ there),
+    // the whole name where those are equal: the order of names, stable, with fewer string
+    // comparisons.
+    let prefix = |name: &str| {
+        let mut k = [0u8; 8];
+        let n = name.len().min(8);
+        k[..n].copy_from_slice(&name.as_bytes()[..n]);
+        u64::from_be_bytes(k)
+    };
+    let mut keyed: Vec<(u64, &ComponentDecl)> =
+        netlist.components.iter().map(|d| (prefix(&d.name), d)).collect();
+    keyed.sort_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.name.cmp(&b.1.name)));
+    let decls: Vec<&ComponentDecl> = keyed.into_iter().map(|(_, d)| d).collect();
     let mut insts = Vec::with_capacity(decls.len());
     let mut offset = 0;
     let mut by_name: HashMap<&str, usize> =

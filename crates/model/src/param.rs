@@ -141,7 +141,10 @@ impl Params {
     }
     /// Records that parameter `name` was written in the file rather than defaulted.
     pub fn mark_given(&mut self, name: &str) {
-        let i = self.index(name);
+        self.mark_given_at(self.index(name));
+    }
+    /// [`Params::mark_given`] of the parameter at index `i` of the specs.
+    pub fn mark_given_at(&mut self, i: usize) {
         if i < 64 {
             self.given |= 1 << i;
         }

@@ -176,7 +176,13 @@ impl ParamsSeed<'_> {
         let ctx = self.ctx;
         let specs = self.ty.params;
         let mut out = Vec::with_capacity(specs.len());
-        let given: Vec<bool> = values.iter().map(Option::is_some).collect();
+        // Which parameters the file gives, by index (only the first 64 are recorded).
+        let given = values
+            .iter()
+            .take(64)
+            .enumerate()
+            .filter(|(_, v)| v.is_some())
+            .fold(0u64, |m, (i, _)| m | 1 << i);
         for (spec, v) in specs.iter().zip(values) {
             let v = match (v, spec.default) {
                 (Some(v), _) => v,
@@ -197,8 +203,8 @@ impl ParamsSeed<'_> {
             out.push(v);
         }
         let mut params = Params::new(specs, out);
-        for (spec, _) in specs.iter().zip(given).filter(|(_, g)| *g) {
-            params.mark_given(spec.name);
+        for i in (0..specs.len().min(64)).filter(|&i| given >> i & 1 == 1) {
+            params.mark_given_at(i);
         }
         Ok(params)
     }
