@@ -90,7 +90,7 @@ impl<'de> Visitor<'de> for ComponentSeed<'_> {
             ctx.parens.borrow_mut().as_mut().and_then(Feed::next);
             return Ok(Parsed::Sub(variant.struct_variant(&[], SubSeed { ctx, name: self.name })?));
         }
-        let Some(ty) = ctx.registry.iter().copied().find(|t| t.name == type_name) else {
+        let Some(ty) = ctx.types.get(&*type_name).copied() else {
             let help = match did_you_mean(&type_name, ctx.registry.iter().map(|t| t.name)) {
                 Some(s) => format!("did you mean `{s}`? (`kirchhoff components` lists them all)"),
                 None => "`kirchhoff components` lists the component types".into(),

@@ -4,11 +4,13 @@
 //! the file is large (`Batches`). Each component and each parameter value takes the next hint, in file
 //! order; past the end of a feed, it is read as without hints.
 
+use std::borrow::Cow;
 use std::cell::RefCell;
 use std::fmt;
 
 use kirchhoff_model::units::Dimension;
-use kirchhoff_model::Registry;
+use kirchhoff_model::{ComponentType, Registry};
+use rustc_hash::FxHashMap;
 use serde::de::{self, Deserializer, Visitor};
 
 use crate::tokens::ValueKind;
@@ -36,19 +38,24 @@ pub(super) enum Anchor {
     Setting { key: &'static str, with: &'static [&'static str] },
 }
 
-/// A struct field name: ron hands field names to `deserialize_identifier` only.
-pub(super) struct Key(pub(super) String);
+/// A struct field name: ron hands field names to `deserialize_identifier` only. Borrowed from the
+/// text when the reader can lend it (the fast reader always does), so that reading a field name
+/// allocates nothing.
+pub(super) struct Key<'de>(pub(super) Cow<'de, str>);
 
-impl<'de> serde::Deserialize<'de> for Key {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Key, D::Error> {
+impl<'de> serde::Deserialize<'de> for Key<'de> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Key<'de>, D::Error> {
         struct V;
-        impl Visitor<'_> for V {
-            type Value = Key;
+        impl<'de> Visitor<'de> for V {
+            type Value = Key<'de>;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
                 f.write_str("a field name")
             }
-            fn visit_str<E: de::Error>(self, s: &str) -> Result<Key, E> {
-                Ok(Key(s.to_string()))
+            fn visit_borrowed_str<E: de::Error>(self, s: &'de str) -> Result<Key<'de>, E> {
+                Ok(Key(Cow::Borrowed(s)))
+            }
+            fn visit_str<E: de::Error>(self, s: &str) -> Result<Key<'de>, E> {
+                Ok(Key(Cow::Owned(s.to_string())))
             }
         }
         d.deserialize_identifier(V)
@@ -58,6 +65,8 @@ impl<'de> serde::Deserialize<'de> for Key {
 /// What every seed of one parse shares.
 pub(super) struct Ctx {
     pub(super) registry: Registry,
+    /// The registry's types by name (the first of a name, as a search of the registry finds).
+    pub(super) types: FxHashMap<&'static str, &'static ComponentType>,
     pub(super) pending: RefCell<Option<Pending>>,
     /// For each component in file order: is its type followed by `(`? (`Ground` or `Ground()`.)
     pub(super) parens: RefCell<Option<Feed<bool>>>,
@@ -72,8 +81,13 @@ pub(super) struct Ctx {
 
 impl Ctx {
     pub(super) fn new(registry: Registry, parens: Feed<bool>, values: Option<Feed<ValueKind>>) -> Self {
+        let mut types = FxHashMap::with_capacity_and_hasher(registry.len(), Default::default());
+        for &t in registry {
+            types.entry(t.name).or_insert(t);
+        }
         Ctx {
             registry,
+            types,
             pending: RefCell::new(None),
             parens: RefCell::new(Some(parens)),
             values: RefCell::new(values),

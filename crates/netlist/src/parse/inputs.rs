@@ -135,7 +135,7 @@ impl<'de> Visitor<'de> for InputSeed<'_> {
         let ctx = self.ctx;
         let (mut port, mut start, mut strings, mut port_at) = (None, None, 1, 0);
         while let Some(Key(key)) = map.next_key::<Key>()? {
-            let twice = match key.as_str() {
+            let twice = match &*key {
                 "port" => port.is_some(),
                 "start" => start.is_some(),
                 _ => false,
@@ -143,7 +143,7 @@ impl<'de> Visitor<'de> for InputSeed<'_> {
             if twice {
                 return Err(ctx.fail("kirchhoff::duplicate_field", format!("`{key}` is given twice"), None));
             }
-            match key.as_str() {
+            match &*key {
                 "port" => {
                     port = Some(map.next_value::<String>()?);
                     port_at = strings;

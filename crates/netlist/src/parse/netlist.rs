@@ -49,7 +49,7 @@ impl<'de> Visitor<'de> for NetlistSeed<'_> {
             if !seen.insert(key.clone()) {
                 return Err(ctx.fail("kirchhoff::duplicate_field", format!("`{key}` is given twice"), None));
             }
-            match key.as_str() {
+            match &*key {
                 "version" => {
                     let v: u32 = map.next_value()?;
                     if v != 1 {

@@ -49,7 +49,7 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
         let mut s = Settings::default();
         let mut stop = None;
         while let Some(Key(key)) = map.next_key::<Key>()? {
-            let spec = match key.as_str() {
+            let spec = match &*key {
                 "start" | "stop" => &TIME,
                 "output_step" | "max_step" => &POS_TIME,
                 "rtol" | "atol" => &TOL,
@@ -113,7 +113,7 @@ impl<'de> Visitor<'de> for SettingsSeed<'_> {
                 Value::Scalar(v) => v,
                 Value::List(_) => unreachable!("scalar spec"),
             };
-            match key.as_str() {
+            match &*key {
                 "start" => s.start = v,
                 "stop" => stop = Some(v),
                 "output_step" => s.output_step = Some(v),

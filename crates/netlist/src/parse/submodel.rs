@@ -46,7 +46,7 @@ impl<'de> Visitor<'de> for SubSeed<'_> {
                     None,
                 ));
             } else {
-                args.push((key, v));
+                args.push((key.into_owned(), v));
             }
         }
         let file = file.ok_or_else(|| {
