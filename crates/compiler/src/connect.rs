@@ -470,13 +470,13 @@ fn unknowns(inst: &Instances, cls: &mut Classes) -> Unknowns {
     let mut slot_ref = Vec::with_capacity(nraw);
     let mut held_by = vec![u32::MAX; nraw];
     let mut ci = 0;
-    for s in 0..nraw {
+    for (s, held) in held_by.iter_mut().enumerate() {
         while insts[ci].offset + insts[ci].nslots <= s {
             ci += 1;
         }
         let (r, sign) = cls.find(s);
         let sr = if let Some((v, w)) = cls.constant[r] {
-            held_by[s] = w as u32;
+            *held = w as u32;
             SlotRef::Const(sign * v)
         } else {
             if unknown_of_root[r] == u32::MAX {
