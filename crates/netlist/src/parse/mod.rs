@@ -163,14 +163,20 @@ fn locate(raw: Raw, outline: Outline, source: Arc<SourceFile>) -> (Netlist, Vec<
         .map(|ports| Connection {
             ports: ports
                 .into_iter()
-                .map(|s| {
+                .map(|mut s| {
                     let span = span_at(&conn_strs, k);
                     k += 1;
-                    let (component, port) = match s.split_once('.') {
-                        Some((c, p)) => (c.to_string(), p.to_string()),
-                        None => (s.clone(), String::new()),
+                    // The component's name keeps the string read (no new allocation, no hole
+                    // left by freeing it); the port's is copied out of it.
+                    let port = match s.split_once('.') {
+                        Some((c, p)) => {
+                            let (at, port) = (c.len(), p.to_string());
+                            s.truncate(at);
+                            port
+                        }
+                        None => String::new(),
                     };
-                    PortRef { component, port, span }
+                    PortRef { component: s, port, span }
                 })
                 .collect(),
         })
