@@ -47,6 +47,39 @@ fn for_each_variable(
     }
 }
 
+/// The slot and unit of the first variable path `a` or `a.b` of `c` (in the order of
+/// [`variable_paths`]) for which `is(a, b)` holds. The model is asked for its variables and
+/// views only when no port matches.
+fn find_variable(
+    c: &CompiledComponent,
+    mut is: impl FnMut(&'static str, &'static str) -> bool,
+) -> Option<(usize, &'static str)> {
+    for (pi, p) in c.model.ports().iter().enumerate() {
+        let k = c.port_slot[pi] as usize;
+        if p.domain == Domain::Signal {
+            if is(p.name, "") {
+                return Some((k, c.signal_units.get(pi).copied().unwrap_or("1")));
+            }
+        } else {
+            let (a, au) = p.domain.across();
+            if is(p.name, a) {
+                return Some((k, au));
+            }
+            if let Some((t, tu)) = p.domain.through() {
+                if is(p.name, t) {
+                    return Some((k + 1, tu));
+                }
+            }
+        }
+    }
+    for (vi, v) in c.model.variables().iter().enumerate() {
+        if is(v.name, "") {
+            return Some((c.var_base + vi, v.unit));
+        }
+    }
+    c.model.views().into_iter().find(|v| is(v.name, "")).map(|v| (v.slot, v.unit))
+}
+
 /// The outputs the model names, or every variable of every component in file order.
 /// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component.
 pub(crate) fn resolve_outputs(
@@ -98,18 +131,14 @@ pub(crate) fn resolve_outputs(
             return Err(d);
         };
         // Matched piece by piece: no string is built for the variables not asked for.
-        let mut found = None;
-        for_each_variable(&comps[ci], |a, b, k, unit| {
-            let is = if b.is_empty() {
+        let found = find_variable(&comps[ci], |a, b| {
+            if b.is_empty() {
                 rest == a
             } else {
                 rest.len() == a.len() + 1 + b.len()
                     && rest.starts_with(a)
                     && rest.ends_with(b)
                     && rest.as_bytes()[a.len()] == b'.'
-            };
-            if is && found.is_none() {
-                found = Some((k, unit));
             }
         });
         if found.is_none() {
