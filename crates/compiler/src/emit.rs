@@ -63,7 +63,7 @@ pub(crate) fn emit(
 
     // Outputs.
     let file_order: Vec<usize> = netlist.components.iter().map(|d| by_name[d.name.as_str()]).collect();
-    let outputs = resolve_outputs(netlist, &comps, &file_order)?;
+    let outputs = resolve_outputs(netlist, &comps, &file_order, &by_name)?;
 
     let ndiff = differential.iter().filter(|&&d| d).count();
     let stats = StructureStats {

@@ -81,11 +81,13 @@ fn find_variable(
 }
 
 /// The outputs the model names, or every variable of every component in file order.
-/// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component.
+/// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component;
+/// `by_name` the index of each component by name (the instances' map).
 pub(crate) fn resolve_outputs(
     netlist: &Netlist,
     comps: &[CompiledComponent],
     file_order: &[usize],
+    by_name: &FxHashMap<&str, usize>,
 ) -> Result<Vec<Output>, Diagnostic> {
     let mut outputs = Vec::new();
     if netlist.outputs.is_empty() {
@@ -97,13 +99,15 @@ pub(crate) fn resolve_outputs(
         }
         return Ok(outputs);
     }
-    // Components by name: a map when there are many outputs to resolve (a binary search over
+    // Components by name: the map when there are many outputs to resolve (a binary search over
     // the names compared strings 6 million times for the 10^5-segment line's outputs).
-    let index: Option<FxHashMap<&str, usize>> = (netlist.outputs.len() > 64)
-        .then(|| comps.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect());
-    let find = |name: &str| match &index {
-        Some(m) => m.get(name).copied(),
-        None => comps.binary_search_by(|x| x.name.as_str().cmp(name)).ok(),
+    let many = netlist.outputs.len() > 64;
+    let find = |name: &str| {
+        if many {
+            by_name.get(name).copied()
+        } else {
+            comps.binary_search_by(|x| x.name.as_str().cmp(name)).ok()
+        }
     };
     for o in &netlist.outputs {
         // A flattened sub-model's components have dots in their names (`plant.load.x`): the
