@@ -54,7 +54,7 @@ pub(crate) fn emit(
                 jp[t * c.neq + j] = pos_of(c.row0 + j, u as usize);
             }
         }
-        c.jac_pos = jp;
+        c.jac_pos = jp.into_boxed_slice();
     }
     for s in node_sums.iter_mut() {
         s.pos = s.terms.iter().map(|&(u, _)| pos_of(s.row, u as usize)).collect();
@@ -63,7 +63,7 @@ pub(crate) fn emit(
 
     // Outputs.
     let file_order: Vec<usize> = netlist.components.iter().map(|d| by_name[d.name.as_str()]).collect();
-    let outputs = resolve_outputs(netlist, &comps, &file_order)?;
+    let outputs = resolve_outputs(netlist, &comps, &file_order, &by_name)?;
 
     let ndiff = differential.iter().filter(|&&d| d).count();
     let stats = StructureStats {

@@ -16,10 +16,10 @@ use kirchhoff_netlist::{ComponentDecl, Diagnostic, Netlist};
 use crate::connect::FlatSystem;
 use crate::dae::{CompiledComponent, NodeSum, Origin, SlotRef, SurfaceInfo, TimeEvent};
 use crate::err;
-use crate::instantiate::{raw_slot_name, slot_unit, Inst, Instances};
+use crate::instantiate::{layout_slot_name, layout_slot_unit, Inst, Instances, Layout};
 use crate::modes::decode_modes;
 use crate::structure::Rows;
-use crate::union_find::{same_value, Classes};
+use crate::union_find::same_value;
 
 /// The flat system written as equations, before their structure is checked.
 pub(crate) struct Equations<'n> {
@@ -51,8 +51,20 @@ pub(crate) struct Equations<'n> {
 struct Starts {
     y0: Vec<f64>,
     fixed: Vec<bool>,
-    start_owner: Vec<Option<usize>>,
-    warnings: Vec<Diagnostic>,
+    start_owner: Vec<Option<u32>>,
+    /// The `kirchhoff::unused_start` warnings, worded once every component is compiled (the
+    /// instances' ports are dropped as the components are: a warning may name any slot).
+    unused: Vec<UnusedStart>,
+}
+
+/// An initial value of component `ci`'s local slot `slot` that the raw slot `held_by` holds at
+/// `c` instead.
+struct UnusedStart {
+    ci: usize,
+    slot: usize,
+    held_by: u32,
+    value: f64,
+    c: f64,
 }
 
 /// Per-component work buffers of the structural analysis.
@@ -64,33 +76,41 @@ struct Buffers {
     dx: Vec<Pattern>,
     r: Vec<Pattern>,
     modes: Vec<i32>,
-}
-
-/// What the structural pattern of one component's equations and surfaces gives.
-struct CompPattern {
+    /// The component's touched unknowns, seeds and surface reads while they are gathered (then
+    /// copied into boxed slices of their exact length).
     touched: Vec<u32>,
-    seeds: Vec<Vec<(u16, f64)>>,
+    seeds: Vec<(u16, u16, f64)>,
     surface_reads: Vec<u32>,
     surface_slots: Vec<u16>,
 }
 
+/// What the structural pattern of one component's equations and surfaces gives.
+struct CompPattern {
+    touched: Box<[u32]>,
+    seeds: Box<[(u16, u16, f64)]>,
+    surface_reads: Box<[u32]>,
+    surface_slots: Box<[u16]>,
+}
+
 /// Writes the flat system's equations (see the module's contract).
 pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<Equations<'n>, Diagnostic> {
-    let FlatSystem { inst, nodes, node_sums_raw, n_node_eqs, n_alias, mut cls, slot_ref, names, units } =
+    let FlatSystem { mut inst, nodes, node_sums_raw, n_node_eqs, n_alias, held_by, slot_ref, names, units } =
         flat;
     let n = names.len();
-    let mut origins = Vec::new();
+    // A square system has as many rows as unknowns (a wrong one grows them as needed).
+    let mut origins = Vec::with_capacity(n);
     let mut comps = Vec::with_capacity(inst.insts.len());
-    let mut rows: Rows<(u32, bool, bool)> = Rows::new(); // (unknown, in y, in ẏ)
+    let mut rows: Rows<(u32, bool, bool)> = Rows::with_capacity(n); // (unknown, in y, in ẏ)
     let mut modes = Vec::new();
     let mut surfaces = Vec::new();
     let mut time_events = Vec::new();
     let mut st =
-        Starts { y0: vec![0.0; n], fixed: vec![false; n], start_owner: vec![None; n], warnings: Vec::new() };
+        Starts { y0: vec![0.0; n], fixed: vec![false; n], start_owner: vec![None; n], unused: Vec::new() };
     let mut buf = Buffers::default();
-    for (ci, i) in inst.insts.iter().enumerate() {
-        let slots = slot_ref[i.offset..i.offset + i.nslots].to_vec();
-        starts(netlist, &inst, &mut cls, &names, ci, &slots, &mut st)?;
+    for ci in 0..inst.insts.len() {
+        let i = &inst.insts[ci];
+        let slots: Box<[SlotRef]> = slot_ref[i.offset..i.offset + i.nslots].into();
+        starts(netlist, &inst, &held_by, &names, ci, &slots, &mut st)?;
         let eqs = i.model.equations();
         let neq = eqs.len();
         let row0 = origins.len();
@@ -128,8 +148,12 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
             surface_slots: pat.surface_slots,
             touched: pat.touched,
             seeds: pat.seeds,
-            jac_pos: Vec::new(),
+            jac_pos: Box::default(),
         });
+        // What only named the instance's slots (the model names them again for a message).
+        let i = &mut inst.insts[ci];
+        i.ports = Vec::new();
+        i.var_names = Vec::new();
     }
     let node_sums = node_sums(&nodes, &node_sums_raw, &slot_ref, &mut origins, &mut rows);
     let Instances { decls, insts, by_name, nraw } = inst;
@@ -139,7 +163,8 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
         c.port_slot = i.port_slot;
         c.signal_units = i.signal_units;
     }
-    let Starts { y0, fixed, warnings, .. } = st;
+    let Starts { y0, fixed, unused, .. } = st;
+    let warnings = unused_start_warnings(netlist, &decls, &comps, unused);
     Ok(Equations {
         decls,
         by_name,
@@ -166,14 +191,14 @@ pub(crate) fn equations<'n>(netlist: &Netlist, flat: FlatSystem<'n>) -> Result<E
 fn starts(
     netlist: &Netlist,
     inst: &Instances,
-    cls: &mut Classes,
+    held_by: &[u32],
     names: &[String],
     ci: usize,
     slots: &[SlotRef],
     st: &mut Starts,
 ) -> Result<(), Diagnostic> {
     let (decls, i) = (&inst.decls, &inst.insts[ci]);
-    let Starts { y0, fixed, start_owner, warnings } = st;
+    let Starts { y0, fixed, start_owner, unused } = st;
     for Start { slot, value, fixed: fx } in i.model.starts() {
         if let (SlotRef::Const(c), true) = (slots[slot], fx) {
             // An initial condition on a variable that a source (or ground) holds constant,
@@ -181,26 +206,7 @@ fn starts(
             let written =
                 decls[ci].params.given_scalars().any(|g| same_value(g, value) || same_value(-g, value));
             if written && !same_value(c, value) {
-                let (r, _) = cls.find(i.offset + slot);
-                let named = |slot: usize| raw_slot_name(decls, &inst.insts, slot);
-                let by = cls.constant[r].map(|(_, w)| named(w)).unwrap_or_default();
-                let (name, unit) = (named(i.offset + slot), slot_unit(i, slot));
-                let (value, c) = (short(value), short(c));
-                warnings.push(
-                    err(
-                        "kirchhoff::unused_start",
-                        format!(
-                            "{} `{}`: `{name}` cannot start at {value} {unit}: `{by}` holds it at {c} {unit}",
-                            decls[ci].ty.name, decls[ci].name
-                        ),
-                        netlist,
-                    )
-                    .label(i.span.clone(), "this initial value is not used")
-                    .help(format!(
-                        "the run starts from {c} {unit}; give the component's initial value as {c} or leave it out"
-                    ))
-                    .as_warning(),
-                );
+                unused.push(UnusedStart { ci, slot, held_by: held_by[i.offset + slot], value, c });
             }
         }
         if let SlotRef::Var { idx, sign } = slots[slot] {
@@ -208,7 +214,8 @@ fn starts(
             let v = sign * value;
             if fx {
                 if fixed[u] && (y0[u] - v).abs() > 1e-12 * v.abs().max(1.0) {
-                    let other = start_owner[u].map_or(String::new(), |o| format!(" and `{}`", decls[o].name));
+                    let other = start_owner[u]
+                        .map_or(String::new(), |o| format!(" and `{}`", decls[o as usize].name));
                     return Err(err(
                         "kirchhoff::conflicting_start",
                         format!(
@@ -222,13 +229,81 @@ fn starts(
                 }
                 fixed[u] = true;
                 y0[u] = v;
-                start_owner[u] = Some(ci);
+                start_owner[u] = Some(ci as u32);
             } else if !fixed[u] {
                 y0[u] = v;
             }
         }
     }
     Ok(())
+}
+
+/// The `kirchhoff::unused_start` warnings, in the order they were found. `comps` hold their
+/// models again; each component named is asked for its ports and variables.
+fn unused_start_warnings(
+    netlist: &Netlist,
+    decls: &[&ComponentDecl],
+    comps: &[CompiledComponent],
+    unused: Vec<UnusedStart>,
+) -> Vec<Diagnostic> {
+    if unused.is_empty() {
+        return Vec::new();
+    }
+    // The first raw slot of each component.
+    let offsets: Vec<usize> = comps
+        .iter()
+        .scan(0, |o, c| {
+            let at = *o;
+            *o += c.slots.len();
+            Some(at)
+        })
+        .collect();
+    let layout_of = |ci: usize| {
+        let c = &comps[ci];
+        let ports = c.model.ports();
+        let vars: Vec<_> = c.model.variables().iter().map(|v| (v.name, v.unit)).collect();
+        (ports, vars)
+    };
+    let name_unit = |ci: usize, k: usize| {
+        let c = &comps[ci];
+        let (ports, vars) = layout_of(ci);
+        let layout = Layout {
+            ports: &ports,
+            port_slot: &c.port_slot,
+            var_base: c.var_base,
+            var_names: &vars,
+            signal_units: &c.signal_units,
+        };
+        (layout_slot_name(&decls[ci].name, &layout, k), layout_slot_unit(&layout, k))
+    };
+    unused
+        .into_iter()
+        .map(|UnusedStart { ci, slot, held_by, value, c }| {
+            let by = match held_by {
+                u32::MAX => String::new(),
+                w => {
+                    let w = w as usize;
+                    let cj = offsets.partition_point(|&o| o <= w) - 1;
+                    name_unit(cj, w - offsets[cj]).0
+                }
+            };
+            let (name, unit) = name_unit(ci, slot);
+            let (value, c) = (short(value), short(c));
+            err(
+                "kirchhoff::unused_start",
+                format!(
+                    "{} `{}`: `{name}` cannot start at {value} {unit}: `{by}` holds it at {c} {unit}",
+                    decls[ci].ty.name, decls[ci].name
+                ),
+                netlist,
+            )
+            .label(decls[ci].span.clone(), "this initial value is not used")
+            .help(format!(
+                "the run starts from {c} {unit}; give the component's initial value as {c} or leave it out"
+            ))
+            .as_warning()
+        })
+        .collect()
 }
 
 /// The structural pattern of one component's equations, the union over every combination of
@@ -271,34 +346,39 @@ fn pattern(
             ydmask[j] |= r[j].yd;
         }
     }
-    let mut touched: Vec<u32> = Vec::new();
-    let mut seeds: Vec<Vec<(u16, f64)>> = Vec::new();
+    let touched = &mut buf.touched;
+    touched.clear();
+    // (index into `touched`, slot, sign), in slot order, then grouped by the index (stable).
+    let seeds = &mut buf.seeds;
+    seeds.clear();
     for (k, s) in slots.iter().enumerate() {
         if let SlotRef::Var { idx, sign } = *s {
             let any = (0..neq).any(|j| (ymask[j] | ydmask[j]) >> k & 1 == 1);
             if !any {
                 continue;
             }
-            match touched.iter().position(|&u| u == idx) {
-                Some(t) => seeds[t].push((k as u16, sign)),
-                None => {
-                    touched.push(idx);
-                    seeds.push(vec![(k as u16, sign)]);
-                }
-            }
+            let t = touched.iter().position(|&u| u == idx).unwrap_or_else(|| {
+                touched.push(idx);
+                touched.len() - 1
+            });
+            seeds.push((t as u16, k as u16, sign));
         }
     }
+    seeds.sort_by_key(|&(t, _, _)| t);
     for j in 0..neq {
-        rows.push_row(touched.iter().enumerate().filter_map(|(t, &u)| {
-            let iny = seeds[t].iter().any(|&(k, _)| ymask[j] >> k & 1 == 1);
-            let inyd = seeds[t].iter().any(|&(k, _)| ydmask[j] >> k & 1 == 1);
+        rows.push_row(seeds.chunk_by(|a, b| a.0 == b.0).filter_map(|group| {
+            let u = touched[group[0].0 as usize];
+            let iny = group.iter().any(|&(_, k, _)| ymask[j] >> k & 1 == 1);
+            let inyd = group.iter().any(|&(_, k, _)| ydmask[j] >> k & 1 == 1);
             (iny || inyd).then_some((u, iny, inyd))
         }));
     }
     // The unknowns the surfaces read, over every mode combination (the substitution computes
     // only those before evaluating the surfaces).
-    let mut surface_reads: Vec<u32> = Vec::new();
-    let mut surface_slots: Vec<u16> = Vec::new();
+    let surface_reads = &mut buf.surface_reads;
+    surface_reads.clear();
+    let surface_slots = &mut buf.surface_slots;
+    surface_slots.clear();
     if nsurf > 0 {
         let mut g = vec![Pattern::default(); nsurf];
         let mut smask = 0u64;
@@ -321,7 +401,12 @@ fn pattern(
             }
         }
     }
-    CompPattern { touched, seeds, surface_reads, surface_slots }
+    CompPattern {
+        touched: touched[..].into(),
+        seeds: seeds[..].into(),
+        surface_reads: surface_reads[..].into(),
+        surface_slots: surface_slots[..].into(),
+    }
 }
 
 /// One row per node of three ports or more: the sum of its through unknowns.
@@ -332,7 +417,7 @@ fn node_sums(
     origins: &mut Vec<Origin>,
     rows: &mut Rows<(u32, bool, bool)>,
 ) -> Vec<NodeSum> {
-    let mut node_sums = Vec::new();
+    let mut node_sums = Vec::with_capacity(node_sums_raw.len());
     for (node, terms) in node_sums_raw {
         let row = origins.len();
         origins

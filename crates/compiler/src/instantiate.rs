@@ -50,8 +50,19 @@ pub(crate) fn instantiate(netlist: &Netlist) -> Result<Instances<'_>, Diagnostic
     // In the canonical order of component names: the unknowns, the equations and their signs
     // then do not depend on the order of the file (components, connections, ports within a
     // connection), and neither do the results, to the last bit.
-    let mut decls: Vec<&ComponentDecl> = netlist.components.iter().collect();
-    decls.sort_by(|a, b| a.name.cmp(&b.name));
+    // Sorted by the first eight bytes of the name as a number first (most names differ there),
+    // the whole name where those are equal: the order of names, stable, with fewer string
+    // comparisons.
+    let prefix = |name: &str| {
+        let mut k = [0u8; 8];
+        let n = name.len().min(8);
+        k[..n].copy_from_slice(&name.as_bytes()[..n]);
+        u64::from_be_bytes(k)
+    };
+    let mut keyed: Vec<(u64, &ComponentDecl)> =
+        netlist.components.iter().map(|d| (prefix(&d.name), d)).collect();
+    keyed.sort_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.name.cmp(&b.1.name)));
+    let decls: Vec<&ComponentDecl> = keyed.into_iter().map(|(_, d)| d).collect();
     let mut insts = Vec::with_capacity(decls.len());
     let mut offset = 0;
     let mut by_name: HashMap<&str, usize> =
@@ -107,8 +118,37 @@ pub(crate) fn raw_slot_name(decls: &[&ComponentDecl], insts: &[Inst], slot: usiz
     slot_name(&decls[ci].name, &insts[ci], slot - insts[ci].offset)
 }
 
+/// What a component's local slots are named after and take their units from: its ports and
+/// their first slots, its own variables. Borrowed from an [`Inst`], or from a compiled
+/// component's model asked again (for a message, once the instances are gone).
+pub(crate) struct Layout<'a> {
+    pub(crate) ports: &'a [Port],
+    pub(crate) port_slot: &'a [u16],
+    pub(crate) var_base: usize,
+    pub(crate) var_names: &'a [(&'static str, &'static str)],
+    pub(crate) signal_units: &'a [&'static str],
+}
+
+impl Inst {
+    /// The layout of the component's slots.
+    pub(crate) fn layout(&self) -> Layout<'_> {
+        Layout {
+            ports: &self.ports,
+            port_slot: &self.port_slot,
+            var_base: self.var_base,
+            var_names: &self.var_names,
+            signal_units: &self.signal_units,
+        }
+    }
+}
+
 /// The name of local slot `k` of component `cname`: `r1.p.v`, `r1.i`, `gain.y`.
 pub(crate) fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
+    layout_slot_name(cname, &inst.layout(), k)
+}
+
+/// [`slot_name`] of a [`Layout`].
+pub(crate) fn layout_slot_name(cname: &str, inst: &Layout, k: usize) -> String {
     if k >= inst.var_base {
         return dotted(&[cname, inst.var_names[k - inst.var_base].0]);
     }
@@ -125,6 +165,11 @@ pub(crate) fn slot_name(cname: &str, inst: &Inst, k: usize) -> String {
 
 /// The SI unit of local slot `k` of a component.
 pub(crate) fn slot_unit(inst: &Inst, k: usize) -> &'static str {
+    layout_slot_unit(&inst.layout(), k)
+}
+
+/// [`slot_unit`] of a [`Layout`].
+pub(crate) fn layout_slot_unit(inst: &Layout, k: usize) -> &'static str {
     if k >= inst.var_base {
         return inst.var_names[k - inst.var_base].1;
     }

@@ -47,12 +47,47 @@ fn for_each_variable(
     }
 }
 
+/// The slot and unit of the first variable path `a` or `a.b` of `c` (in the order of
+/// [`variable_paths`]) for which `is(a, b)` holds. The model is asked for its variables and
+/// views only when no port matches.
+fn find_variable(
+    c: &CompiledComponent,
+    mut is: impl FnMut(&'static str, &'static str) -> bool,
+) -> Option<(usize, &'static str)> {
+    for (pi, p) in c.model.ports().iter().enumerate() {
+        let k = c.port_slot[pi] as usize;
+        if p.domain == Domain::Signal {
+            if is(p.name, "") {
+                return Some((k, c.signal_units.get(pi).copied().unwrap_or("1")));
+            }
+        } else {
+            let (a, au) = p.domain.across();
+            if is(p.name, a) {
+                return Some((k, au));
+            }
+            if let Some((t, tu)) = p.domain.through() {
+                if is(p.name, t) {
+                    return Some((k + 1, tu));
+                }
+            }
+        }
+    }
+    for (vi, v) in c.model.variables().iter().enumerate() {
+        if is(v.name, "") {
+            return Some((c.var_base + vi, v.unit));
+        }
+    }
+    c.model.views().into_iter().find(|v| is(v.name, "")).map(|v| (v.slot, v.unit))
+}
+
 /// The outputs the model names, or every variable of every component in file order.
-/// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component.
+/// `comps` is in canonical (name) order; `file_order[k]` is the index of the file's k-th component;
+/// `by_name` the index of each component by name (the instances' map).
 pub(crate) fn resolve_outputs(
     netlist: &Netlist,
     comps: &[CompiledComponent],
     file_order: &[usize],
+    by_name: &FxHashMap<&str, usize>,
 ) -> Result<Vec<Output>, Diagnostic> {
     let mut outputs = Vec::new();
     if netlist.outputs.is_empty() {
@@ -64,13 +99,15 @@ pub(crate) fn resolve_outputs(
         }
         return Ok(outputs);
     }
-    // Components by name: a map when there are many outputs to resolve (a binary search over
+    // Components by name: the map when there are many outputs to resolve (a binary search over
     // the names compared strings 6 million times for the 10^5-segment line's outputs).
-    let index: Option<FxHashMap<&str, usize>> = (netlist.outputs.len() > 64)
-        .then(|| comps.iter().enumerate().map(|(i, c)| (c.name.as_str(), i)).collect());
-    let find = |name: &str| match &index {
-        Some(m) => m.get(name).copied(),
-        None => comps.binary_search_by(|x| x.name.as_str().cmp(name)).ok(),
+    let many = netlist.outputs.len() > 64;
+    let find = |name: &str| {
+        if many {
+            by_name.get(name).copied()
+        } else {
+            comps.binary_search_by(|x| x.name.as_str().cmp(name)).ok()
+        }
     };
     for o in &netlist.outputs {
         // A flattened sub-model's components have dots in their names (`plant.load.x`): the
@@ -98,18 +135,14 @@ pub(crate) fn resolve_outputs(
             return Err(d);
         };
         // Matched piece by piece: no string is built for the variables not asked for.
-        let mut found = None;
-        for_each_variable(&comps[ci], |a, b, k, unit| {
-            let is = if b.is_empty() {
+        let found = find_variable(&comps[ci], |a, b| {
+            if b.is_empty() {
                 rest == a
             } else {
                 rest.len() == a.len() + 1 + b.len()
                     && rest.starts_with(a)
                     && rest.ends_with(b)
                     && rest.as_bytes()[a.len()] == b'.'
-            };
-            if is && found.is_none() {
-                found = Some((k, unit));
             }
         });
         if found.is_none() {

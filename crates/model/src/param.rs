@@ -141,7 +141,10 @@ impl Params {
     }
     /// Records that parameter `name` was written in the file rather than defaulted.
     pub fn mark_given(&mut self, name: &str) {
-        let i = self.index(name);
+        self.mark_given_at(self.index(name));
+    }
+    /// [`Params::mark_given`] of the parameter at index `i` of the specs.
+    pub fn mark_given_at(&mut self, i: usize) {
         if i < 64 {
             self.given |= 1 << i;
         }
@@ -213,6 +216,20 @@ impl Params {
     /// that is a library bug, not a user error.
     pub fn get(&self, name: &str) -> f64 {
         match &self.values[self.index(name)] {
+            Value::Scalar(v) => *v,
+            Value::List(l) => panic!("parameter `{name}` is a list of {} values", l.len()),
+        }
+    }
+    /// [`Params::get`] for a parameter expected at index `i` of the specs (looked for by name
+    /// when it is not there): one comparison instead of a search, for components built from
+    /// their specs in order.
+    pub fn get_at(&self, i: usize, name: &str) -> f64 {
+        let i = match self.specs.get(i) {
+            // The same literal is usually the same address: no string comparison then.
+            Some(s) if std::ptr::eq(s.name, name) || s.name == name => i,
+            _ => self.index(name),
+        };
+        match &self.values[i] {
             Value::Scalar(v) => *v,
             Value::List(l) => panic!("parameter `{name}` is a list of {} values", l.len()),
         }
@@ -317,7 +334,14 @@ macro_rules! parameters {
             ];
             /// The component from its resolved parameters.
             pub fn from_params(p: &$crate::Params) -> Self {
-                $name { $($field: p.get(stringify!($field)),)* }
+                // The fields are the specs in order: each is looked for at its own index first.
+                let mut k = 0;
+                let mut next = |name: &str| {
+                    let v = p.get_at(k, name);
+                    k += 1;
+                    v
+                };
+                $name { $($field: next(stringify!($field)),)* }
             }
         }
     };
