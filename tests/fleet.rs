@@ -97,10 +97,7 @@ fn each_machine_of_a_fleet_has_the_events_and_trajectory_it_has_alone() {
             error = error.max((b.t - r.t).abs());
         }
         eprintln!("machine {k}: event times in the fleet and alone {apart:e} s apart, alone {error:e} s off");
-        assert!(
-            apart <= 2.0 * error + 1e-9,
-            "machine {k}: event times {apart:e} s apart (error {error:e} s)"
-        );
+        assert!(apart <= 2.0 * error, "machine {k}: event times {apart:e} s apart (error {error:e} s)");
         for o in ["x", "P1", "P2"] {
             let a = common::column(&fm, &format!("m{k}_{o}"));
             let b = common::column(&om, &format!("m0_{o}"));

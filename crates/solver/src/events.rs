@@ -190,7 +190,7 @@ impl Run<'_> {
             let (y, yp) = (self.ida.y().to_vec(), self.ida.yp().to_vec());
             self.restart_profiled(t, &y, &yp, next, end_fired)?;
             self.restarted_at(t);
-            self.verify = (t, end_fired.to_vec());
+            self.verify_after(t, end_fired.to_vec());
         }
         Ok(())
     }

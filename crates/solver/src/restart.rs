@@ -138,9 +138,25 @@ impl Run<'_> {
     /// own): its subsystem is touched.
     pub(crate) fn touch_component(&mut self, comp: usize) {
         let Some(subs) = self.ida.problem().dae.subsystems() else { return };
-        if let Some(x) = self.touched.as_mut() {
-            x.labels.push(subs.of_component[comp]);
+        let l = subs.of_component[comp];
+        if let Some(x) = self.touched.as_mut().filter(|_| l != Subsystems::NONE) {
+            if !x.labels.contains(&l) {
+                x.labels.push(l);
+            }
         }
+    }
+
+    /// The surfaces `switched` at `t` are checked after the next step ([`Run::verify_switches`]),
+    /// with those still waiting from an earlier restart: a restart confined to other subsystems
+    /// did not offer them their sides again.
+    pub(crate) fn verify_after(&mut self, t: f64, mut switched: Vec<usize>) {
+        let (_, waiting) = std::mem::take(&mut self.verify);
+        for s in waiting {
+            if !switched.contains(&s) {
+                switched.push(s);
+            }
+        }
+        self.verify = (t, switched);
     }
 
     /// The residual `F(t, y, ẏ)` in the current modes.
@@ -184,7 +200,13 @@ impl Run<'_> {
         // rows of `r_ref` are the ones computed): the others' equations, values and modes are
         // as they were, so their residual and their surfaces' sides cannot have changed.
         let mut within: Option<Vec<u32>> =
-            self.touched.as_ref().filter(|x| x.t == t && r_ref.is_some()).map(|x| x.labels.clone());
+            self.touched.as_ref().filter(|x| x.t == t && r_ref.is_some()).map(|x| {
+                let mut labels: Vec<u32> =
+                    x.labels.iter().copied().filter(|&l| l != Subsystems::NONE).collect();
+                labels.sort_unstable();
+                labels.dedup();
+                labels
+            });
         for _ in 0..=nsurf.max(1) {
             // Only when IDA has run (stepped, or IDACalcIC) since it was last re-initialised do
             // its counters hold work not yet added: IDAReInit resets IDA's own counters, but the
@@ -240,14 +262,17 @@ impl Run<'_> {
             }
             let offered: Vec<usize> = {
                 let dae = &mut self.ida.problem_mut().dae;
-                match (&within, dae.subsystems().cloned()) {
-                    (Some(labels), Some(subs)) => {
-                        let mut offered = Vec::new();
+                let of_within = within.as_ref().zip(dae.subsystems()).map(|(labels, subs)| {
+                    let mut offered: Vec<usize> =
+                        labels.iter().flat_map(|&l| subs.surfaces(l as usize)).map(|&s| s as usize).collect();
+                    offered.sort_unstable();
+                    offered
+                });
+                match (&within, of_within) {
+                    (Some(labels), Some(offered)) => {
                         for &l in labels {
                             dae.surface_values_of(l as usize, t, &y, &yp, &mut g_after);
-                            offered.extend(subs.surfaces(l as usize).iter().map(|&s| s as usize));
                         }
-                        offered.sort_unstable();
                         offered
                     }
                     _ => {
@@ -364,6 +389,9 @@ impl Run<'_> {
             (0..r.len()).filter(|&i| !consistent_row(r0[i], r[i])).map(|i| subs.of_row[i]).collect();
         labels.sort_unstable();
         labels.dedup();
+        if labels.contains(&Subsystems::NONE) {
+            return None; // a row of no subsystem (none has no unknown): the whole model's IDACalcIC
+        }
         let mut blocks = Vec::with_capacity(labels.len());
         for &l in &labels {
             let (cols, rows) = (subs.unknowns(l as usize), subs.rows(l as usize));
@@ -464,7 +492,9 @@ impl Block<'_> {
             // The residual at the last iterate is computed at the top of the next pass.
             converged = moved <= 1e-10;
         }
-        false
+        // The last step converged: its residual, for the caller.
+        dae.residual_of(self.s, t, y, yp, r);
+        converged && rows.iter().all(|&i| r[i as usize].is_finite())
     }
 }
 

@@ -497,7 +497,7 @@ impl Run<'_> {
         self.t_last = tc;
         self.restart_profiled(tc, &y, &yp, target, &switched)?;
         self.restarted_at(tc);
-        self.verify = (tc, switched);
+        self.verify_after(tc, switched);
         Ok(Crossing::Restarted)
     }
 
@@ -548,7 +548,7 @@ impl Run<'_> {
         }
         self.restart_profiled(step.t, &y, &yp, target, &again)?;
         self.restarted_at(step.t);
-        self.verify = (step.t, again);
+        self.verify_after(step.t, again);
         Ok(true)
     }
 

@@ -118,9 +118,12 @@ impl Scan {
         if fresh.len() == self.gtmp.len() || self.of_surface.is_none() {
             return self.seed(t, g);
         }
+        // (Those are step ends after the last restart's node: every surface's count of nodes
+        // on its curve loses them too.)
         while self.hist_t.last().is_some_and(|&tl| tl > t) {
             self.hist_t.pop();
             self.hist_g.pop();
+            self.pushed -= 1;
             self.rate_stale = true;
         }
         if self.hist_t.last() == Some(&t) {
@@ -149,7 +152,7 @@ impl Scan {
 
     /// How many of the history's last nodes lie on surface `s`'s current curve.
     fn usable(&self, s: usize) -> usize {
-        ((self.pushed - self.since[s]) as usize).min(self.hist_t.len())
+        (self.pushed.saturating_sub(self.since[s]) as usize).min(self.hist_t.len())
     }
 
     /// The first crossing in `(t_lo, t_hi]` of the surfaces `crossing`, whose signs at the ends
@@ -195,8 +198,10 @@ impl Scan {
     /// with the same sign at both ends gets the polynomial through its values at the last three or
     /// four step ends (computed for the sign test anyway: no extra evaluation). Only when that
     /// curve, as a cubic Hermite over the step, turns towards zero by at least half of the nearer
-    /// end's distance is the step scanned on IDA's interpolant ([`Scan::find`]). The first two
-    /// steps after a restart, which have no such history, are always scanned.
+    /// end's distance is the step scanned on IDA's interpolant ([`Scan::find`]). The first step
+    /// after a restart, which has no such history (two nodes), is always scanned: the whole step
+    /// after a restart of the whole model, the restarted subsystems' surfaces alone after a
+    /// restart of some ([`Scan::restart_partial`]).
     pub(crate) fn screen(
         &mut self,
         ida: &mut Ida<Problem>,
@@ -224,7 +229,7 @@ impl Scan {
         let k = self.hist_t.len();
         // Surfaces whose curve began too recently for a polynomial (a restart of their
         // subsystem in the last two steps) are scanned on their own, unless the whole step is.
-        let young: Vec<usize> = if k < 3 || self.pushed - self.latest >= 3 {
+        let young: Vec<usize> = if k < 3 || self.pushed.saturating_sub(self.latest) >= 3 {
             Vec::new()
         } else {
             (0..g_end.len()).filter(|&s| self.usable(s) < 3).collect()
@@ -239,7 +244,7 @@ impl Scan {
                 self.rate_stale = false;
             }
             rates(&w_end, &self.hist_g, &mut self.rate_end);
-            if k == Self::HISTORY && self.pushed - self.latest < Self::HISTORY as u64 {
+            if k == Self::HISTORY && self.pushed.saturating_sub(self.latest) < Self::HISTORY as u64 {
                 // Surfaces whose curve has three of the nodes: the polynomial through those.
                 let (w3_start, w3_end) = (weights(&ts[1..], 1), weights(&ts[1..], 2));
                 let three: Vec<usize> = (0..g_end.len()).filter(|&s| self.usable(s) == 3).collect();
