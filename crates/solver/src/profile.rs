@@ -60,7 +60,7 @@ const PARTS: [(Part, &str); 8] = [
     (Part::LinearSolve, "linear solves"),
     (Part::Ida, "IDA's own (time stepping, Newton iteration, error test)"),
     (Part::Events, "event location (scan, bisection)"),
-    (Part::Restarts, "restarts (IDAReInit, IDACalcIC, modes)"),
+    (Part::Restarts, "restarts (IDAReInit, consistent values, modes)"),
     (Part::Output, "output (interpolation, sinks)"),
 ];
 
