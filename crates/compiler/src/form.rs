@@ -96,6 +96,23 @@ pub(crate) trait Form: Send {
     fn subsystems(&self) -> Option<&crate::subsystems::Subsystems> {
         None
     }
+    /// [`Form::expand`] with [`Need::All`] for subsystem `s` alone: its full unknowns computed,
+    /// the others' entries as the last expansion left them.
+    fn expand_of<'a>(
+        &'a mut self,
+        full: &Full,
+        _s: usize,
+        t: f64,
+        y: &'a [f64],
+        yp: &'a [f64],
+    ) -> (&'a [f64], &'a [f64]) {
+        self.expand(full, t, y, yp, Need::All)
+    }
+    /// The full unknowns as the last expansions left them (the reduced form's scratch), `None`
+    /// for the full form (whose full unknowns are IDA's own vectors).
+    fn expanded(&self) -> Option<(&[f64], &[f64])> {
+        None
+    }
     /// [`Form::residual`]'s rows of subsystem `s` alone, into their entries of `r`.
     fn residual_of(&mut self, _full: &mut Full, _s: usize, _t: f64, _y: &[f64], _yp: &[f64], _r: &mut [f64]) {
     }

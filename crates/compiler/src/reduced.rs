@@ -375,6 +375,35 @@ impl Form for Reduced {
         Some(&self.subs)
     }
 
+    fn expand_of<'a>(
+        &'a mut self,
+        full: &Full,
+        s: usize,
+        t: f64,
+        y: &'a [f64],
+        yp: &'a [f64],
+    ) -> (&'a [f64], &'a [f64]) {
+        let w = &mut self.wf;
+        for &i in self.subs.unknowns(s) {
+            let k = self.keep[i as usize] as usize;
+            w.z[k] = y[i as usize];
+            w.zp[k] = yp[i as usize];
+        }
+        let p = Parts {
+            comps: &full.comps,
+            gathers: &self.gathers,
+            lins: &self.lins,
+            sums: &full.node_sums,
+            modes: &full.modes,
+        };
+        run_stretch(&self.all, self.all_stretches[s], &p, t, w);
+        (&self.wf.z, &self.wf.zp)
+    }
+
+    fn expanded(&self) -> Option<(&[f64], &[f64])> {
+        Some((&self.wf.z, &self.wf.zp))
+    }
+
     fn residual_of(&mut self, full: &mut Full, s: usize, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
         let w = &mut self.wf;
         for &i in self.subs.unknowns(s) {

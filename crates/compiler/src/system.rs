@@ -129,6 +129,15 @@ pub trait System {
     fn surface_values_of(&mut self, s: usize, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]);
 }
 
+impl Dae {
+    /// The independent subsystem of component `comp`, when the form has them and the component
+    /// belongs to one.
+    fn subsystem_of(&self, comp: usize) -> Option<usize> {
+        let l = *self.form.subsystems()?.of_component.get(comp)?;
+        (l != Subsystems::NONE).then_some(l as usize)
+    }
+}
+
 impl System for Dae {
     fn dimension(&self) -> usize {
         self.n
@@ -186,7 +195,12 @@ impl System for Dae {
         y: &[f64],
         yp: &[f64],
     ) -> Option<&'static str> {
-        let (z, zp) = self.form.expand(&self.full, t, y, yp, Need::All);
+        // The component reads only its own slots: in a model of independent subsystems its
+        // subsystem's expansion is enough.
+        let (z, zp) = match self.subsystem_of(comp) {
+            Some(l) => self.form.expand_of(&self.full, l, t, y, yp),
+            None => self.form.expand(&self.full, t, y, yp, Need::All),
+        };
         self.full.on_surface(comp, local, dir, t, z, zp)
     }
 
@@ -198,6 +212,25 @@ impl System for Dae {
         offers: &[(usize, usize, Direction)],
     ) -> Vec<Option<&'static str>> {
         let mut out = Vec::with_capacity(offers.len());
+        if offers.iter().all(|&(comp, _, _)| self.subsystem_of(comp).is_some()) {
+            // Each offer needs its component's subsystem expanded, once until a switch changes
+            // the modes (the subsystems' parts of the scratch are disjoint).
+            let mut expanded: Vec<usize> = Vec::new();
+            for &(comp, local, dir) in offers {
+                let l = self.subsystem_of(comp).expect("checked above");
+                if !expanded.contains(&l) {
+                    self.form.expand_of(&self.full, l, t, y, yp);
+                    expanded.push(l);
+                }
+                let (z, zp) = self.form.expanded().expect("a form with subsystems has its scratch");
+                let what = self.full.on_surface(comp, local, dir, t, z, zp);
+                out.push(what);
+                if what.is_some() {
+                    expanded.clear(); // the modes changed: expand again for the next offer
+                }
+            }
+            return out;
+        }
         while out.len() < offers.len() {
             let (z, zp) = self.form.expand(&self.full, t, y, yp, Need::All);
             while let Some(&(comp, local, dir)) = offers.get(out.len()) {
