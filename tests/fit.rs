@@ -7,41 +7,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-use common::repo_path;
-
-fn kirchhoff(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
-        .args(args)
-        .current_dir(repo_path(""))
-        .output()
-        .expect("run kirchhoff")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = kirchhoff(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed ({}):\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kirchhoff-fit-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use common::{kirchhoff, ok, repo_path, s, scratch};
 
 fn report(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
@@ -60,7 +28,7 @@ fn rel(a: f64, b: f64) -> f64 {
 /// R only enters as the product RC: the two are reported as not identifiable.
 #[test]
 fn rc_resistance_from_the_closed_form() {
-    let dir = scratch("rc");
+    let dir = scratch("fit", "rc");
     let data = dir.join("rc.csv");
     let (r, c) = (1500.0, 1e-3);
     let mut text = String::from("time [ms],v [mV]\n");
@@ -161,7 +129,7 @@ fn rc_resistance_from_the_closed_form() {
 /// for both from the file's values (6.5e8 Pa, 7400 V/m) on x and P1 at the same tolerance (the
 /// recovery cannot be better than the runs' own error): the report.
 fn fit_known_values(name: &str, model: &str) -> serde_json::Value {
-    let dir = scratch(name);
+    let dir = scratch("fit", name);
     let data = dir.join("data.csv");
     let tol = ["--rtol", "1e-10", "--atol", "1e-12"];
     let mut sim = vec!["simulate", model, "--set", "cylinder.bulk_modulus=8e8", "--set", "kp.k=6500", "-q"];
@@ -201,7 +169,7 @@ fn duty_cycle_fit_through_valve_events() {
 /// force) is reported as such.
 #[test]
 fn a_parameter_without_effect_is_reported() {
-    let dir = scratch("flat");
+    let dir = scratch("fit", "flat");
     let data = dir.join("data.csv");
     ok(&["simulate", "models/eha.ron", "--set", "kp.k=6500", "--stop", "0.3", "-q", "-o", s(&data)]);
     let rep = dir.join("fit.json");
@@ -231,7 +199,7 @@ fn a_parameter_without_effect_is_reported() {
 /// Bad arguments and data get a clear error and a non-zero exit, before any run.
 #[test]
 fn bad_input_is_refused() {
-    let dir = scratch("bad");
+    let dir = scratch("fit", "bad");
     let data = dir.join("data.csv");
     std::fs::write(&data, "t,x [m]\n0,0\n1,0.01\n").unwrap();
     let late = dir.join("late.csv");
@@ -287,7 +255,7 @@ fn bad_input_is_refused() {
 /// file's 1e-13 to 1 %).
 #[test]
 fn identifiability_does_not_depend_on_units() {
-    let dir = scratch("units");
+    let dir = scratch("fit", "units");
     let data = dir.join("data.csv");
     ok(&[
         "simulate",

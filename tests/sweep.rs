@@ -7,41 +7,10 @@ mod common;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use common::python::run_python;
-use common::repo_path;
-
-fn kirchhoff(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
-        .args(args)
-        .current_dir(repo_path(""))
-        .output()
-        .expect("run kirchhoff")
-}
-
-fn ok(args: &[&str]) -> Output {
-    let out = kirchhoff(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed ({}):\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-/// A new, empty scratch folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kirchhoff-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use common::{kirchhoff, ok, repo_path, s, scratch};
 
 /// `summary.csv` as rows of `column → text`, and the header in order.
 fn summary(dir: &Path) -> (Vec<String>, Vec<HashMap<String, String>>) {
@@ -70,7 +39,7 @@ fn rc_exact(r: f64, c: f64) -> (f64, f64) {
 
 #[test]
 fn a_grid_of_r_and_c_gives_the_closed_form_in_every_case() {
-    let dir = scratch("grid");
+    let dir = scratch("sweep", "grid");
     ok(&[
         "sweep",
         "models/rc.ron",
@@ -117,7 +86,7 @@ fn a_grid_of_r_and_c_gives_the_closed_form_in_every_case() {
 
 #[test]
 fn a_csv_case_is_byte_for_byte_simulate_with_the_same_set() {
-    let dir = scratch("bytes");
+    let dir = scratch("sweep", "bytes");
     ok(&[
         "sweep",
         "models/eha.ron",
@@ -156,7 +125,7 @@ fn a_csv_case_is_byte_for_byte_simulate_with_the_same_set() {
 
 #[test]
 fn three_shards_merged_are_the_unsharded_study() {
-    let root = scratch("shards");
+    let root = scratch("sweep", "shards");
     let args = |out: &Path, shard: Option<&str>| {
         let mut a: Vec<String> = [
             "sweep",
@@ -221,7 +190,7 @@ fn three_shards_merged_are_the_unsharded_study() {
 
 #[test]
 fn lhs_puts_exactly_one_case_in_each_stratum() {
-    let dir = scratch("lhs");
+    let dir = scratch("sweep", "lhs");
     ok(&[
         "sweep",
         "models/rc.ron",
@@ -247,7 +216,7 @@ fn lhs_puts_exactly_one_case_in_each_stratum() {
     }
     assert_eq!(count, [1; 20]);
     // The same definition gives the same cases; another seed others.
-    let again = scratch("lhs-again");
+    let again = scratch("sweep", "lhs-again");
     ok(&[
         "sweep",
         "models/rc.ron",
@@ -272,7 +241,7 @@ fn lhs_puts_exactly_one_case_in_each_stratum() {
 
 #[test]
 fn pyarrow_reads_the_summary_and_a_case() {
-    let dir = scratch("pyarrow");
+    let dir = scratch("sweep", "pyarrow");
     ok(&["sweep", "models/rc.ron", "--vary", "r.r=1,2 kOhm", "--vary", "c.c=1 mF", "-o", s(&dir), "-q"]);
     let script = r#"
 import sys, pyarrow.parquet as pq
@@ -298,7 +267,7 @@ print(c.num_rows, c.schema.field("v").metadata[b"unit"].decode(), repr(c.column(
 
 #[test]
 fn a_failing_case_is_recorded_and_the_others_run() {
-    let dir = scratch("failing");
+    let dir = scratch("sweep", "failing");
     // A normal C of 1 ± 2 mF is negative in about 31 % of the cases: those are refused by the
     // capacitor's own check (C > 0), the others solved.
     ok(&[
@@ -335,7 +304,7 @@ fn a_failing_case_is_recorded_and_the_others_run() {
 
 #[test]
 fn resume_runs_only_the_missing_cases_and_refuses_another_study() {
-    let dir = scratch("resume");
+    let dir = scratch("sweep", "resume");
     let args = ["sweep", "models/rc.ron", "--vary", "r.r=1..2:6 kOhm", "--stop", "0.2", "-o", s(&dir)];
     ok(&args);
     let before = summary(&dir).1;
@@ -367,7 +336,7 @@ fn resume_runs_only_the_missing_cases_and_refuses_another_study() {
 
 #[test]
 fn an_interrupted_study_keeps_its_finished_cases_and_resumes() {
-    let dir = scratch("interrupt");
+    let dir = scratch("sweep", "interrupt");
     let args = [
         "sweep",
         "models/eha.ron",
@@ -406,7 +375,7 @@ fn an_interrupted_study_keeps_its_finished_cases_and_resumes() {
 
 #[test]
 fn the_scheduler_chooses_the_shard_and_outputs_all_works() {
-    let dir = scratch("slurm");
+    let dir = scratch("sweep", "slurm");
     let out = Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
         .args([
             "sweep",
@@ -440,7 +409,7 @@ fn the_scheduler_chooses_the_shard_and_outputs_all_works() {
 /// Bad input: a clear error naming what is wrong, exit code 2, never a panic.
 #[test]
 fn bad_input_is_refused_with_a_reason() {
-    let dir = scratch("bad");
+    let dir = scratch("sweep", "bad");
     let out = s(&dir);
     let cases: &[(&[&str], &str)] = &[
         (&["--vary", "r.r=1..2"], "a..b:n"),

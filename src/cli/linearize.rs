@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use kirchhoff_linear::{self as linear, frequency, margins, modal, write, StateSpace};
 
-use super::{load_model, model_error, usage_diagnostic, usage_error, RunOverrides};
+use super::{model_error, prepared_model, usage_diagnostic, usage_error, RunOverrides};
 use super::{EXIT_INTERRUPTED, EXIT_IO, EXIT_MODEL, EXIT_SOLVER};
 use crate::linearize::harness::InputPoint;
 use crate::linearize::{self, Linearized, Request};
@@ -78,19 +78,11 @@ fn operating_time(s: &str) -> Result<f64, String> {
 }
 
 pub(super) fn linearize(a: &LinearizeArgs) -> ExitCode {
-    let mut nl = match load_model(&a.model) {
+    let overrides = RunOverrides { stop: None, rtol: a.rtol, atol: a.atol, linear_solver: None };
+    let nl = match prepared_model(&a.model, &a.set, overrides) {
         Ok(n) => n,
         Err(code) => return code,
     };
-    for s in &a.set {
-        if let Err(d) = nl.set_parameter(s) {
-            return usage_diagnostic(&d);
-        }
-    }
-    let overrides = RunOverrides { stop: None, rtol: a.rtol, atol: a.atol, linear_solver: None };
-    if let Err(m) = overrides.apply(&mut nl.simulation) {
-        return usage_error(m);
-    }
     let at = match operating_time(&a.at) {
         _ if a.at.trim() == "steady" => linearize::At::Steady,
         Ok(t) if t <= nl.simulation.start => {

@@ -263,6 +263,22 @@ fn load_model(path: &Path) -> Result<crate::netlist::Netlist, ExitCode> {
     })
 }
 
+/// [`load_model`], then the command line's `--set` values and run settings applied to it, in
+/// that order: `Err` is the exit code after the error was printed (usage for a `--set` or a
+/// setting that cannot be used).
+fn prepared_model(
+    path: &Path,
+    sets: &[String],
+    overrides: RunOverrides,
+) -> Result<crate::netlist::Netlist, ExitCode> {
+    let mut nl = load_model(path)?;
+    for s in sets {
+        nl.set_parameter(s).map_err(|d| usage_diagnostic(&d))?;
+    }
+    overrides.apply(&mut nl.simulation).map_err(usage_error)?;
+    Ok(nl)
+}
+
 fn usage_error(message: String) -> ExitCode {
     eprintln!("error: {message}");
     ExitCode::from(EXIT_USAGE)

@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use super::sinks::{CsvSink, EventCsv, Fanout, MatSink};
-use super::{load_model, model_error, print_warnings, usage_diagnostic, usage_error, RunOverrides};
+use super::{model_error, prepared_model, print_warnings, usage_error, RunOverrides};
 use super::{EXIT_INTERRUPTED, EXIT_IO, EXIT_MODEL, EXIT_SOLVER};
 use crate::solver::{self, Sink};
 
@@ -41,18 +41,10 @@ fn partial_path(p: &Path) -> PathBuf {
 
 pub(super) fn simulate(a: SimulateArgs) -> ExitCode {
     let t0 = Instant::now();
-    let mut nl = match load_model(&a.model) {
+    let mut nl = match prepared_model(&a.model, &a.set, a.overrides) {
         Ok(n) => n,
         Err(code) => return code,
     };
-    for s in &a.set {
-        if let Err(d) = nl.set_parameter(s) {
-            return usage_diagnostic(&d);
-        }
-    }
-    if let Err(m) = a.overrides.apply(&mut nl.simulation) {
-        return usage_error(m);
-    }
     if a.all_outputs {
         // Without declared outputs the compiler writes every variable of every component.
         nl.outputs.clear();

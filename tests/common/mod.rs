@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use kirchhoff::solver::Memory;
 
@@ -67,4 +68,39 @@ impl Lcg {
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.next_f64()
     }
+}
+
+/// The `kirchhoff` binary run with `args` from the repository root.
+pub fn kirchhoff(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kirchhoff"))
+        .args(args)
+        .current_dir(repo_path(""))
+        .output()
+        .expect("run kirchhoff")
+}
+
+/// [`kirchhoff`], which must succeed (else a panic with its output).
+pub fn ok(args: &[&str]) -> Output {
+    let out = kirchhoff(args);
+    assert!(
+        out.status.success(),
+        "{args:?} failed ({}):\n{}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A new, empty scratch folder for one test (`tag`: the test file's, `name`: the test's).
+pub fn scratch(tag: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("kirchhoff-{tag}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A path as the `&str` a command line takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
 }

@@ -383,20 +383,9 @@ impl Form for Reduced {
         y: &'a [f64],
         yp: &'a [f64],
     ) -> (&'a [f64], &'a [f64]) {
-        let w = &mut self.wf;
-        for &i in self.subs.unknowns(s) {
-            let k = self.keep[i as usize] as usize;
-            w.z[k] = y[i as usize];
-            w.zp[k] = yp[i as usize];
-        }
-        let p = Parts {
-            comps: &full.comps,
-            gathers: &self.gathers,
-            lins: &self.lins,
-            sums: &full.node_sums,
-            modes: &full.modes,
-        };
-        run_stretch(&self.all, self.all_stretches[s], &p, t, w);
+        fill_kept(self.subs.unknowns(s), &self.keep, y, yp, &mut self.wf);
+        let p = Parts::of(full, &self.gathers, &self.lins);
+        run_stretch(&self.all, self.all_stretches[s], &p, t, &mut self.wf);
         (&self.wf.z, &self.wf.zp)
     }
 
@@ -405,22 +394,9 @@ impl Form for Reduced {
     }
 
     fn residual_of(&mut self, full: &mut Full, s: usize, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
-        let w = &mut self.wf;
-        for &i in self.subs.unknowns(s) {
-            let k = self.keep[i as usize] as usize;
-            w.z[k] = y[i as usize];
-            w.zp[k] = yp[i as usize];
-        }
-        let p = Parts {
-            comps: &full.comps,
-            gathers: &self.gathers,
-            lins: &self.lins,
-            sums: &full.node_sums,
-            modes: &full.modes,
-        };
-        run_stretch(&self.all, self.all_stretches[s], &p, t, w);
+        self.expand_of(full, s, t, y, yp);
         for &ri in self.subs.rows(s) {
-            r[ri as usize] = w.rf[self.kept_rows[ri as usize] as usize];
+            r[ri as usize] = self.wf.rf[self.kept_rows[ri as usize] as usize];
         }
     }
 
@@ -437,18 +413,8 @@ impl Form for Reduced {
     ) {
         let w = &mut self.wd;
         let cols = self.subs.unknowns(s);
-        for &i in cols {
-            let k = self.keep[i as usize] as usize;
-            w.z[k] = DualV::cst(y[i as usize]);
-            w.zp[k] = DualV::cst(yp[i as usize]);
-        }
-        let p = Parts {
-            comps: &full.comps,
-            gathers: &self.gathers,
-            lins: &self.lins,
-            sums: &full.node_sums,
-            modes: &full.modes,
-        };
+        fill_kept(cols, &self.keep, y, yp, w);
+        let p = Parts::of(full, &self.gathers, &self.lins);
         // A state's column is ∂F/∂ẏ, an algebraic unknown's ∂F/∂y: one lane per column.
         for chunk in cols.chunks(DualV::LANES) {
             for (lane, &c) in chunk.iter().enumerate() {
@@ -477,21 +443,10 @@ impl Form for Reduced {
     }
 
     fn surfaces_of(&mut self, full: &mut Full, s: usize, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) {
-        let w = &mut self.wf;
-        for &i in self.subs.unknowns(s) {
-            let k = self.keep[i as usize] as usize;
-            w.z[k] = y[i as usize];
-            w.zp[k] = yp[i as usize];
-        }
-        let p = Parts {
-            comps: &full.comps,
-            gathers: &self.gathers,
-            lins: &self.lins,
-            sums: &full.node_sums,
-            modes: &full.modes,
-        };
-        run_stretch(&self.surfaces, self.surface_stretches[s], &p, t, w);
-        surface_components(&self.surface_comps_of[s], full, &self.gathers, t, w, g);
+        fill_kept(self.subs.unknowns(s), &self.keep, y, yp, &mut self.wf);
+        let p = Parts::of(full, &self.gathers, &self.lins);
+        run_stretch(&self.surfaces, self.surface_stretches[s], &p, t, &mut self.wf);
+        surface_components(&self.surface_comps_of[s], full, &self.gathers, t, &mut self.wf, g);
     }
 
     /// One pass of the outputs' chain per [`DualV::LANES`] columns for `∂/∂y`, one for `∂/∂ẏ`.
@@ -629,6 +584,23 @@ pub(crate) struct Parts<'a> {
     pub(crate) lins: &'a LinTable,
     pub(crate) sums: &'a [NodeSum],
     pub(crate) modes: &'a [i32],
+}
+
+impl<'a> Parts<'a> {
+    /// The parts of `full` and the reduced form's tables.
+    fn of(full: &'a Full, gathers: &'a Gathers, lins: &'a LinTable) -> Self {
+        Parts { comps: &full.comps, gathers, lins, sums: &full.node_sums, modes: &full.modes }
+    }
+}
+
+/// IDA's `y`, `ẏ` of the reduced unknowns `unknowns` into their full entries of `w` (constant
+/// scalars: a dual number's derivative lanes zero).
+fn fill_kept<S: Num>(unknowns: &[u32], keep: &[u32], y: &[f64], yp: &[f64], w: &mut Work<S>) {
+    for &i in unknowns {
+        let k = keep[i as usize] as usize;
+        w.z[k] = S::cst(y[i as usize]);
+        w.zp[k] = S::cst(yp[i as usize]);
+    }
 }
 
 /// Runs a compiled chain on `w.z` (kept entries already filled).

@@ -19,7 +19,7 @@ use std::time::Instant;
 use clap::Args;
 use levenberg_marquardt::{LevenbergMarquardt, TerminationReason};
 
-use super::{load_model, model_error, print_warnings, usage_diagnostic, usage_error, RunOverrides};
+use super::{model_error, prepared_model, print_warnings, usage_error, RunOverrides};
 use super::{EXIT_INTERRUPTED, EXIT_IO, EXIT_MODEL, EXIT_SOLVER};
 use crate::solver;
 
@@ -119,19 +119,11 @@ pub struct FitArgs {
 /// Runs `kirchhoff fit`.
 pub fn fit(a: &FitArgs) -> ExitCode {
     let t0 = Instant::now();
-    let mut nl = match load_model(&a.model) {
+    let overrides = RunOverrides { stop: a.stop, rtol: a.rtol, atol: a.atol, linear_solver: a.linear_solver };
+    let nl = match prepared_model(&a.model, &a.set, overrides) {
         Ok(nl) => nl,
         Err(code) => return code,
     };
-    for s in &a.set {
-        if let Err(d) = nl.set_parameter(s) {
-            return usage_diagnostic(&d);
-        }
-    }
-    let overrides = RunOverrides { stop: a.stop, rtol: a.rtol, atol: a.atol, linear_solver: a.linear_solver };
-    if let Err(m) = overrides.apply(&mut nl.simulation) {
-        return usage_error(m);
-    }
     let mut frees = Vec::new();
     for f in &a.free {
         match free::parse_free(f, &nl) {

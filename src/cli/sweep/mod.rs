@@ -20,9 +20,7 @@ use std::sync::Arc;
 
 use clap::{Args, ValueEnum};
 
-use super::{
-    load_model, model_error, print_warnings, usage_diagnostic, usage_error, OutputSet, RunOverrides,
-};
+use super::{model_error, prepared_model, print_warnings, usage_error, OutputSet, RunOverrides};
 use super::{EXIT_INTERRUPTED, EXIT_IO, EXIT_USAGE};
 use crate::solver;
 
@@ -119,12 +117,8 @@ struct Prepared {
 
 /// Parses and checks everything before any case runs: `Err` is the exit code, the error printed.
 fn prepare(a: &SweepArgs) -> Result<Prepared, ExitCode> {
-    let mut nl = load_model(&a.model)?;
-    for s in &a.set {
-        nl.set_parameter(s).map_err(|d| usage_diagnostic(&d))?;
-    }
     let overrides = RunOverrides { stop: a.stop, rtol: a.rtol, atol: a.atol, linear_solver: a.linear_solver };
-    overrides.apply(&mut nl.simulation).map_err(usage_error)?;
+    let mut nl = prepared_model(&a.model, &a.set, overrides)?;
     if a.outputs == OutputSet::All {
         nl.outputs.clear();
     }
